@@ -1,0 +1,327 @@
+//! Rust emission with proc-macro2 + quote; the file is parsed by syn and formatted by
+//! prettyplease.
+
+use crate::cse::{Dag, Node};
+use crate::model::ModelParams;
+use crate::poly::{var_name, Poly};
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+/// Inputs a generated function may take.
+#[derive(Clone, Copy, PartialEq)]
+pub enum Input {
+    Trig,
+    Dq,
+    Ddq,
+}
+
+/// Return shape of a generated function; entries are filled in row-major order.
+#[derive(Clone)]
+pub enum Ret {
+    Scalar,
+    Vec2,
+    Vec3,
+    Mat2x3,
+    Mat3,
+    Tuple(Vec<Ret>),
+    Array(Box<Ret>, usize),
+}
+
+impl Ret {
+    pub fn len(&self) -> usize {
+        match self {
+            Ret::Scalar => 1,
+            Ret::Vec2 => 2,
+            Ret::Vec3 => 3,
+            Ret::Mat2x3 => 6,
+            Ret::Mat3 => 9,
+            Ret::Tuple(v) => v.iter().map(Ret::len).sum(),
+            Ret::Array(r, n) => r.len() * n,
+        }
+    }
+
+    fn ty(&self) -> TokenStream {
+        match self {
+            Ret::Scalar => quote!(f64),
+            Ret::Vec2 => quote!(Vector2<f64>),
+            Ret::Vec3 => quote!(Vector3<f64>),
+            Ret::Mat2x3 => quote!(Matrix2x3<f64>),
+            Ret::Mat3 => quote!(Matrix3<f64>),
+            Ret::Tuple(v) => {
+                let t = v.iter().map(Ret::ty);
+                quote!((#(#t),*))
+            }
+            Ret::Array(r, n) => {
+                let t = r.ty();
+                let n = Literal::usize_unsuffixed(*n);
+                quote!([#t; #n])
+            }
+        }
+    }
+
+    /// The value expression, consuming entry expressions from `vals`.
+    fn build(&self, vals: &mut std::slice::Iter<'_, TokenStream>) -> TokenStream {
+        let mut take = |n: usize| -> Vec<TokenStream> { vals.by_ref().take(n).cloned().collect() };
+        match self {
+            Ret::Scalar => take(1).remove(0),
+            Ret::Vec2 => {
+                let v = take(2);
+                quote!(Vector2::new(#(#v),*))
+            }
+            Ret::Vec3 => {
+                let v = take(3);
+                quote!(Vector3::new(#(#v),*))
+            }
+            Ret::Mat2x3 => {
+                let v = take(6);
+                quote!(Matrix2x3::new(#(#v),*))
+            }
+            Ret::Mat3 => {
+                let v = take(9);
+                quote!(Matrix3::new(#(#v),*))
+            }
+            Ret::Tuple(rs) => {
+                let parts: Vec<_> = rs.iter().map(|r| r.build(vals)).collect();
+                quote!((#(#parts),*))
+            }
+            Ret::Array(r, n) => {
+                let parts: Vec<_> = (0..*n).map(|_| r.build(vals)).collect();
+                quote!([#(#parts),*])
+            }
+        }
+    }
+}
+
+/// One generated function of the model trait.
+pub struct FnSpec {
+    pub name: &'static str,
+    pub doc: &'static str,
+    pub inputs: &'static [Input],
+    pub ret: Ret,
+}
+
+fn lit(v: f64) -> TokenStream {
+    let l = Literal::f64_unsuffixed(v.abs());
+    if v.is_sign_negative() {
+        quote!(-#l)
+    } else {
+        quote!(#l)
+    }
+}
+
+fn node_ref(dag: &Dag, id: usize) -> TokenStream {
+    match dag.nodes[id] {
+        Node::Var(v) => {
+            let n = format_ident!("{}", var_name(v));
+            quote!(#n)
+        }
+        _ => {
+            let n = format_ident!("t{}", id);
+            quote!(#n)
+        }
+    }
+}
+
+/// `c · x` with the cases ±1 folded.
+fn scaled(c: f64, x: TokenStream) -> (bool, TokenStream) {
+    if c == 1.0 {
+        (false, x)
+    } else if c == -1.0 {
+        (true, x)
+    } else if c < 0.0 {
+        let l = lit(-c);
+        (true, quote!(#l * #x))
+    } else {
+        let l = lit(c);
+        (false, quote!(#l * #x))
+    }
+}
+
+fn sum(constant: f64, terms: &[(f64, TokenStream)]) -> TokenStream {
+    let mut out = TokenStream::new();
+    let mut first = true;
+    for (c, x) in terms {
+        let (neg, t) = scaled(*c, x.clone());
+        out.extend(match (first, neg) {
+            (true, false) => t,
+            (true, true) => quote!(-#t),
+            (false, false) => quote!(+ #t),
+            (false, true) => quote!(- #t),
+        });
+        first = false;
+    }
+    if constant != 0.0 || first {
+        let l = lit(constant.abs());
+        out.extend(match (first, constant < 0.0) {
+            (true, false) => quote!(#l),
+            (true, true) => quote!(-#l),
+            (false, false) => quote!(+ #l),
+            (false, true) => quote!(- #l),
+        });
+    }
+    out
+}
+
+/// The body of one function: variable bindings, shared temporaries, result.
+pub fn function(spec: &FnSpec, polys: &[Poly]) -> TokenStream {
+    assert_eq!(spec.ret.len(), polys.len(), "{}: shape mismatch", spec.name);
+    let dag = Dag::build(polys);
+    let mut used = [false; crate::poly::NVARS];
+    for n in &dag.nodes {
+        if let Node::Var(v) = n {
+            used[*v] = true;
+        }
+    }
+    let bindings = (0..used.len()).filter(|&v| used[v]).map(|v| {
+        let n = format_ident!("{}", var_name(v));
+        let src = match v {
+            0..=2 => {
+                let k = Literal::usize_unsuffixed(v);
+                quote!(tr.s[#k])
+            }
+            3..=5 => {
+                let k = Literal::usize_unsuffixed(v - 3);
+                quote!(tr.c[#k])
+            }
+            6..=8 => {
+                let k = Literal::usize_unsuffixed(v - 6);
+                quote!(dq[#k])
+            }
+            _ => {
+                let k = Literal::usize_unsuffixed(v - 9);
+                quote!(ddq[#k])
+            }
+        };
+        quote!(let #n = #src;)
+    });
+    let temps = dag.nodes.iter().enumerate().filter_map(|(id, n)| {
+        let rhs = match n {
+            Node::Var(_) => return None,
+            Node::Mul(a, b) => {
+                let (a, b) = (node_ref(&dag, *a), node_ref(&dag, *b));
+                quote!(#a * #b)
+            }
+            Node::Lin { constant, terms } => {
+                let t: Vec<_> = terms
+                    .iter()
+                    .map(|(c, x)| (f64::from_bits(*c), node_ref(&dag, *x)))
+                    .collect();
+                sum(f64::from_bits(*constant), &t)
+            }
+        };
+        let name = format_ident!("t{}", id);
+        Some(quote!(let #name = #rhs;))
+    });
+    let vals: Vec<TokenStream> = dag
+        .outputs
+        .iter()
+        .map(|(s, n)| match n {
+            None => lit(*s),
+            Some(id) => sum(0.0, &[(*s, node_ref(&dag, *id))]),
+        })
+        .collect();
+    let value = spec.ret.build(&mut vals.iter());
+    let name = format_ident!("{}", spec.name);
+    let ty = spec.ret.ty();
+    let params = spec.inputs.iter().map(|i| match i {
+        Input::Trig => quote!(tr: &Trig),
+        Input::Dq => quote!(dq: &Vector3<f64>),
+        Input::Ddq => quote!(ddq: &Vector3<f64>),
+    });
+    let doc = spec.doc;
+    quote! {
+        #[doc = #doc]
+        #[inline]
+        fn #name(#(#params),*) -> #ty {
+            #(#bindings)*
+            #(#temps)*
+            #value
+        }
+    }
+}
+
+/// The complete generated module of one model, formatted, with its header.
+pub fn file(model: &ModelParams, source: &str, fns: Vec<TokenStream>) -> String {
+    let ty = format_ident!("{}", model.type_name());
+    let name = &model.name;
+    let [m1, m2, m3] = model.m.map(lit);
+    let [l1, l2, l3] = model.l.map(lit);
+    let g = lit(model.g);
+    let doc = format!(
+        " The `{name}` model ({}): m = {:?} kg, l = {:?} m, g = {} m/s².",
+        if model.description.is_empty() {
+            source
+        } else {
+            &model.description
+        },
+        model.m,
+        model.l,
+        model.g
+    );
+    let tokens = quote! {
+        use crate::model::{Model, Params};
+        use crate::trig::Trig;
+        use nalgebra::{Matrix2x3, Matrix3, Vector2, Vector3};
+
+        #[doc = #doc]
+        #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+        pub struct #ty;
+
+        impl Model for #ty {
+            const NAME: &'static str = #name;
+            const SOURCE: &'static str = #source;
+            const PARAMS: Params = Params {
+                masses: [#m1, #m2, #m3],
+                lengths: [#l1, #l2, #l3],
+                gravity: #g,
+            };
+            #(#fns)*
+        }
+    };
+    let parsed: syn::File = syn::parse2(tokens).expect("generated code parses");
+    format!(
+        "// @generated by biped-codegen from {source}: do not edit.\n\
+         // Derived symbolically from the Lagrangian of the three-link biped (report §2.1–2.3);\n\
+         // regenerate with `cargo build` (feature `regenerate`).\n\n{}",
+        prettyplease::unparse(&parsed)
+    )
+}
+
+/// `generated/mod.rs`: one module per model.
+pub fn index(models: &[ModelParams]) -> String {
+    let mods = models.iter().map(|m| {
+        let n = format_ident!("{}", m.name);
+        let ty = format_ident!("{}", m.type_name());
+        quote! {
+            pub mod #n;
+            pub use #n::#ty;
+        }
+    });
+    let names: Vec<_> = models.iter().map(|m| m.name.as_str()).collect();
+    let types: Vec<_> = models.iter().map(|m| format_ident!("{}", m.type_name())).collect();
+    let tokens = quote! {
+        #(#mods)*
+        /// Names of the generated models, as their files are named under `model/`.
+        pub const MODELS: &[&str] = &[#(#names),*];
+
+        /// Runs `$body` with the type alias `$M` set to the generated model named `$name`;
+        /// evaluates to `Some(body)`, or `None` for a name that is not a generated model.
+        #[macro_export]
+        macro_rules! with_model {
+            ($name:expr, $M:ident => $body:expr) => {
+                match $name {
+                    #(#names => {
+                        type $M = $crate::generated::#types;
+                        Some($body)
+                    })*
+                    _ => None,
+                }
+            };
+        }
+    };
+    let parsed: syn::File = syn::parse2(tokens).expect("generated index parses");
+    format!(
+        "// @generated by biped-codegen from model/*.toml: do not edit.\n\n{}",
+        prettyplease::unparse(&parsed)
+    )
+}

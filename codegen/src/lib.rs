@@ -1,0 +1,203 @@
+//! The generator of the biped's dynamics: model files in, formatted Rust out.
+//!
+//! * [`model`] reads and validates `model/*.toml` (always available, no symbolic code).
+//! * With the `symbolic` feature: [`derive`] obtains every quantity from the Lagrangian with
+//!   Symbolica, [`poly`] substitutes a model's numbers, [`cse`] shares subexpressions and
+//!   [`emit`] writes allocation-free Rust implementing `biped_dynamics::Model`.
+//!
+//! Symbolica runs in restricted mode here: one Symbolica thread per user at a time. All
+//! symbolic work of a call to [`generate_all`] runs on the calling thread; never call it
+//! from two threads or processes at once.
+
+pub mod model;
+
+#[cfg(feature = "symbolic")]
+pub mod cse;
+#[cfg(feature = "symbolic")]
+pub mod derive;
+#[cfg(feature = "symbolic")]
+pub mod emit;
+#[cfg(feature = "symbolic")]
+pub mod poly;
+
+pub use model::{ModelError, ModelParams};
+
+#[cfg(feature = "symbolic")]
+pub use generate::*;
+
+#[cfg(feature = "symbolic")]
+mod generate {
+    use crate::derive::Derivation;
+    use crate::emit::{self, FnSpec, Input, Ret};
+    use crate::model::{ModelError, ModelParams};
+    use crate::poly::{self, Poly, PolyError};
+    use std::path::{Path, PathBuf};
+
+    use Input::{Ddq, Dq, Trig};
+
+    /// The functions of the `Model` trait, in the order they are emitted.
+    pub fn specs() -> Vec<FnSpec> {
+        let arr = |r: Ret, n| Ret::Array(Box::new(r), n);
+        vec![
+            FnSpec { name: "mass_matrix", doc: " Mass matrix M(q) of eq 18, ∂²T/∂q̇².", inputs: &[Trig], ret: Ret::Mat3 },
+            FnSpec { name: "coriolis", doc: " Coriolis matrix C(q, q̇) of eq 18 in Christoffel form (Ṁ − 2C skew-symmetric).", inputs: &[Trig, Dq], ret: Ret::Mat3 },
+            FnSpec { name: "gravity", doc: " Gravity vector G(q) = ∂V/∂q of eq 18.", inputs: &[Trig], ret: Ret::Vec3 },
+            FnSpec { name: "bias", doc: " Bias forces h(q, q̇) = C(q, q̇) q̇ + G(q).", inputs: &[Trig, Dq], ret: Ret::Vec3 },
+            FnSpec { name: "mass_and_bias", doc: " M(q) and h(q, q̇) = C q̇ + G together, sharing subexpressions.", inputs: &[Trig, Dq], ret: Ret::Tuple(vec![Ret::Mat3, Ret::Vec3]) },
+            FnSpec { name: "inverse_dynamics_partials", doc: " ∂ID/∂q and ∂ID/∂q̇ of the inverse dynamics ID = M(q) q̈ + C(q, q̇) q̇ + G(q).", inputs: &[Trig, Dq, Ddq], ret: Ret::Tuple(vec![Ret::Mat3, Ret::Mat3]) },
+            FnSpec { name: "impact_minus", doc: " A₋(q⁻) of eqs 22–24: angular momenta before impact, H⁻ = A₋ q̇⁻.", inputs: &[Trig], ret: Ret::Mat3 },
+            FnSpec { name: "impact_plus", doc: " A₊(q⁺) of eqs 25–27: angular momenta after impact, H⁺ = A₊ q̇⁺.", inputs: &[Trig], ret: Ret::Mat3 },
+            FnSpec { name: "points", doc: " Points of eqs 1–12: r1, r2, r3, hip, torso, swing foot (stance foot at the origin).", inputs: &[Trig], ret: arr(Ret::Vec2, 6) },
+            FnSpec { name: "point_jacobians", doc: " ∂r/∂q of the points of eqs 1–12 (eq 13), in the order of `points`.", inputs: &[Trig], ret: arr(Ret::Mat2x3, 6) },
+            FnSpec { name: "swing_foot", doc: " Swing-foot position (x_swf, z_swf) of eqs 9–10.", inputs: &[Trig], ret: Ret::Vec2 },
+            FnSpec { name: "swing_foot_jacobian", doc: " ∂r_swf/∂q.", inputs: &[Trig], ret: Ret::Mat2x3 },
+            FnSpec { name: "swing_foot_hessian", doc: " ∂²x_swf/∂q² and ∂²z_swf/∂q², the second-order terms of a full-Newton foot cost.", inputs: &[Trig], ret: arr(Ret::Mat3, 2) },
+            FnSpec { name: "kinetic_energy", doc: " Kinetic energy T of eq 14.", inputs: &[Trig, Dq], ret: Ret::Scalar },
+            FnSpec { name: "potential_energy", doc: " Potential energy V of eq 15.", inputs: &[Trig], ret: Ret::Scalar },
+        ]
+    }
+
+    #[derive(Debug, thiserror::Error)]
+    pub enum CodegenError {
+        #[error(transparent)]
+        Model(#[from] ModelError),
+        #[error("{0}")]
+        Poly(#[from] PolyError),
+        #[error("{path}: {source}")]
+        Io { path: PathBuf, source: std::io::Error },
+        #[error("{0}: no model files (*.toml) found")]
+        NoModels(PathBuf),
+        #[error("the Euler–Lagrange equations differ from M q̈ + C q̇ + G by {0}")]
+        Inconsistent(String),
+    }
+
+    /// One model's generated module.
+    pub struct Generated {
+        pub model: ModelParams,
+        /// Path of the model file as written in the header, e.g. `model/three_link.toml`.
+        pub source: String,
+        /// Formatted Rust source of `generated/<name>.rs`.
+        pub code: String,
+        /// Floating-point operations per generated function, after CSE.
+        pub flops: Vec<(&'static str, usize)>,
+    }
+
+    /// Everything generated from a set of models.
+    pub struct Generation {
+        pub models: Vec<Generated>,
+        /// `generated/mod.rs`.
+        pub index: String,
+        /// The parametric expressions, one per line, for review and snapshots.
+        pub expressions: String,
+    }
+
+    /// Derives once and emits every model. Runs all Symbolica work on this thread.
+    pub fn generate_all(models: &[(ModelParams, String)]) -> Result<Generation, CodegenError> {
+        let d = Derivation::new();
+        let residual = d.euler_lagrange_residual();
+        if let Some(r) = residual.iter().find(|r| **r != symbolica::atom::Atom::num(0)) {
+            return Err(CodegenError::Inconsistent(r.to_string()));
+        }
+        let mut expressions = String::new();
+        for o in &d.outputs {
+            expressions += &format!("# {}\n", o.name);
+            for (l, e) in o.labels.iter().zip(&o.exprs) {
+                expressions += &format!("{l} = {e}\n");
+            }
+            expressions += "\n";
+        }
+        let mut out = Vec::new();
+        for (model, source) in models {
+            let mut fns = Vec::new();
+            let mut flops = Vec::new();
+            for spec in specs() {
+                let o = d.output(spec.name);
+                let polys = o
+                    .exprs
+                    .iter()
+                    .map(|e| Poly::from_atom(&d.sym, &poly::substitute(&d.sym, model, e)))
+                    .collect::<Result<Vec<_>, _>>()?;
+                flops.push((spec.name, crate::cse::Dag::build(&polys).flops()));
+                fns.push(emit::function(&spec, &polys));
+            }
+            out.push(Generated {
+                model: model.clone(),
+                source: source.clone(),
+                code: emit::file(model, source, fns),
+                flops,
+            });
+        }
+        let params: Vec<_> = models.iter().map(|m| m.0.clone()).collect();
+        Ok(Generation {
+            models: out,
+            index: emit::index(&params),
+            expressions,
+        })
+    }
+
+    /// Reads every `*.toml` of `model_dir`, sorted by name; `source` paths are relative to
+    /// the repository (`model/<file>`).
+    pub fn read_models(model_dir: &Path) -> Result<Vec<(ModelParams, String)>, CodegenError> {
+        let io = |source| CodegenError::Io {
+            path: model_dir.to_owned(),
+            source,
+        };
+        let mut files: Vec<PathBuf> = std::fs::read_dir(model_dir)
+            .map_err(io)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        files.sort();
+        if files.is_empty() {
+            return Err(CodegenError::NoModels(model_dir.to_owned()));
+        }
+        files
+            .iter()
+            .map(|f| {
+                let m = ModelParams::from_file(f)?;
+                let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                Ok((m, format!("model/{name}")))
+            })
+            .collect()
+    }
+
+    /// The files that `generate_all` produces, as (path relative to `out_dir`, contents).
+    pub fn files(g: &Generation) -> Vec<(String, &str)> {
+        let mut v: Vec<(String, &str)> = g
+            .models
+            .iter()
+            .map(|m| (format!("{}.rs", m.model.name), m.code.as_str()))
+            .collect();
+        v.push(("mod.rs".into(), g.index.as_str()));
+        v
+    }
+
+    /// Writes the generated files into `out_dir`, touching only those whose content
+    /// changed, and removes stale `*.rs` files of models that no longer exist.
+    /// Returns the paths written.
+    pub fn write(g: &Generation, out_dir: &Path) -> Result<Vec<PathBuf>, CodegenError> {
+        let io = |path: &Path| {
+            let path = path.to_owned();
+            move |source| CodegenError::Io { path, source }
+        };
+        std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
+        let wanted = files(g);
+        let mut written = Vec::new();
+        for (name, text) in &wanted {
+            let p = out_dir.join(name);
+            if std::fs::read_to_string(&p).ok().as_deref() != Some(*text) {
+                std::fs::write(&p, text).map_err(io(&p))?;
+                written.push(p);
+            }
+        }
+        for e in std::fs::read_dir(out_dir).map_err(io(out_dir))?.flatten() {
+            let p = e.path();
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.ends_with(".rs") && !wanted.iter().any(|(n, _)| *n == name) {
+                std::fs::remove_file(&p).map_err(io(&p))?;
+                written.push(p);
+            }
+        }
+        Ok(written)
+    }
+}

@@ -1,0 +1,220 @@
+//! Model files: the masses, lengths and gravity of a three-link biped (SPEC.md, "Model").
+
+use serde::Deserialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Physical parameters of one biped, as read from a `model/*.toml` file.
+///
+/// Point masses sit at the middle of each link (report §2.1, eqs 1–12).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelParams {
+    /// Identifier used for the generated module and type (the file stem, e.g. `three_link`).
+    pub name: String,
+    /// Stance-leg, swing-leg and torso masses, kg.
+    pub m: [f64; 3],
+    /// Stance-leg, swing-leg and torso lengths, m.
+    pub l: [f64; 3],
+    /// Gravitational acceleration, m/s².
+    pub g: f64,
+    /// Free-text description from the file.
+    pub description: String,
+}
+
+/// What went wrong reading a model file; every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("{path}: cannot read model file: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("{path}: key `{key}`: {rule} (got {value})")]
+    Invalid {
+        path: PathBuf,
+        key: String,
+        rule: &'static str,
+        value: String,
+    },
+    #[error("{path}: file name must be a valid identifier stem like `three_link` (lowercase letters, digits, `_`)")]
+    BadName { path: PathBuf },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModel {
+    description: Option<String>,
+    masses: RawLinks,
+    lengths: RawLinks,
+    gravity: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLinks {
+    stance_leg: f64,
+    swing_leg: f64,
+    torso: f64,
+}
+
+impl ModelParams {
+    /// Reads and validates a model file.
+    pub fn from_file(path: &Path) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .filter(|s| is_identifier(s))
+            .ok_or_else(|| ModelError::BadName {
+                path: path.to_owned(),
+            })?;
+        Self::from_toml_str(stem, &text, path)
+    }
+
+    /// Parses and validates model text; `path` is only used in error messages.
+    pub fn from_toml_str(name: &str, text: &str, path: &Path) -> Result<Self, ModelError> {
+        let raw: RawModel = toml::from_str(text).map_err(|e| ModelError::Parse {
+            path: path.to_owned(),
+            message: e.to_string().trim_end().replace('\n', "\n    "),
+        })?;
+        let invalid = |key: &str, rule: &'static str, value: f64| ModelError::Invalid {
+            path: path.to_owned(),
+            key: key.to_owned(),
+            rule,
+            value: value.to_string(),
+        };
+        let links = |table: &str, r: &RawLinks| -> Result<[f64; 3], ModelError> {
+            let v = [r.stance_leg, r.swing_leg, r.torso];
+            for (k, x) in ["stance_leg", "swing_leg", "torso"].iter().zip(v) {
+                if !x.is_finite() || x <= 0.0 {
+                    return Err(invalid(
+                        &format!("{table}.{k}"),
+                        "must be a finite number greater than zero",
+                        x,
+                    ));
+                }
+            }
+            Ok(v)
+        };
+        let m = links("masses", &raw.masses)?;
+        let l = links("lengths", &raw.lengths)?;
+        if !raw.gravity.is_finite() || raw.gravity < 0.0 {
+            return Err(invalid(
+                "gravity",
+                "must be a finite number, zero or greater",
+                raw.gravity,
+            ));
+        }
+        Ok(Self {
+            name: name.to_owned(),
+            m,
+            l,
+            g: raw.gravity,
+            description: raw.description.unwrap_or_default(),
+        })
+    }
+
+    /// The Rust type name of the generated model, `three_link` → `ThreeLink`.
+    pub fn type_name(&self) -> String {
+        self.name
+            .split('_')
+            .filter(|p| !p.is_empty())
+            .map(|p| {
+                let mut c = p.chars();
+                c.next()
+                    .map(|f| f.to_ascii_uppercase().to_string() + c.as_str())
+                    .unwrap_or_default()
+            })
+            .collect()
+    }
+}
+
+impl fmt::Display for ModelParams {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: m = {:?} kg, l = {:?} m, g = {} m/s²",
+            self.name, self.m, self.l, self.g
+        )
+    }
+}
+
+fn is_identifier(s: &str) -> bool {
+    let mut chars = s.chars();
+    matches!(chars.next(), Some(c) if c.is_ascii_lowercase())
+        && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+gravity = 9.81
+[masses]
+stance_leg = 7
+swing_leg = 7
+torso = 17
+[lengths]
+stance_leg = 0.5
+swing_leg = 0.5
+torso = 0.35
+"#;
+
+    fn parse(text: &str) -> Result<ModelParams, ModelError> {
+        ModelParams::from_toml_str("t", text, Path::new("model/t.toml"))
+    }
+
+    #[test]
+    fn parses_the_default_model() {
+        let m = parse(GOOD).unwrap();
+        assert_eq!(m.m, [7.0, 7.0, 17.0]);
+        assert_eq!(m.l, [0.5, 0.5, 0.35]);
+        assert_eq!(m.g, 9.81);
+    }
+
+    #[test]
+    fn rejects_unknown_key() {
+        let e = parse(&GOOD.replace("torso = 17", "torso = 17\nhead = 3")).unwrap_err();
+        let s = e.to_string();
+        assert!(s.starts_with("model/t.toml:"), "{s}");
+        assert!(s.contains("unknown field `head`"), "{s}");
+    }
+
+    #[test]
+    fn rejects_missing_key() {
+        let e = parse(&GOOD.replace("gravity = 9.81", "")).unwrap_err();
+        assert!(e.to_string().contains("missing field `gravity`"), "{e}");
+    }
+
+    #[test]
+    fn rejects_non_positive_mass_and_length() {
+        let e = parse(&GOOD.replace("torso = 17", "torso = 0")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "model/t.toml: key `masses.torso`: must be a finite number greater than zero (got 0)"
+        );
+        let e = parse(&GOOD.replace("swing_leg = 0.5", "swing_leg = -0.5")).unwrap_err();
+        assert!(e.to_string().contains("key `lengths.swing_leg`"), "{e}");
+        let e = parse(&GOOD.replace("stance_leg = 0.5", "stance_leg = nan")).unwrap_err();
+        assert!(e.to_string().contains("(got NaN)"), "{e}");
+    }
+
+    #[test]
+    fn rejects_negative_gravity() {
+        let e = parse(&GOOD.replace("gravity = 9.81", "gravity = -9.81")).unwrap_err();
+        assert!(e.to_string().contains("key `gravity`: must be a finite number, zero or greater"), "{e}");
+    }
+
+    #[test]
+    fn type_names() {
+        let mut m = parse(GOOD).unwrap();
+        m.name = "heavy_torso".into();
+        assert_eq!(m.type_name(), "HeavyTorso");
+    }
+}

@@ -1,0 +1,146 @@
+//! From a normalised Symbolica expression to a numeric polynomial in the state variables,
+//! with one model's parameters substituted as exact rationals.
+
+use crate::derive::Symbols;
+use crate::model::ModelParams;
+use symbolica::prelude::*;
+
+/// Variables of the generated code: `s1..s3, c1..c3, dq1..dq3, ddq1..ddq3`.
+pub const NVARS: usize = 12;
+/// Index of the first variable that is not trigonometric.
+pub const FIRST_RATE: usize = 6;
+
+pub fn var_name(v: usize) -> String {
+    let (p, k) = match v {
+        0..=2 => ("s", v),
+        3..=5 => ("c", v - 3),
+        6..=8 => ("dq", v - 6),
+        _ => ("ddq", v - 9),
+    };
+    format!("{p}{}", k + 1)
+}
+
+/// One term `coef · Π var^exp`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Term {
+    pub coef: f64,
+    pub exps: [u8; NVARS],
+}
+
+/// A polynomial as a list of terms with distinct monomials, sorted by monomial.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Poly {
+    pub terms: Vec<Term>,
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("cannot turn `{expr}` into a polynomial: {why}")]
+pub struct PolyError {
+    pub expr: String,
+    pub why: String,
+}
+
+/// A decimal model value as an exact rational atom: `0.35` → `35/100`.
+pub fn exact(v: f64) -> Atom {
+    let s = format!("{v}");
+    let (int, frac) = s.split_once('.').unwrap_or((&s, ""));
+    let den = format!("1{}", "0".repeat(frac.len()));
+    parse!(&format!("({int}{frac})/{den}"))
+}
+
+/// Substitutes the model's numbers for `m1..m3, l1..l3, g` and expands.
+pub fn substitute(sym: &Symbols, model: &ModelParams, e: &Atom) -> Atom {
+    let mut e = e.clone();
+    for k in 0..3 {
+        e = e.replace(Atom::var(sym.m[k])).with(exact(model.m[k]));
+        e = e.replace(Atom::var(sym.l[k])).with(exact(model.l[k]));
+    }
+    e.replace(Atom::var(sym.g)).with(exact(model.g)).expand()
+}
+
+fn var_index(sym: &Symbols, s: Symbol) -> Option<usize> {
+    let groups = [&sym.s, &sym.c, &sym.dq, &sym.ddq];
+    groups
+        .iter()
+        .enumerate()
+        .find_map(|(g, arr)| arr.iter().position(|x| *x == s).map(|k| 3 * g + k))
+}
+
+fn number(view: AtomView<'_>) -> Result<f64, String> {
+    let text = view.to_string();
+    let parse = |t: &str| t.trim().parse::<f64>().map_err(|_| format!("number `{text}`"));
+    match text.split_once('/') {
+        Some((n, d)) => Ok(parse(n)? / parse(d)?),
+        None => parse(&text),
+    }
+}
+
+fn factor(sym: &Symbols, f: AtomView<'_>, t: &mut Term) -> Result<(), String> {
+    match f {
+        AtomView::Num(_) => t.coef *= number(f)?,
+        AtomView::Var(v) => {
+            let i = var_index(sym, v.get_symbol()).ok_or_else(|| format!("unknown symbol `{f}`"))?;
+            t.exps[i] += 1;
+        }
+        AtomView::Pow(p) => {
+            let (b, e) = p.get_base_exp();
+            let AtomView::Var(v) = b else {
+                return Err(format!("power of a non-variable `{f}`"));
+            };
+            let i = var_index(sym, v.get_symbol()).ok_or_else(|| format!("unknown symbol `{b}`"))?;
+            let n = number(e)?;
+            if n.fract() != 0.0 || !(1.0..=255.0).contains(&n) {
+                return Err(format!("exponent `{e}`"));
+            }
+            t.exps[i] += n as u8;
+        }
+        _ => return Err(format!("unexpected factor `{f}`")),
+    }
+    Ok(())
+}
+
+impl Poly {
+    /// Reads an expanded, fully numeric expression in the variables of [`var_name`].
+    pub fn from_atom(sym: &Symbols, e: &Atom) -> Result<Self, PolyError> {
+        let err = |why: String| PolyError {
+            expr: e.to_string(),
+            why,
+        };
+        let term = |v: AtomView<'_>| -> Result<Term, String> {
+            let mut t = Term {
+                coef: 1.0,
+                exps: [0; NVARS],
+            };
+            match v {
+                AtomView::Mul(m) => {
+                    for f in m.iter() {
+                        factor(sym, f, &mut t)?;
+                    }
+                }
+                other => factor(sym, other, &mut t)?,
+            }
+            Ok(t)
+        };
+        let mut terms = Vec::new();
+        match e.as_view() {
+            AtomView::Add(a) => {
+                for v in a.iter() {
+                    terms.push(term(v).map_err(err)?);
+                }
+            }
+            v => terms.push(term(v).map_err(err)?),
+        }
+        terms.retain(|t| t.coef != 0.0);
+        terms.sort_by(|a, b| b.exps.cmp(&a.exps));
+        for w in terms.windows(2) {
+            if w[0].exps == w[1].exps {
+                return Err(err("repeated monomial: expression was not expanded".into()));
+            }
+        }
+        Ok(Self { terms })
+    }
+
+    pub fn is_zero(&self) -> bool {
+        self.terms.is_empty()
+    }
+}

@@ -1,0 +1,113 @@
+//! Hand-written runtime around the generated terms: forward dynamics and its Jacobians,
+//! the impact map and the energies (report §2.2–2.3).
+
+use crate::ldlt::Ldlt3;
+use crate::model::Model;
+use crate::trig::Trig;
+use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector2, Vector3};
+
+/// Actuation matrix B of SPEC.md: τ = B u, u1 between torso and stance leg, u2 between
+/// torso and swing leg.
+pub fn actuation() -> Matrix3x2<f64> {
+    Matrix3x2::new(1.0, 0.0, 0.0, 1.0, -1.0, -1.0)
+}
+
+/// τ = B u without the matrix product.
+#[inline]
+pub fn torque(u: &Vector2<f64>) -> Vector3<f64> {
+    Vector3::new(u[0], u[1], -u[0] - u[1])
+}
+
+/// Forward dynamics q̈ = M⁻¹(B u − C q̇ − G) (eq 18). A non-finite state gives a non-finite
+/// result, never a panic.
+#[inline]
+pub fn forward_dynamics<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>, u: &Vector2<f64>) -> Vector3<f64> {
+    let tr = Trig::new(q);
+    let (m, h) = M::mass_and_bias(&tr, dq);
+    Ldlt3::new_unchecked(&m).solve(&(torque(u) - h))
+}
+
+/// q̈ and its Jacobians with respect to x = (q, q̇) and u.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForwardDynamicsJacobian {
+    pub ddq: Vector3<f64>,
+    /// ∂q̈/∂x = −M⁻¹ [∂ID/∂q, ∂ID/∂q̇], a 3×6 matrix.
+    pub ddq_dx: SMatrix<f64, 3, 6>,
+    /// ∂q̈/∂u = M⁻¹ B.
+    pub ddq_du: SMatrix<f64, 3, 2>,
+}
+
+/// q̈ with its analytic Jacobians, from the generated partials of the inverse dynamics
+/// ID(q, q̇, q̈) = M q̈ + C q̇ + G evaluated at the q̈ of the forward dynamics.
+#[inline]
+pub fn forward_dynamics_jacobian<M: Model>(
+    q: &Vector3<f64>,
+    dq: &Vector3<f64>,
+    u: &Vector2<f64>,
+) -> ForwardDynamicsJacobian {
+    let tr = Trig::new(q);
+    let (m, h) = M::mass_and_bias(&tr, dq);
+    let f = Ldlt3::new_unchecked(&m);
+    let ddq = f.solve(&(torque(u) - h));
+    let (id_q, id_dq) = M::inverse_dynamics_partials(&tr, dq, &ddq);
+    let mut rhs = SMatrix::<f64, 3, 8>::zeros();
+    rhs.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-id_q));
+    rhs.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-id_dq));
+    rhs.fixed_view_mut::<3, 2>(0, 6).copy_from(&actuation());
+    let x = f.solve_matrix(&rhs);
+    ForwardDynamicsJacobian {
+        ddq,
+        ddq_dx: x.fixed_view::<3, 6>(0, 0).into_owned(),
+        ddq_du: x.fixed_view::<3, 2>(0, 6).into_owned(),
+    }
+}
+
+/// Relabelling of eqs 19–21: the swing leg becomes the stance leg.
+#[inline]
+pub fn relabel(q: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(q[1], q[0], q[2])
+}
+
+/// The impact map of eqs 19–28.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Impact {
+    pub q_plus: Vector3<f64>,
+    pub dq_plus: Vector3<f64>,
+    /// A₋(q⁻): H⁻ = A₋ q̇⁻.
+    pub a_minus: Matrix3<f64>,
+    /// A₊(q⁺): H⁺ = A₊ q̇⁺.
+    pub a_plus: Matrix3<f64>,
+}
+
+/// q⁺ = relabel(q⁻), q̇⁺ = A₊⁻¹ A₋ q̇⁻ (eq 28). `None` when A₊ is singular or the state is
+/// not finite.
+pub fn impact<M: Model>(q_minus: &Vector3<f64>, dq_minus: &Vector3<f64>) -> Option<Impact> {
+    let tr = Trig::new(q_minus);
+    let a_minus = M::impact_minus(&tr);
+    let a_plus = M::impact_plus(&tr.relabelled());
+    let dq_plus = a_plus.lu().solve(&(a_minus * dq_minus))?;
+    dq_plus.iter().all(|x| x.is_finite()).then_some(Impact {
+        q_plus: relabel(q_minus),
+        dq_plus,
+        a_minus,
+        a_plus,
+    })
+}
+
+/// Kinetic energy T (eq 14).
+#[inline]
+pub fn kinetic_energy<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>) -> f64 {
+    M::kinetic_energy(&Trig::new(q), dq)
+}
+
+/// Potential energy V (eq 15), zero at the stance foot's height.
+#[inline]
+pub fn potential_energy<M: Model>(q: &Vector3<f64>) -> f64 {
+    M::potential_energy(&Trig::new(q))
+}
+
+/// Swing-foot position (x_swf, z_swf) (eqs 9–10).
+#[inline]
+pub fn swing_foot<M: Model>(q: &Vector3<f64>) -> Vector2<f64> {
+    M::swing_foot(&Trig::new(q))
+}
