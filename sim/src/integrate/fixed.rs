@@ -4,7 +4,7 @@ use nalgebra::SVector;
 use serde::Serialize;
 
 use super::events::{process_crossings, EventSet};
-use super::semi_implicit::semi_implicit_unchecked;
+use super::semi_implicit::{semi_implicit_unchecked, semi_implicit_with_quadratures};
 use super::{
     all_finite, brent, check_period, check_span, explicit_euler_step, invalid, rk4_step,
     AbortCheck, Hooks, IntegrateError, Observer, Outcome, Rhs, Solution, Stats,
@@ -58,11 +58,18 @@ impl FixedMethod {
 /// the method with the shortened step `s`, is found by Brent's method to `|Δs| ≤ event_tol`
 /// (default 1e-12 s). The event state is therefore exactly the state the method reaches with a
 /// final step of length `s` (not an interpolation); each trial costs one step's evaluations.
+///
+/// **Quadrature states** ([`with_quadratures`](Self::with_quadratures)): the last `k` entries
+/// of the state may be declared quadratures `ẇ = f_w(t, q, v)`. Explicit Euler and RK4 integrate
+/// them like every other entry; semi-implicit Euler splits only the first `N − k` entries into
+/// `(q, v)` halves and advances the quadratures by explicit Euler
+/// ([`semi_implicit_with_quadratures`](super::semi_implicit_with_quadratures)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FixedStep {
     method: FixedMethod,
     dt: f64,
     event_tol: f64,
+    n_quad: usize,
 }
 
 impl FixedStep {
@@ -75,7 +82,20 @@ impl FixedStep {
             method,
             dt,
             event_tol: 1e-12,
+            n_quad: 0,
         })
+    }
+
+    /// Declare the last `n_quad` state entries quadrature states (see the type's docs).
+    /// Checked against the state dimension when solving.
+    pub fn with_quadratures(mut self, n_quad: usize) -> Self {
+        self.n_quad = n_quad;
+        self
+    }
+
+    /// Number of trailing quadrature states.
+    pub fn quadratures(&self) -> usize {
+        self.n_quad
     }
 
     /// Absolute time tolerance of event location (finite, > 0; default 1e-12 s).
@@ -118,6 +138,12 @@ impl FixedStep {
         O: Observer<N>,
     {
         check_span(t0, t_end)?;
+        if self.n_quad > N {
+            return Err(IntegrateError::TooManyQuadratures {
+                n_quad: self.n_quad,
+                n: N,
+            });
+        }
         let steps = (t_end - t0) / self.dt;
         if steps > 1e12 {
             return Err(invalid(
@@ -152,19 +178,35 @@ impl FixedStep {
                 hooks,
             ),
             FixedMethod::SemiImplicitEuler => {
-                if !N.is_multiple_of(2) {
-                    return Err(IntegrateError::OddDimension(N));
+                let nq = self.n_quad;
+                if !(N - nq).is_multiple_of(2) {
+                    return Err(IntegrateError::OddDimension(N - nq));
                 }
-                self.run(
-                    semi_implicit_unchecked::<N, F>,
-                    1,
-                    stride,
-                    f,
-                    t0,
-                    x0,
-                    t_end,
-                    hooks,
-                )
+                if nq == 0 {
+                    self.run(
+                        semi_implicit_unchecked::<N, F>,
+                        1,
+                        stride,
+                        f,
+                        t0,
+                        x0,
+                        t_end,
+                        hooks,
+                    )
+                } else {
+                    self.run(
+                        move |f: &mut F, t, x: &SVector<f64, N>, h| {
+                            semi_implicit_with_quadratures(f, t, x, h, nq)
+                        },
+                        1,
+                        stride,
+                        f,
+                        t0,
+                        x0,
+                        t_end,
+                        hooks,
+                    )
+                }
             }
             FixedMethod::Rk4 => self.run(rk4_step::<N, F>, 4, stride, f, t0, x0, t_end, hooks),
         })

@@ -44,7 +44,7 @@ pub use events::{event, Direction, EventSet, Events, NoEvents};
 pub use fixed::{FixedMethod, FixedStep};
 pub use rk4::rk4_step;
 pub use root::brent;
-pub use semi_implicit::semi_implicit_euler_step;
+pub use semi_implicit::{semi_implicit_euler_step, semi_implicit_with_quadratures};
 
 /// Right-hand side `ẋ = f(t, x)`.
 ///
@@ -272,6 +272,14 @@ pub enum IntegrateError {
     /// Semi-implicit Euler splits the state into (q, v) halves.
     #[error("semi-implicit Euler needs an even state dimension x = (q, v), got N = {0}")]
     OddDimension(usize),
+    /// More quadrature states than the state has entries (see `with_quadratures`).
+    #[error("{n_quad} quadrature states requested but the state has only N = {n} entries")]
+    TooManyQuadratures {
+        /// Requested quadrature states.
+        n_quad: usize,
+        /// State dimension.
+        n: usize,
+    },
 }
 
 pub(crate) fn invalid(name: &'static str, value: f64, reason: &'static str) -> IntegrateError {

@@ -1,0 +1,74 @@
+//! `biped bench dynamics`: generated dynamics, ns per call from joint values (trigonometry
+//! included), over 1024 varying states.
+
+use super::{median_ns, uniform};
+use anyhow::Result;
+use biped_dynamics::dynamics::{forward_dynamics, forward_dynamics_jacobian};
+use biped_dynamics::{DefaultModel as M, Model, Trig};
+use nalgebra::{Vector2, Vector3};
+use serde_json::json;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Measured rounds; the median is reported.
+    #[arg(long, default_value_t = 51, value_parser = clap::value_parser!(u32).range(1..))]
+    rounds: u32,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+type State = (Vector3<f64>, Vector3<f64>, Vector2<f64>);
+
+pub fn states(n: usize) -> Vec<State> {
+    let mut s = 42;
+    (0..n)
+        .map(|_| {
+            let mut r = |lo, hi| uniform(&mut s, lo, hi);
+            (
+                Vector3::new(r(-0.6, 0.6), r(-0.6, 0.6), r(-0.4, 0.6)),
+                Vector3::new(r(-3.0, 3.0), r(-3.0, 3.0), r(-6.0, 6.0)),
+                Vector2::new(r(-30.0, 30.0), r(-30.0, 30.0)),
+            )
+        })
+        .collect()
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let xs = states(1024);
+    let r = a.rounds as usize;
+    // Warm up caches and the CPU clock.
+    median_ns(r.min(5), &xs, |(q, dq, u)| forward_dynamics_jacobian::<M>(q, dq, u));
+    let mass = median_ns(r, &xs, |(q, _, _)| M::mass_matrix(&Trig::new(q)));
+    let coriolis = median_ns(r, &xs, |(q, dq, _)| M::coriolis(&Trig::new(q), dq));
+    let gravity = median_ns(r, &xs, |(q, _, _)| M::gravity(&Trig::new(q)));
+    let fd = median_ns(r, &xs, |(q, dq, u)| forward_dynamics::<M>(q, dq, u));
+    let jac = median_ns(r, &xs, |(q, dq, u)| forward_dynamics_jacobian::<M>(q, dq, u));
+    let trig = median_ns(r, &xs, |(q, _, _)| Trig::new(q));
+    let libm = median_ns(r, &xs, |(q, _, _)| Trig::scalar(q));
+    if a.json {
+        let j = json!({
+            "model": M::NAME,
+            "mass_matrix_ns": mass,
+            "coriolis_ns": coriolis,
+            "gravity_ns": gravity,
+            "forward_dynamics_ns": fd,
+            "forward_dynamics_jacobian_ns": jac,
+            "trig_vector_ns": trig,
+            "trig_libm_ns": libm,
+            "states": xs.len(),
+            "rounds": r,
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        println!("model {}: ns per call, median of {r} rounds over {} states", M::NAME, xs.len());
+        println!("  mass matrix M(q)                 {mass:8.2}");
+        println!("  Coriolis C(q, q̇)                 {coriolis:8.2}");
+        println!("  gravity G(q)                     {gravity:8.2}");
+        println!("  forward dynamics q̈               {fd:8.2}");
+        println!("  q̈ with ∂q̈/∂x and ∂q̈/∂u           {jac:8.2}");
+        println!("  3 sin/cos pairs, vectorised      {trig:8.2}");
+        println!("  3 sin/cos pairs, libm            {libm:8.2}");
+    }
+    Ok(())
+}

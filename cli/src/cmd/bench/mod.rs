@@ -1,0 +1,50 @@
+//! `biped bench …`: timings as JSON, medians over repeated measured loops.
+
+pub mod dynamics;
+
+use anyhow::Result;
+use std::hint::black_box;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(clap::Subcommand)]
+enum What {
+    /// ns per call of M, C, G, forward dynamics and its Jacobians.
+    Dynamics(dynamics::Args),
+}
+
+pub fn run(a: Args) -> Result<()> {
+    match a.what {
+        What::Dynamics(a) => dynamics::run(a),
+    }
+}
+
+/// Median over `rounds` of the time per call of `f` over all `inputs`, in nanoseconds.
+pub fn median_ns<T, R>(rounds: usize, inputs: &[T], mut f: impl FnMut(&T) -> R) -> f64 {
+    let mut samples: Vec<f64> = (0..rounds)
+        .map(|_| {
+            let t = Instant::now();
+            for x in inputs {
+                black_box(f(black_box(x)));
+            }
+            t.elapsed().as_nanos() as f64 / inputs.len() as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    samples[samples.len() / 2]
+}
+
+/// Deterministic pseudo-random numbers in [lo, hi) (SplitMix64), for benchmark inputs.
+pub fn uniform(seed: &mut u64, lo: f64, hi: f64) -> f64 {
+    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *seed;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
+}

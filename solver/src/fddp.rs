@@ -1,0 +1,824 @@
+//! Box-FDDP: feasibility-driven DDP with control limits.
+//!
+//! Algorithm of Crocoddyl 3.x's `SolverBoxFDDP` (which derives from `SolverFDDP` and
+//! `SolverDDP`); references: Mastalli et al., ICRA 2020 (FDDP) and Autonomous Robots 2022
+//! (Box-FDDP); box QP of Tassa, Mansard & Todorov, ICRA 2014.
+//!
+//! Per iteration:
+//! 1. *Derivatives* at the current `(xs, us)` (only after an accepted step), and the gaps
+//!    `f_0 = x0 − x_0`, `f_{t+1} = f_t(x_t, u_t) − x_{t+1}`.
+//! 2. *Backward pass* with regularisation `μ` on `Vxx_T`, `Quu` and `Vxx_t`; while the guess
+//!    is infeasible the value gradient is shifted by the gaps (`Vx += Vxx f`) and the gains
+//!    are those of unconstrained DDP (Cholesky of `Quu`); once feasible, nodes with control
+//!    limits solve the box QP `min ½δuᵀQuuδu + Quᵀδu, u_lb − u ≤ δu ≤ u_ub − u`, the
+//!    feedforward is `k = −δu*` and the feedback `K = Quu_ff⁻¹ Qux` on the free subspace
+//!    (zero rows for clamped controls), and `Qu` is zeroed on the clamped controls.
+//!    A failed factorisation or a non-finite value raises `μ` (×10) and retries.
+//! 3. *Line search* over `α = 1, ½, …, 2⁻⁹`: nonlinear rollout
+//!    `x̂_t = x̂⁺_{t−1} + (α − 1) f_t` (plain rollout if feasible or `α = 1`),
+//!    `û_t = clamp(u_t − α k_t − K_t (x̂_t − x_t))`; the expected improvement
+//!    `ΔV_exp = α (d₁ + ½ α d₂)` with the FDDP gap terms; acceptance
+//!    `|d₁| < th_grad` or `ΔV > th_acceptstep · ΔV_exp` when `ΔV_exp ≥ 0`, and
+//!    `ΔV > th_acceptnegstep · ΔV_exp` otherwise. A full step (`α = 1`) makes the guess
+//!    feasible.
+//! 4. `μ ← μ / 10` if `α > th_stepdec`, `μ ← 10 μ` if `α ≤ th_stepinc` (give up at
+//!    `μ = reg_max`); stop when the iteration started feasible, accepted a step, and
+//!    `|d₁ + ½ d₂| < th_stop`.
+//!
+//! Sign conventions are Crocoddyl's: the policy is `u = u_t − α k_t − K_t (x − x_t)`.
+//!
+//! Provenance of the defaults and formulas (Crocoddyl repository `loco-3d/crocoddyl`,
+//! 3.0–3.2 line): `src/core/solvers/ddp.cpp` (solve loop, regularisation 1e-9…1e9 with
+//! factors 10/10, `th_grad` 1e-12, `th_stepdec` 0.5, `th_stepinc` 0.01, `α = 2⁻ⁿ`,
+//! backward pass, stopping criterion `|d₁ + ½d₂|`), `src/core/solvers/fddp.cpp`
+//! (`th_acceptnegstep` 2, gap-aware expected improvement, feasibility-driven rollout),
+//! `src/core/solver-base.cpp` (`th_acceptstep` 0.1, gaps in L∞), `src/core/solvers/
+//! box-fddp.cpp` (`th_stop` 5e-5, QP settings, clamped forward pass, free-subspace gains),
+//! `src/core/solvers/box-qp.cpp`. Crocoddyl's development branch after 3.2.1 (merit
+//! function, new expected improvement, `reg_decfactor` 5, `th_acceptnegstep` 8, a
+//! reworked box QP) is *not* what this module implements.
+//!
+//! Iteration count: [`SolveSummary::iterations`] counts performed iterations; Crocoddyl's
+//! `solver.iter` after a converged solve is one less (the 0-based index of the last one).
+
+use std::time::{Duration, Instant};
+
+use crate::action::{RunningModel, TerminalModel};
+use crate::boxqp::{
+    cholesky_in_place, llt_solve_in_place, llt_solve_mat_in_place, BoxQp, BoxQpSettings,
+};
+use crate::problem::ShootingProblem;
+use crate::{Matrix, Vector};
+
+/// Solver settings; defaults are Crocoddyl 3.x's for `SolverBoxFDDP`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FddpSettings {
+    /// Maximum number of iterations (Crocoddyl's `solve(maxiter = 100)`).
+    pub max_iter: usize,
+    /// Stopping tolerance on `|d₁ + ½ d₂|` (Box-FDDP: 5e-5).
+    pub th_stop: f64,
+    /// Armijo ratio for descent steps (0.1).
+    pub th_acceptstep: f64,
+    /// Ratio for steps with negative expected improvement (FDDP: 2).
+    pub th_acceptnegstep: f64,
+    /// Expected-gradient tolerance accepting any step (1e-12).
+    pub th_grad: f64,
+    /// Step length above which the regularisation decreases (0.5).
+    pub th_stepdec: f64,
+    /// Step length at or below which the regularisation increases (0.01).
+    pub th_stepinc: f64,
+    /// Initial regularisation (`init_reg = NaN` → `reg_min` = 1e-9 in Crocoddyl).
+    pub reg_init: f64,
+    /// Minimum regularisation (1e-9).
+    pub reg_min: f64,
+    /// Maximum regularisation (1e9); reaching it stops the solver.
+    pub reg_max: f64,
+    /// Regularisation increase factor (10).
+    pub reg_incfactor: f64,
+    /// Regularisation decrease factor (10).
+    pub reg_decfactor: f64,
+    /// Line-search step lengths, tried in order (`2⁻ⁿ`, `n = 0..10`).
+    pub alphas: Vec<f64>,
+    /// Box-QP settings (100 iterations, 0.1, 1e-5, 0).
+    pub qp: BoxQpSettings,
+    /// Record an [`IterationRecord`] per iteration (true).
+    pub record_iterations: bool,
+}
+
+impl Default for FddpSettings {
+    fn default() -> Self {
+        Self {
+            max_iter: 100,
+            th_stop: 5e-5,
+            th_acceptstep: 0.1,
+            th_acceptnegstep: 2.0,
+            th_grad: 1e-12,
+            th_stepdec: 0.5,
+            th_stepinc: 0.01,
+            reg_init: 1e-9,
+            reg_min: 1e-9,
+            reg_max: 1e9,
+            reg_incfactor: 10.0,
+            reg_decfactor: 10.0,
+            alphas: (0..10).map(|n| 1.0 / 2f64.powi(n)).collect(),
+            qp: BoxQpSettings::default(),
+            record_iterations: true,
+        }
+    }
+}
+
+/// What happened in one iteration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterationRecord {
+    /// Iteration index (0-based, Crocoddyl's `iter`).
+    pub iter: usize,
+    /// Cost after the iteration (the accepted candidate's, or unchanged).
+    pub cost: f64,
+    /// Whether the iteration started from a dynamically feasible guess.
+    pub was_feasible: bool,
+    /// Infinity norm of the gaps at the start of the iteration (Crocoddyl's `ffeas`).
+    pub gap_norm: f64,
+    /// Regularisation used by the (successful) backward pass.
+    pub preg: f64,
+    /// Number of failed backward passes before the successful one.
+    pub backward_retries: usize,
+    /// `d₁`: first-order expected improvement (Crocoddyl's `d[0]`, "grad").
+    pub d1: f64,
+    /// `d₂`: second-order expected improvement (Crocoddyl's `d[1]`).
+    pub d2: f64,
+    /// Expected improvement `α (d₁ + ½ α d₂)` of the last tried step.
+    pub expected_improvement: f64,
+    /// Actual improvement `cost − cost_try` of the last tried step.
+    pub actual_improvement: f64,
+    /// Last tried (accepted, if `accepted`) step length.
+    pub steplength: f64,
+    /// Whether a step was accepted.
+    pub accepted: bool,
+    /// Stopping criterion `|d₁ + ½ d₂|`.
+    pub stop: f64,
+    /// Wall time of the derivative evaluation (`calc_diff`, zero when skipped).
+    pub t_calc_diff: Duration,
+    /// Wall time of the backward pass(es).
+    pub t_backward: Duration,
+    /// Wall time of the line search (all forward passes).
+    pub t_forward: Duration,
+}
+
+/// Why the solver returned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolveStatus {
+    /// The stopping criterion was met.
+    Converged,
+    /// `max_iter` iterations were performed.
+    MaxIterations,
+    /// The regularisation reached `reg_max`.
+    RegularizationLimit,
+}
+
+/// Summary returned by [`BoxFddp::solve`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveSummary {
+    pub status: SolveStatus,
+    /// `status == Converged`.
+    pub converged: bool,
+    /// Number of iterations performed (Crocoddyl's `iter + 1` on convergence).
+    pub iterations: usize,
+    /// Cost of the returned trajectory.
+    pub cost: f64,
+    /// Last stopping criterion.
+    pub stop: f64,
+    /// Whether the returned trajectory is dynamically feasible.
+    pub is_feasible: bool,
+    /// Final regularisation.
+    pub preg: f64,
+}
+
+/// Owned copy of a solution.
+#[derive(Clone, Debug)]
+pub struct Solution<const NX: usize, const NU: usize> {
+    pub xs: Vec<Vector<NX>>,
+    pub us: Vec<Vector<NU>>,
+    /// Feedback gains `K_t` (`u = u_t − K_t (x − x_t)`).
+    pub feedback: Vec<Matrix<NU, NX>>,
+    /// Feedforward terms `k_t` of the last backward pass.
+    pub feedforward: Vec<Vector<NU>>,
+    pub summary: SolveSummary,
+    pub records: Vec<IterationRecord>,
+}
+
+/// Box-FDDP solver owning its shooting problem and all per-node workspaces.
+pub struct BoxFddp<const NX: usize, const NU: usize, R, T>
+where
+    R: RunningModel<NX, NU>,
+    T: TerminalModel<NX>,
+{
+    problem: ShootingProblem<NX, NU, R, T>,
+    settings: FddpSettings,
+    qp: BoxQp<NU>,
+    xs: Vec<Vector<NX>>,
+    us: Vec<Vector<NU>>,
+    xs_try: Vec<Vector<NX>>,
+    us_try: Vec<Vector<NU>>,
+    fs: Vec<Vector<NX>>,
+    vx: Vec<Vector<NX>>,
+    vxx: Vec<Matrix<NX, NX>>,
+    qu: Vec<Vector<NU>>,
+    quuk: Vec<Vector<NU>>,
+    k: Vec<Vector<NU>>,
+    kk: Vec<Matrix<NU, NX>>,
+    clamped: Vec<[bool; NU]>,
+    records: Vec<IterationRecord>,
+    cost: f64,
+    cost_try: f64,
+    preg: f64,
+    dg: f64,
+    dq: f64,
+    d: [f64; 2],
+    dv: f64,
+    dvexp: f64,
+    steplength: f64,
+    stop: f64,
+    ffeas: f64,
+    is_feasible: bool,
+    was_feasible: bool,
+    iter: usize,
+}
+
+#[inline(always)]
+fn add_diag<const N: usize>(m: &mut Matrix<N, N>, v: f64) {
+    for i in 0..N {
+        m[(i, i)] += v;
+    }
+}
+
+#[inline(always)]
+fn all_finite<const R: usize, const C: usize>(m: &Matrix<R, C>) -> bool {
+    m.iter().all(|v| v.is_finite())
+}
+
+/// `c + fᵀ a` for a product known to be symmetric (`a = V f` with `V` symmetric): only
+/// the lower triangle is computed (column dot products), then mirrored.
+#[inline(always)]
+fn sym_add_tr_mul<const R: usize, const C: usize>(
+    c: &Matrix<C, C>,
+    f: &Matrix<R, C>,
+    a: &Matrix<R, C>,
+) -> Matrix<C, C> {
+    let mut out = *c;
+    for j in 0..C {
+        let aj = a.column(j);
+        for i in j..C {
+            let v = out[(i, j)] + f.column(i).dot(&aj);
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    out
+}
+
+/// `q − p k` for a result known to be symmetric (`q` symmetric, `p k = Qxu Quu⁻¹ Qux`):
+/// lower triangle computed, then mirrored (replaces Crocoddyl's explicit symmetrisation
+/// `Vxx ← ½(Vxx + Vxxᵀ)`).
+#[inline(always)]
+fn sym_sub_mul<const N: usize, const M: usize>(
+    q: &Matrix<N, N>,
+    p: &Matrix<N, M>,
+    k: &Matrix<M, N>,
+) -> Matrix<N, N> {
+    let mut out = *q;
+    for j in 0..N {
+        for i in j..N {
+            let mut s = 0.0;
+            for l in 0..M {
+                s += p[(i, l)] * k[(l, j)];
+            }
+            let v = q[(i, j)] - s;
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    out
+}
+
+impl<const NX: usize, const NU: usize, R, T> BoxFddp<NX, NU, R, T>
+where
+    R: RunningModel<NX, NU>,
+    T: TerminalModel<NX>,
+{
+    /// Builds the solver with Crocoddyl's default settings.
+    pub fn new(problem: ShootingProblem<NX, NU, R, T>) -> Self {
+        Self::with_settings(problem, FddpSettings::default())
+    }
+
+    /// Builds the solver; allocates every per-node workspace.
+    pub fn with_settings(problem: ShootingProblem<NX, NU, R, T>, settings: FddpSettings) -> Self {
+        let n = problem.horizon();
+        let x0 = problem.x0;
+        Self {
+            qp: BoxQp::new(settings.qp),
+            xs: vec![x0; n + 1],
+            us: vec![Vector::zeros(); n],
+            xs_try: vec![x0; n + 1],
+            us_try: vec![Vector::zeros(); n],
+            fs: vec![Vector::zeros(); n + 1],
+            vx: vec![Vector::zeros(); n + 1],
+            vxx: vec![Matrix::zeros(); n + 1],
+            qu: vec![Vector::zeros(); n],
+            quuk: vec![Vector::zeros(); n],
+            k: vec![Vector::zeros(); n],
+            kk: vec![Matrix::zeros(); n],
+            clamped: vec![[false; NU]; n],
+            records: Vec::with_capacity(settings.max_iter),
+            cost: 0.0,
+            cost_try: 0.0,
+            preg: settings.reg_init,
+            dg: 0.0,
+            dq: 0.0,
+            d: [0.0; 2],
+            dv: 0.0,
+            dvexp: 0.0,
+            steplength: 1.0,
+            stop: 0.0,
+            ffeas: 0.0,
+            is_feasible: false,
+            was_feasible: false,
+            iter: 0,
+            problem,
+            settings,
+        }
+    }
+
+    /// Solves from the guess `(init_xs, init_us)`: `init_xs` has `N + 1` states and
+    /// `init_us` `N` controls; an empty slice means zeros (Crocoddyl's default). With
+    /// `is_feasible = false` the guess may violate the dynamics (e.g. `x_t = x0` for all `t`).
+    ///
+    /// # Panics
+    /// If a non-empty guess has the wrong length.
+    pub fn solve(
+        &mut self,
+        init_xs: &[Vector<NX>],
+        init_us: &[Vector<NU>],
+        is_feasible: bool,
+    ) -> SolveSummary {
+        let n = self.problem.horizon();
+        if init_xs.is_empty() {
+            self.xs.fill(Vector::zeros());
+        } else {
+            assert_eq!(init_xs.len(), n + 1, "init_xs must have N + 1 states");
+            self.xs.copy_from_slice(init_xs);
+        }
+        if init_us.is_empty() {
+            self.us.fill(Vector::zeros());
+        } else {
+            assert_eq!(init_us.len(), n, "init_us must have N controls");
+            self.us.copy_from_slice(init_us);
+        }
+        self.is_feasible = is_feasible;
+        self.was_feasible = false;
+        self.preg = if self.settings.reg_init.is_nan() {
+            self.settings.reg_min
+        } else {
+            self.settings.reg_init
+        };
+        self.qp = BoxQp::new(self.settings.qp);
+        self.records.clear();
+        if self.settings.record_iterations {
+            self.records.reserve(self.settings.max_iter);
+        }
+        self.d = [0.0; 2];
+        self.dv = 0.0;
+        self.dvexp = 0.0;
+        self.stop = 0.0;
+        self.steplength = 1.0;
+
+        let mut recalc = true;
+        for iter in 0..self.settings.max_iter {
+            self.iter = iter;
+            let started_feasible = self.is_feasible;
+            // Direction (with regularisation retries).
+            let mut t_calc_diff = Duration::ZERO;
+            let mut t_backward = Duration::ZERO;
+            let mut retries = 0;
+            loop {
+                if recalc {
+                    let t0 = Instant::now();
+                    self.calc_diff();
+                    t_calc_diff += t0.elapsed();
+                }
+                let t0 = Instant::now();
+                let ok = self.backward_pass();
+                t_backward += t0.elapsed();
+                if ok {
+                    break;
+                }
+                recalc = false;
+                retries += 1;
+                self.increase_regularization();
+                if self.preg == self.settings.reg_max {
+                    return self.summary(SolveStatus::RegularizationLimit, iter);
+                }
+            }
+            let preg_used = self.preg;
+            let gap_norm = self.ffeas;
+            self.update_expected_improvement();
+
+            // Line search.
+            recalc = false;
+            let mut accepted = false;
+            let t0 = Instant::now();
+            for ia in 0..self.settings.alphas.len() {
+                let alpha = self.settings.alphas[ia];
+                self.steplength = alpha;
+                if !self.forward_pass(alpha) {
+                    continue;
+                }
+                self.dv = self.cost - self.cost_try;
+                self.expected_improvement();
+                self.dvexp = alpha * (self.d[0] + 0.5 * alpha * self.d[1]);
+                let accept = if self.dvexp >= 0.0 {
+                    self.d[0].abs() < self.settings.th_grad
+                        || self.dv > self.settings.th_acceptstep * self.dvexp
+                } else {
+                    self.dv > self.settings.th_acceptnegstep * self.dvexp
+                };
+                if accept {
+                    self.was_feasible = self.is_feasible;
+                    let feasible = self.was_feasible || alpha == 1.0;
+                    self.set_candidate_from_try(feasible);
+                    self.cost = self.cost_try;
+                    recalc = true;
+                    accepted = true;
+                    break;
+                }
+            }
+            let t_forward = t0.elapsed();
+
+            if self.steplength > self.settings.th_stepdec {
+                self.decrease_regularization();
+            }
+            let mut hit_reg_max = false;
+            if self.steplength <= self.settings.th_stepinc {
+                self.increase_regularization();
+                hit_reg_max = self.preg == self.settings.reg_max;
+            }
+            self.stop = (self.d[0] + 0.5 * self.d[1]).abs();
+
+            if self.settings.record_iterations {
+                self.records.push(IterationRecord {
+                    iter,
+                    cost: self.cost,
+                    was_feasible: started_feasible,
+                    gap_norm,
+                    preg: preg_used,
+                    backward_retries: retries,
+                    d1: self.d[0],
+                    d2: self.d[1],
+                    expected_improvement: self.dvexp,
+                    actual_improvement: self.dv,
+                    steplength: self.steplength,
+                    accepted,
+                    stop: self.stop,
+                    t_calc_diff,
+                    t_backward,
+                    t_forward,
+                });
+            }
+            if hit_reg_max {
+                return self.summary(SolveStatus::RegularizationLimit, iter + 1);
+            }
+            if self.was_feasible && self.stop < self.settings.th_stop {
+                return self.summary(SolveStatus::Converged, iter + 1);
+            }
+        }
+        self.summary(SolveStatus::MaxIterations, self.settings.max_iter)
+    }
+
+    fn summary(&self, status: SolveStatus, iterations: usize) -> SolveSummary {
+        SolveSummary {
+            status,
+            converged: status == SolveStatus::Converged,
+            iterations,
+            cost: self.cost,
+            stop: self.stop,
+            is_feasible: self.is_feasible,
+            preg: self.preg,
+        }
+    }
+
+    /// Derivatives at `(xs, us)` and the gaps (Crocoddyl's `calcDiff` +
+    /// `computeDynamicFeasibility`, L∞ norm).
+    #[inline(never)]
+    fn calc_diff(&mut self) {
+        if self.iter == 0 {
+            self.problem.calc(&self.xs, &self.us);
+        }
+        self.cost = self.problem.calc_diff(&self.xs, &self.us);
+        self.fs[0] = self.problem.x0 - self.xs[0];
+        let mut feas = self.fs[0].amax();
+        for (t, d) in self.problem.running_datas.iter().enumerate() {
+            let f = d.xnext - self.xs[t + 1];
+            feas = feas.max(f.amax());
+            self.fs[t + 1] = f;
+        }
+        self.ffeas = feas;
+    }
+
+    /// Riccati sweep; `false` on a failed factorisation or a non-finite value function.
+    #[inline(never)]
+    fn backward_pass(&mut self) -> bool {
+        let n = self.problem.horizon();
+        let preg = self.preg;
+        let feasible = self.is_feasible;
+        {
+            let td = &self.problem.terminal_data;
+            let mut vxx = td.lxx;
+            add_diag(&mut vxx, preg);
+            let mut vx = td.lx;
+            if !feasible {
+                vx += vxx * self.fs[n];
+            }
+            self.vxx[n] = vxx;
+            self.vx[n] = vx;
+        }
+        for t in (0..n).rev() {
+            let d = &self.problem.running_datas[t];
+            let m = &self.problem.running_models[t];
+            let (vx_n, vxx_n) = (&self.vx[t + 1], &self.vxx[t + 1]);
+
+            // Action-value function (Vxx is symmetric, so VxxᵀFx = Vxx Fx):
+            // Qxx = Lxx + Fxᵀ(Vxx Fx), Quu = Luu + Fuᵀ(Vxx Fu) + μI, Qxu = Lxu + Fxᵀ(Vxx Fu).
+            let a: Matrix<NX, NX> = vxx_n * d.fx;
+            let b: Matrix<NX, NU> = vxx_n * d.fu;
+            let qx = d.lx + d.fx.tr_mul(vx_n);
+            let mut qu = d.lu + d.fu.tr_mul(vx_n);
+            let qxx = sym_add_tr_mul(&d.lxx, &d.fx, &a);
+            let mut quu = sym_add_tr_mul(&d.luu, &d.fu, &b);
+            add_diag(&mut quu, preg);
+            let qxu = d.lxu + d.fx.tr_mul(&b);
+
+            // Policy.
+            let mut mask = [false; NU];
+            let (kk, k) = if feasible && m.has_control_limits() {
+                let u = self.us[t];
+                let lb = m.u_lb() - u;
+                let ub = m.u_ub() - u;
+                let sol = match self.qp.solve(&quu, &qu, &lb, &ub, &self.k[t]) {
+                    Ok(s) => s,
+                    Err(_) => return false,
+                };
+                let kk = sol.expanded_inverse() * qxu.transpose();
+                for &i in sol.clamped_indices() {
+                    qu[i] = 0.0;
+                    mask[i] = true;
+                }
+                (kk, -sol.x)
+            } else {
+                let mut l = quu;
+                if !cholesky_in_place(&mut l, NU) {
+                    return false;
+                }
+                let mut kk = qxu.transpose();
+                llt_solve_mat_in_place(&l, NU, &mut kk);
+                let mut k = qu;
+                llt_solve_in_place(&l, NU, &mut k);
+                (kk, k)
+            };
+
+            // Value function: Vx = Qx − Kᵀ Qu, Vxx = Qxx − Qxu K (symmetric) + μI,
+            // shifted by the gap while infeasible: Vx += Vxx f.
+            let mut vx = qx - kk.tr_mul(&qu);
+            let mut vxx = sym_sub_mul(&qxx, &qxu, &kk);
+            add_diag(&mut vxx, preg);
+            if !feasible {
+                vx += vxx * self.fs[t];
+            }
+            if !(vx.sum() + vxx.sum()).is_finite() {
+                return false;
+            }
+            self.quuk[t] = quu * k;
+            self.qu[t] = qu;
+            self.k[t] = k;
+            self.kk[t] = kk;
+            self.clamped[t] = mask;
+            self.vx[t] = vx;
+            self.vxx[t] = vxx;
+        }
+        true
+    }
+
+    /// Crocoddyl's `updateExpectedImprovement` (terms independent of the step length).
+    fn update_expected_improvement(&mut self) {
+        let n = self.problem.horizon();
+        let mut dg = 0.0;
+        let mut dq = 0.0;
+        let feasible = self.is_feasible;
+        if !feasible {
+            dg -= self.vx[n].dot(&self.fs[n]);
+            dq += self.fs[n].dot(&(self.vxx[n] * self.fs[n]));
+        }
+        for t in 0..n {
+            dg += self.qu[t].dot(&self.k[t]);
+            dq -= self.k[t].dot(&self.quuk[t]);
+            if !feasible {
+                dg -= self.vx[t].dot(&self.fs[t]);
+                dq += self.fs[t].dot(&(self.vxx[t] * self.fs[t]));
+            }
+        }
+        self.dg = dg;
+        self.dq = dq;
+    }
+
+    /// Crocoddyl's `expectedImprovement` (gap terms depending on the trial trajectory).
+    #[inline(never)]
+    fn expected_improvement(&mut self) {
+        let mut dv = 0.0;
+        if !self.is_feasible {
+            let n = self.problem.horizon();
+            let dx = self.xs[n] - self.xs_try[n];
+            dv -= self.fs[n].dot(&(self.vxx[n] * dx));
+            for t in 0..n {
+                let dx = self.xs[t] - self.xs_try[t];
+                dv -= self.fs[t].dot(&(self.vxx[t] * dx));
+            }
+        }
+        self.d = [self.dg + dv, self.dq - 2.0 * dv];
+    }
+
+    /// Feasibility-driven nonlinear rollout with clamped controls; `false` on a non-finite
+    /// cost or state.
+    #[inline(never)]
+    fn forward_pass(&mut self, alpha: f64) -> bool {
+        let n = self.problem.horizon();
+        let rollout = self.is_feasible || alpha == 1.0;
+        let mut xnext = self.problem.x0;
+        let mut cost = 0.0;
+        for t in 0..n {
+            let x = if rollout {
+                xnext
+            } else {
+                xnext + self.fs[t] * (alpha - 1.0)
+            };
+            let dx = x - self.xs[t];
+            let m = &self.problem.running_models[t];
+            let mut u = self.us[t] - self.k[t] * alpha - self.kk[t] * dx;
+            if m.has_control_limits() {
+                u = u.sup(&m.u_lb()).inf(&m.u_ub());
+            }
+            self.xs_try[t] = x;
+            self.us_try[t] = u;
+            let d = &mut self.problem.running_datas[t];
+            m.calc(d, &x, &u);
+            xnext = d.xnext;
+            cost += d.cost;
+            if !cost.is_finite() || !all_finite(&xnext) {
+                self.cost_try = cost;
+                return false;
+            }
+        }
+        let x = if rollout {
+            xnext
+        } else {
+            xnext + self.fs[n] * (alpha - 1.0)
+        };
+        self.xs_try[n] = x;
+        self.problem
+            .terminal_model
+            .calc(&mut self.problem.terminal_data, &x);
+        cost += self.problem.terminal_data.cost;
+        self.cost_try = cost;
+        cost.is_finite()
+    }
+
+    #[inline]
+    fn set_candidate_from_try(&mut self, feasible: bool) {
+        std::mem::swap(&mut self.xs, &mut self.xs_try);
+        std::mem::swap(&mut self.us, &mut self.us_try);
+        self.is_feasible = feasible;
+    }
+
+    #[inline]
+    fn increase_regularization(&mut self) {
+        let mut p = self.preg * self.settings.reg_incfactor;
+        if p.is_nan() || p <= 0.0 {
+            // Only reachable with reg_min = 0: restart from a tiny positive value so that
+            // retries make progress.
+            p = if self.settings.reg_min > 0.0 {
+                self.settings.reg_min
+            } else {
+                1e-9
+            };
+        }
+        self.preg = p.min(self.settings.reg_max);
+    }
+
+    #[inline]
+    fn decrease_regularization(&mut self) {
+        self.preg = (self.preg / self.settings.reg_decfactor).max(self.settings.reg_min);
+    }
+
+    // ----- accessors -----
+
+    /// The shooting problem (its data reflect the last `calc`).
+    #[inline]
+    pub fn problem(&self) -> &ShootingProblem<NX, NU, R, T> {
+        &self.problem
+    }
+
+    /// Mutable problem (e.g. to change `x0` or model parameters between solves).
+    #[inline]
+    pub fn problem_mut(&mut self) -> &mut ShootingProblem<NX, NU, R, T> {
+        &mut self.problem
+    }
+
+    /// Consumes the solver and returns its problem.
+    pub fn into_problem(self) -> ShootingProblem<NX, NU, R, T> {
+        self.problem
+    }
+
+    /// Settings.
+    #[inline]
+    pub fn settings(&self) -> &FddpSettings {
+        &self.settings
+    }
+
+    /// Mutable settings (take effect at the next `solve`).
+    #[inline]
+    pub fn settings_mut(&mut self) -> &mut FddpSettings {
+        &mut self.settings
+    }
+
+    /// State trajectory `x_0 … x_N`.
+    #[inline]
+    pub fn xs(&self) -> &[Vector<NX>] {
+        &self.xs
+    }
+
+    /// Control trajectory `u_0 … u_{N−1}`.
+    #[inline]
+    pub fn us(&self) -> &[Vector<NU>] {
+        &self.us
+    }
+
+    /// Gaps of the last derivative evaluation (`f_0 = x0 − x_0`, `f_{t+1} = f(x_t,u_t) − x_{t+1}`).
+    #[inline]
+    pub fn fs(&self) -> &[Vector<NX>] {
+        &self.fs
+    }
+
+    /// Feedback gains `K_t` (`NU × NX`) of the last backward pass.
+    #[inline]
+    pub fn feedback_gains(&self) -> &[Matrix<NU, NX>] {
+        &self.kk
+    }
+
+    /// Feedforward terms `k_t` of the last backward pass.
+    #[inline]
+    pub fn feedforward(&self) -> &[Vector<NU>] {
+        &self.k
+    }
+
+    /// Per node, which controls the box QP clamped in the last backward pass.
+    #[inline]
+    pub fn clamped(&self) -> &[[bool; NU]] {
+        &self.clamped
+    }
+
+    /// Value-function gradients `V_x` of the last backward pass.
+    #[inline]
+    pub fn vx(&self) -> &[Vector<NX>] {
+        &self.vx
+    }
+
+    /// Value-function Hessians `V_xx` of the last backward pass.
+    #[inline]
+    pub fn vxx(&self) -> &[Matrix<NX, NX>] {
+        &self.vxx
+    }
+
+    /// Cost of the current trajectory.
+    #[inline]
+    pub fn cost(&self) -> f64 {
+        self.cost
+    }
+
+    /// Current regularisation.
+    #[inline]
+    pub fn preg(&self) -> f64 {
+        self.preg
+    }
+
+    /// Whether the current trajectory is dynamically feasible.
+    #[inline]
+    pub fn is_feasible(&self) -> bool {
+        self.is_feasible
+    }
+
+    /// Per-iteration records of the last solve.
+    #[inline]
+    pub fn records(&self) -> &[IterationRecord] {
+        &self.records
+    }
+
+    /// Local feedback policy `clamp(u_t − K_t (x − x_t))` around the solution.
+    #[inline]
+    pub fn policy(&self, t: usize, x: &Vector<NX>) -> Vector<NU> {
+        let m = &self.problem.running_models[t];
+        let mut u = self.us[t] - self.kk[t] * (x - self.xs[t]);
+        if m.has_control_limits() {
+            u = u.sup(&m.u_lb()).inf(&m.u_ub());
+        }
+        u
+    }
+
+    /// Owned copy of the current solution (allocates).
+    pub fn solution(&self, summary: SolveSummary) -> Solution<NX, NU> {
+        Solution {
+            xs: self.xs.clone(),
+            us: self.us.clone(),
+            feedback: self.kk.clone(),
+            feedforward: self.k.clone(),
+            summary,
+            records: self.records.clone(),
+        }
+    }
+}
