@@ -27,6 +27,35 @@ pub fn forward_dynamics<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>, u: &Vecto
     Ldlt3::new_unchecked(&m).solve(&(torque(u) - h))
 }
 
+/// The same q̈ as [`forward_dynamics`] (to round-off) with the 3×3 system solved by the
+/// adjugate of the symmetric M: one division instead of the three sequential ones of LDLᵀ.
+/// Inside an integrator every stage waits for the previous one, so the latency of one
+/// evaluation sets the speed of a walk; the simulator uses this form.
+#[inline(always)]
+pub fn forward_dynamics_low_latency<M: Model>(
+    q: &Vector3<f64>,
+    dq: &Vector3<f64>,
+    u: &Vector2<f64>,
+) -> Vector3<f64> {
+    let (m, h) = M::mass_and_bias(&Trig::new(q), dq);
+    solve_symmetric_adjugate(&m, &(torque(u) - h))
+}
+
+/// Solves M x = r for a symmetric 3×3 M (lower triangle read) through its adjugate.
+#[inline(always)]
+pub fn solve_symmetric_adjugate(m: &Matrix3<f64>, r: &Vector3<f64>) -> Vector3<f64> {
+    let (a, b, c) = (m[(0, 0)], m[(1, 0)], m[(2, 0)]);
+    let (d, e, f) = (m[(1, 1)], m[(2, 1)], m[(2, 2)]);
+    let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
+    let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
+    let inv_det = 1.0 / (a * c00 + b * c01 + c * c02);
+    Vector3::new(
+        (c00 * r[0] + c01 * r[1] + c02 * r[2]) * inv_det,
+        (c01 * r[0] + c11 * r[1] + c12 * r[2]) * inv_det,
+        (c02 * r[0] + c12 * r[1] + c22 * r[2]) * inv_det,
+    )
+}
+
 /// q̈ and its Jacobians with respect to x = (q, q̇) and u.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForwardDynamicsJacobian {

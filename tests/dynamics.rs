@@ -7,7 +7,7 @@ use biped_dynamics::dynamics::{
 };
 use biped_dynamics::generated::{HeavyTorso, ThreeLink};
 use biped_dynamics::{ldlt::Ldlt3, Model, Trig};
-use common::{rel_err, three_link, Reference};
+use common::{rel_err, Reference};
 use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
 use proptest::prelude::*;
 
@@ -145,6 +145,12 @@ proptest! {
             });
             prop_assert!((h - fh).abs().max() < 1e-8, "axis {}: {} vs {}", a, h, fh);
         }
+    }
+
+    #[test]
+    fn low_latency_forward_dynamics_agrees((q, dq, u) in state()) {
+        let a = biped_dynamics::dynamics::forward_dynamics_low_latency::<ThreeLink>(&q, &dq, &u);
+        prop_assert!(rel_err(&a, &forward_dynamics::<ThreeLink>(&q, &dq, &u)) < 1e-11);
     }
 
     #[test]

@@ -22,6 +22,14 @@ enum Command {
     Impact(cmd::impact::Args),
     /// Benchmarks with JSON output.
     Bench(cmd::bench::Args),
+    /// Solve the report's optimal-control problem (Table 2 rows) with Box-FDDP.
+    Ocp(cmd::ocp::Args),
+    /// Walk with the standard controller: a Table 1 row or a parameters file; writes CSV, plots, animation.
+    Walk(cmd::walk::Args),
+    /// The integrator study of report §2.5 (table and phase portraits).
+    Integrators(cmd::integrators::Args),
+    /// Tune the standard controller with Nelder–Mead (report §2.6, eq 35): one target, a sweep of targets (sharded), or a merge of shards.
+    Tune(cmd::tune::Args),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +38,10 @@ fn main() -> ExitCode {
         Command::Eval(a) => cmd::eval::run(a),
         Command::Impact(a) => cmd::impact::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Ocp(a) => cmd::ocp::run(a),
+        Command::Walk(a) => cmd::walk::run(a),
+        Command::Integrators(a) => cmd::integrators::run(a),
+        Command::Tune(a) => cmd::tune::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -13,10 +13,10 @@
 //! As in Crocoddyl, `calc` fills `xnext` and `cost` only and must leave the derivative
 //! fields untouched (after a rejected line search the solver reuses the derivatives of the
 //! current trajectory while the data hold `calc` results of trial points), and `calc_diff`
-//! fills the derivatives only. `Lxx` and `Luu` must be symmetric (only their lower
-//! triangles are read). For Crocoddyl-identical iterates use Crocoddyl's approximations:
-//! dynamics second derivatives are ignored, and residual costs `½‖r‖²_W` use the
-//! Gauss-Newton Hessian `RᵀWR`.
+//! fills the derivatives only. `Lxx` and `Luu` must be symmetric (the generic Riccati step
+//! reads their lower triangles, the SIMD one the whole `Lxx`). For Crocoddyl-identical
+//! iterates use Crocoddyl's approximations: dynamics second derivatives are ignored, and
+//! residual costs `½‖r‖²_W` use the Gauss-Newton Hessian `RᵀWR`.
 
 use crate::{Matrix, Vector};
 

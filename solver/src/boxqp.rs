@@ -13,11 +13,21 @@
 //!
 //! Fixed size (`N` = number of controls), no heap.
 //!
-//! Differences from Crocoddyl's code, none of which changes the returned `x`: when no step
-//! length is accepted, Crocoddyl keeps iterating from the unchanged point until `maxiter`
-//! (repeating the same computation); this solver returns at once. When the gradient test
-//! passes at an iteration `k > 0` whose free set differs from the one of the last Newton
+//! Differences from Crocoddyl's code, none of which changes the returned `x` beyond rounding:
+//! when no step length is accepted, Crocoddyl keeps iterating from the unchanged point until
+//! `maxiter` (repeating the same computation); this solver returns at once. Likewise, after a
+//! full Newton step that the projection did not cut, with an unchanged partition, every
+//! further step is null (Crocoddyl's convergence test looks at the whole gradient, so with a
+//! clamped variable it only ends at `maxiter`): this solver returns then. When the gradient
+//! test passes at an iteration `k > 0` whose free set differs from the one of the last Newton
 //! step, Crocoddyl returns the stale inverse; this solver recomputes it for the current set.
+//! The free Hessian is inverted in closed form for one or two free variables (Eigen's LLT in
+//! Crocoddyl) and the Newton step uses that inverse.
+//!
+//! Crocoddyl's tolerance `th_grad = 1e-5` is absolute: on a problem whose `H` is small (e.g.
+//! `Quu ≈ 10⁻⁵` for controls weighted `10⁻²·dt`) the test passes at points far from the
+//! minimiser, in particular at the warm start, which Box-FDDP passes with the wrong sign
+//! (`k = −δu` of the previous iteration); see `ocp` for the consequence and a tighter value.
 //!
 //! Known weakness (shared with Crocoddyl): with an exactly-active set, a variable lying
 //! just inside a bound stays free, and on a strongly coupled `H` the projected Newton step
@@ -191,8 +201,20 @@ impl<const N: usize> BoxQp<N> {
             iterations: 0,
             stalled: false,
         };
+        // Fast path, identical to the first two iterations of the loop below when they end
+        // this way: one Newton step on the free subspace of the warm start lands strictly
+        // inside the box on the free variables, passes the Armijo test, and leaves the
+        // partition unchanged (so the loop would return at its next iteration). Straight-line
+        // code, so that the backward pass does not wait on the general loop's bookkeeping.
+        if let Some(done) = self.fast_path(h, q, lb, ub, &x, &mut sol) {
+            return done;
+        }
+
         // Free set for which `sol.hff_inv` was computed (None: not yet computed).
         let mut inv_set: Option<([usize; N], usize)> = None;
+        // The last iteration took the full, unprojected Newton step: the free subproblem is
+        // solved and, if the partition is unchanged, every further step is zero.
+        let mut exact_step = false;
 
         for k in 0..s.max_iter {
             sol.iterations = k + 1;
@@ -210,32 +232,32 @@ impl<const N: usize> BoxQp<N> {
             }
             sol.nf = nf;
             sol.nc = nc;
+            let same_set = match inv_set {
+                Some((idx, n)) => n == nf && idx[..n] == sol.free_idx[..nf],
+                None => false,
+            };
 
             // Convergence.
             if g.amax() <= s.th_grad || nf == 0 {
-                let stale = match inv_set {
-                    Some((idx, n)) => n != nf || idx[..n] != sol.free_idx[..nf],
-                    None => true,
-                };
-                if stale {
-                    let mut hff = gather(h, &sol.free_idx, nf, s.reg);
-                    if !cholesky_in_place(&mut hff, nf) {
-                        return Err(BoxQpError);
-                    }
-                    sol.hff_inv = llt_inverse(&hff, nf);
+                if !same_set {
+                    let hff = gather(h, &sol.free_idx, nf, s.reg);
+                    sol.hff_inv = spd_inverse(&hff, nf).ok_or(BoxQpError)?;
                 }
+                sol.x = x;
+                return Ok(sol);
+            }
+            // Crocoddyl's test above looks at the whole gradient, so with a clamped variable it
+            // only ends at `maxiter`, repeating null steps: stop as soon as they are null.
+            if exact_step && same_set {
                 sol.x = x;
                 return Ok(sol);
             }
 
             // Newton step on the free subspace.
-            let mut l = gather(h, &sol.free_idx, nf, s.reg);
-            if !cholesky_in_place(&mut l, nf) {
-                return Err(BoxQpError);
-            }
-            sol.hff_inv = llt_inverse(&l, nf);
+            let hff = gather(h, &sol.free_idx, nf, s.reg);
+            sol.hff_inv = spd_inverse(&hff, nf).ok_or(BoxQpError)?;
             inv_set = Some((sol.free_idx, nf));
-            // rhs_f = −q_f − H_fc x_c
+            // x_f* = H_ff⁻¹ (−q_f − H_fc x_c)
             let mut rhs = Vector::<N>::zeros();
             for i in 0..nf {
                 let fi = sol.free_idx[i];
@@ -245,11 +267,11 @@ impl<const N: usize> BoxQp<N> {
                 }
                 rhs[i] = r;
             }
-            llt_solve_in_place(&l, nf, &mut rhs);
+            let xf = sol.hff_inv * rhs;
             let mut dx = Vector::<N>::zeros();
             for i in 0..nf {
                 let fi = sol.free_idx[i];
-                dx[fi] = rhs[i] - x[fi];
+                dx[fi] = xf[i] - x[fi];
             }
 
             // Projected line search.
@@ -257,13 +279,17 @@ impl<const N: usize> BoxQp<N> {
             let mut accepted = false;
             for &alpha in &self.alphas {
                 let mut xnew = Vector::<N>::zeros();
+                let mut projected = false;
                 for i in 0..N {
-                    xnew[i] = (x[i] + alpha * dx[i]).min(ub[i]).max(lb[i]);
+                    let v = x[i] + alpha * dx[i];
+                    xnew[i] = v.min(ub[i]).max(lb[i]);
+                    projected |= xnew[i] != v;
                 }
                 let fnew = 0.5 * xnew.dot(&(h * xnew)) + q.dot(&xnew);
                 if fold - fnew > s.th_acceptstep * g.dot(&(x - xnew)) {
                     x = xnew;
                     accepted = true;
+                    exact_step = alpha == 1.0 && !projected;
                     break;
                 }
             }
@@ -285,6 +311,91 @@ impl<const N: usize> BoxQp<N> {
         }
         sol.x = x;
         Ok(sol)
+    }
+
+    /// See the call in [`solve`](Self::solve): `Some` when the fast path applies (the
+    /// solution, or the Cholesky failure the loop would report), `None` otherwise.
+    #[inline(always)]
+    fn fast_path(
+        &self,
+        h: &Matrix<N, N>,
+        q: &Vector<N>,
+        lb: &Vector<N>,
+        ub: &Vector<N>,
+        x: &Vector<N>,
+        sol: &mut BoxQpSolution<N>,
+    ) -> Option<Result<BoxQpSolution<N>, BoxQpError>> {
+        let s = &self.settings;
+        let x = *x;
+        let g = q + h * x;
+        let (mut free, mut nf, mut clamped, mut nc) = ([0usize; N], 0, [0usize; N], 0);
+        for j in 0..N {
+            if (x[j] == lb[j] && g[j] > 0.0) || (x[j] == ub[j] && g[j] < 0.0) {
+                clamped[nc] = j;
+                nc += 1;
+            } else {
+                free[nf] = j;
+                nf += 1;
+            }
+        }
+        if nf == 0 || g.amax() <= s.th_grad {
+            return None;
+        }
+        let (inv, xf) = if nc == 0 {
+            // Everything free (the common case): no gathering.
+            let mut hr = *h;
+            for i in 0..N {
+                hr[(i, i)] += s.reg;
+            }
+            let Some(inv) = spd_inverse(&hr, N) else {
+                return Some(Err(BoxQpError));
+            };
+            (inv, inv * (-q))
+        } else {
+            let Some(inv) = spd_inverse(&gather(h, &free, nf, s.reg), nf) else {
+                return Some(Err(BoxQpError));
+            };
+            let mut rhs = Vector::<N>::zeros();
+            for i in 0..nf {
+                let fi = free[i];
+                let mut r = -q[fi];
+                for &cj in &clamped[..nc] {
+                    r -= h[(fi, cj)] * x[cj];
+                }
+                rhs[i] = r;
+            }
+            (inv, inv * rhs)
+        };
+        let mut x1 = x;
+        for i in 0..nf {
+            let fi = free[i];
+            let v = x[fi] + (xf[i] - x[fi]);
+            if !(v < ub[fi] && v > lb[fi]) {
+                return None;
+            }
+            x1[fi] = v;
+        }
+        let fold = 0.5 * x.dot(&(h * x)) + q.dot(&x);
+        let fnew = 0.5 * x1.dot(&(h * x1)) + q.dot(&x1);
+        // (Written so that a NaN fails the test, like the loop's `if fold − fnew > …`.)
+        let armijo = fold - fnew > s.th_acceptstep * g.dot(&(x - x1));
+        if !armijo {
+            return None;
+        }
+        let g1 = q + h * x1;
+        for &c in &clamped[..nc] {
+            if !((x1[c] == lb[c] && g1[c] > 0.0) || (x1[c] == ub[c] && g1[c] < 0.0)) {
+                return None;
+            }
+        }
+        sol.free_idx = free;
+        sol.nf = nf;
+        sol.clamped_idx = clamped;
+        sol.nc = nc;
+        sol.hff_inv = inv;
+        sol.iterations = 2;
+        sol.x = x1;
+        Some(Ok(*sol))
     }
 
     /// Bertsekas' projected Newton method with an ε-active set, from `x`; then the
@@ -380,11 +491,8 @@ impl<const N: usize> BoxQp<N> {
         }
         sol.nf = nf;
         sol.nc = nc;
-        let mut l = gather(h, &sol.free_idx, nf, s.reg);
-        if !cholesky_in_place(&mut l, nf) {
-            return Err(BoxQpError);
-        }
-        sol.hff_inv = llt_inverse(&l, nf);
+        let hff = gather(h, &sol.free_idx, nf, s.reg);
+        sol.hff_inv = spd_inverse(&hff, nf).ok_or(BoxQpError)?;
         sol.x = x;
         Ok(sol)
     }
@@ -486,6 +594,47 @@ fn llt_inverse<const N: usize>(l: &Matrix<N, N>, n: usize) -> Matrix<N, N> {
     // Columns beyond `n` are zero and stay zero.
     llt_solve_mat_in_place(l, n, &mut inv);
     inv
+}
+
+/// Inverse of the symmetric positive definite top-left `n × n` block of `a` (returned in the
+/// top-left block, rest zero), or `None` when it is not positive definite (Cholesky pivot
+/// `≤ 0` or NaN, like Eigen's `LLT`). Closed forms for `n ≤ 2` (one division instead of the
+/// Cholesky factorisation's chain of square roots and divisions), Cholesky otherwise.
+#[inline]
+pub(crate) fn spd_inverse<const N: usize>(a: &Matrix<N, N>, n: usize) -> Option<Matrix<N, N>> {
+    let mut inv = Matrix::<N, N>::zeros();
+    match n {
+        0 => {}
+        1 => {
+            let d = a[(0, 0)];
+            if d.is_nan() || d <= 0.0 {
+                return None;
+            }
+            inv[(0, 0)] = 1.0 / d;
+        }
+        2 => {
+            let (a00, a10, a11) = (a[(0, 0)], a[(1, 0)], a[(1, 1)]);
+            // Cholesky pivots: a00 and a11 − a10²/a00, i.e. det/a00.
+            let det = a00 * a11 - a10 * a10;
+            if a00.is_nan() || a00 <= 0.0 || det.is_nan() || det <= 0.0 {
+                return None;
+            }
+            let r = 1.0 / det;
+            inv[(0, 0)] = a11 * r;
+            inv[(1, 1)] = a00 * r;
+            let o = -a10 * r;
+            inv[(0, 1)] = o;
+            inv[(1, 0)] = o;
+        }
+        _ => {
+            let mut l = *a;
+            if !cholesky_in_place(&mut l, n) {
+                return None;
+            }
+            inv = llt_inverse(&l, n);
+        }
+    }
+    Some(inv)
 }
 
 #[cfg(test)]

@@ -40,14 +40,29 @@
 //!
 //! Iteration count: [`SolveSummary::iterations`] counts performed iterations; Crocoddyl's
 //! `solver.iter` after a converged solve is one less (the 0-based index of the last one).
+//!
+//! Implementation differences that change results only by rounding: for `NX ≤ 8` and
+//! `NU ≤ 8` the Riccati step runs on 8-lane SIMD columns (`riccati`, with padded copies of
+//! the derivatives made when they are evaluated; [`FddpSettings::generic_riccati`] selects
+//! the nalgebra step); `Quu⁻¹` of one or two controls is computed in closed form (Eigen's
+//! LLT in Crocoddyl); the box QP has straight-line fast paths for its common exits (see
+//! [`crate::boxqp`]). Every solve starts from zero feedforward/feedback terms (the box QP's
+//! warm start), like a freshly constructed Crocoddyl solver, so that repeated solves of one
+//! solver do not depend on their history.
+//!
+//! A caveat inherited from Crocoddyl: the box QP's `th_grad` (1e-5) is absolute and the QP
+//! is warm-started with the previous `k` (`= −δu`, the opposite sign of its variable). On
+//! problems whose `Quu` is small (≈ 10⁻⁵ for controls weighted 10⁻² and integrated with
+//! dt = 1 ms) the QP then returns the sign-flipped warm start near the optimum, and the
+//! solver alternates between two trajectories without meeting `th_stop`; a tighter
+//! `qp.th_grad` cures this (see `ocp::ocp_settings`).
 
 use std::time::{Duration, Instant};
 
 use crate::action::{RunningModel, TerminalModel};
-use crate::boxqp::{
-    cholesky_in_place, llt_solve_in_place, llt_solve_mat_in_place, BoxQp, BoxQpSettings,
-};
+use crate::boxqp::{spd_inverse, BoxQp, BoxQpSettings};
 use crate::problem::ShootingProblem;
+use crate::riccati::{self, LqNode, Value};
 use crate::{Matrix, Vector};
 
 /// Solver settings; defaults are Crocoddyl 3.x's for `SolverBoxFDDP`.
@@ -83,6 +98,10 @@ pub struct FddpSettings {
     pub qp: BoxQpSettings,
     /// Record an [`IterationRecord`] per iteration (true).
     pub record_iterations: bool,
+    /// Use the generic (nalgebra) Riccati step even where the SIMD one applies
+    /// (`NX ≤ 8`, `NU ≤ 8`; false). Both compute the same formulas; the results differ by
+    /// rounding.
+    pub generic_riccati: bool,
 }
 
 impl Default for FddpSettings {
@@ -103,6 +122,7 @@ impl Default for FddpSettings {
             alphas: (0..10).map(|n| 1.0 / 2f64.powi(n)).collect(),
             qp: BoxQpSettings::default(),
             record_iterations: true,
+            generic_riccati: false,
         }
     }
 }
@@ -207,6 +227,9 @@ where
     k: Vec<Vector<NU>>,
     kk: Vec<Matrix<NU, NX>>,
     clamped: Vec<[bool; NU]>,
+    /// Padded copies of the derivatives for the SIMD Riccati step (empty when it does not
+    /// apply to `NX`, `NU`).
+    lq: Vec<LqNode<NX, NU>>,
     records: Vec<IterationRecord>,
     cost: f64,
     cost_try: f64,
@@ -256,28 +279,27 @@ fn sym_add_tr_mul<const R: usize, const C: usize>(
     out
 }
 
-/// `q − p k` for a result known to be symmetric (`q` symmetric, `p k = Qxu Quu⁻¹ Qux`):
-/// lower triangle computed, then mirrored (replaces Crocoddyl's explicit symmetrisation
-/// `Vxx ← ½(Vxx + Vxxᵀ)`).
+/// The symmetric matrix whose lower triangle is that of `m`.
 #[inline(always)]
-fn sym_sub_mul<const N: usize, const M: usize>(
-    q: &Matrix<N, N>,
-    p: &Matrix<N, M>,
-    k: &Matrix<M, N>,
-) -> Matrix<N, N> {
-    let mut out = *q;
+fn lower_to_symmetric<const N: usize>(m: &Matrix<N, N>) -> Matrix<N, N> {
+    let mut out = *m;
     for j in 0..N {
-        for i in j..N {
-            let mut s = 0.0;
-            for l in 0..M {
-                s += p[(i, l)] * k[(l, j)];
-            }
-            let v = q[(i, j)] - s;
-            out[(i, j)] = v;
-            out[(j, i)] = v;
+        for i in (j + 1)..N {
+            out[(j, i)] = out[(i, j)];
         }
     }
     out
+}
+
+/// Whether `v` and `m` are finite, through a vectorisable sum (a NaN or an infinity makes
+/// the sum non-finite; so would an overflowing sum of huge entries).
+#[inline(always)]
+fn all_finite_sum<const N: usize>(v: &Vector<N>, m: &Matrix<N, N>) -> bool {
+    let mut acc = *v;
+    for j in 0..N {
+        acc += m.column(j);
+    }
+    acc.sum().is_finite()
 }
 
 impl<const NX: usize, const NU: usize, R, T> BoxFddp<NX, NU, R, T>
@@ -308,6 +330,11 @@ where
             k: vec![Vector::zeros(); n],
             kk: vec![Matrix::zeros(); n],
             clamped: vec![[false; NU]; n],
+            lq: if riccati::applies(NX, NU) {
+                vec![LqNode::default(); n]
+            } else {
+                Vec::new()
+            },
             records: Vec::with_capacity(settings.max_iter),
             cost: 0.0,
             cost_try: 0.0,
@@ -355,6 +382,10 @@ where
         }
         self.is_feasible = is_feasible;
         self.was_feasible = false;
+        // A solve starts like a freshly built Crocoddyl solver: the box QP's warm start (the
+        // previous feedforward) is zero, so that repeated solves do not depend on history.
+        self.k.fill(Vector::zeros());
+        self.kk.fill(Matrix::zeros());
         self.preg = if self.settings.reg_init.is_nan() {
             self.settings.reg_min
         } else {
@@ -493,6 +524,9 @@ where
             self.problem.calc(&self.xs, &self.us);
         }
         self.cost = self.problem.calc_diff(&self.xs, &self.us);
+        for (lq, d) in self.lq.iter_mut().zip(&self.problem.running_datas) {
+            lq.load(d);
+        }
         self.fs[0] = self.problem.x0 - self.xs[0];
         let mut feas = self.fs[0].amax();
         for (t, d) in self.problem.running_datas.iter().enumerate() {
@@ -506,12 +540,15 @@ where
     /// Riccati sweep; `false` on a failed factorisation or a non-finite value function.
     #[inline(never)]
     fn backward_pass(&mut self) -> bool {
+        if riccati::applies(NX, NU) && !self.settings.generic_riccati {
+            return self.backward_pass_simd();
+        }
         let n = self.problem.horizon();
         let preg = self.preg;
         let feasible = self.is_feasible;
         {
             let td = &self.problem.terminal_data;
-            let mut vxx = td.lxx;
+            let mut vxx = lower_to_symmetric(&td.lxx);
             add_diag(&mut vxx, preg);
             let mut vx = td.lx;
             if !feasible {
@@ -553,26 +590,21 @@ where
                 }
                 (kk, -sol.x)
             } else {
-                let mut l = quu;
-                if !cholesky_in_place(&mut l, NU) {
+                let Some(inv) = spd_inverse(&quu, NU) else {
                     return false;
-                }
-                let mut kk = qxu.transpose();
-                llt_solve_mat_in_place(&l, NU, &mut kk);
-                let mut k = qu;
-                llt_solve_in_place(&l, NU, &mut k);
-                (kk, k)
+                };
+                (inv * qxu.transpose(), inv * qu)
             };
 
             // Value function: Vx = Qx − Kᵀ Qu, Vxx = Qxx − Qxu K (symmetric) + μI,
             // shifted by the gap while infeasible: Vx += Vxx f.
             let mut vx = qx - kk.tr_mul(&qu);
-            let mut vxx = sym_sub_mul(&qxx, &qxu, &kk);
+            let mut vxx = lower_to_symmetric(&(qxx - qxu * kk));
             add_diag(&mut vxx, preg);
             if !feasible {
                 vx += vxx * self.fs[t];
             }
-            if !(vx.sum() + vxx.sum()).is_finite() {
+            if !all_finite_sum(&vx, &vxx) {
                 return false;
             }
             self.quuk[t] = quu * k;
@@ -582,6 +614,67 @@ where
             self.clamped[t] = mask;
             self.vx[t] = vx;
             self.vxx[t] = vxx;
+        }
+        true
+    }
+
+    /// The Riccati sweep of [`backward_pass`](Self::backward_pass) with the SIMD step of
+    /// [`riccati`] (`NX ≤ 8`, `NU ≤ 8`).
+    #[inline(never)]
+    fn backward_pass_simd(&mut self) -> bool {
+        let n = self.problem.horizon();
+        let preg = self.preg;
+        let feasible = self.is_feasible;
+        let mut v = {
+            let td = &self.problem.terminal_data;
+            let mut vxx = lower_to_symmetric(&td.lxx);
+            add_diag(&mut vxx, preg);
+            let mut vx = td.lx;
+            if !feasible {
+                vx += vxx * self.fs[n];
+            }
+            self.vxx[n] = vxx;
+            self.vx[n] = vx;
+            Value::from_matrices(&vx, &vxx)
+        };
+        for t in (0..n).rev() {
+            let d = &self.problem.running_datas[t];
+            let m = &self.problem.running_models[t];
+            let q = riccati::action_value(&self.lq[t], d, &v, preg);
+            let mut qu = q.qu;
+            let mut mask = [false; NU];
+            let (h, k) = if feasible && m.has_control_limits() {
+                let u = self.us[t];
+                let lb = m.u_lb() - u;
+                let ub = m.u_ub() - u;
+                let sol = match self.qp.solve(&q.quu, &qu, &lb, &ub, &self.k[t]) {
+                    Ok(s) => s,
+                    Err(_) => return false,
+                };
+                for &i in sol.clamped_indices() {
+                    qu[i] = 0.0;
+                    mask[i] = true;
+                }
+                (sol.expanded_inverse(), -sol.x)
+            } else {
+                let Some(inv) = spd_inverse(&q.quu, NU) else {
+                    return false;
+                };
+                (inv, inv * qu)
+            };
+            let mut vn = riccati::value(&q, &h, &qu, preg, &mut self.kk[t]);
+            if !feasible {
+                vn.vx += vn.vxx_times(&self.fs[t]);
+            }
+            if !vn.is_finite() {
+                return false;
+            }
+            self.quuk[t] = q.quu * k;
+            self.qu[t] = qu;
+            self.k[t] = k;
+            self.clamped[t] = mask;
+            vn.store(&mut self.vx[t], &mut self.vxx[t]);
+            v = vn;
         }
         true
     }
@@ -694,6 +787,18 @@ where
     #[inline]
     fn decrease_regularization(&mut self) {
         self.preg = (self.preg / self.settings.reg_decfactor).max(self.settings.reg_min);
+    }
+
+    /// Runs one backward pass at the current trajectory (after a solve), for benchmarks.
+    #[doc(hidden)]
+    pub fn bench_backward_pass(&mut self) -> bool {
+        self.backward_pass()
+    }
+
+    /// Runs one forward pass with step `alpha` from the current trajectory, for benchmarks.
+    #[doc(hidden)]
+    pub fn bench_forward_pass(&mut self, alpha: f64) -> bool {
+        self.forward_pass(alpha)
     }
 
     // ----- accessors -----

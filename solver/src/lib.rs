@@ -21,15 +21,18 @@
 //! * [`problem`] — the shooting problem (x0, running models, terminal model, data);
 //! * [`boxqp`] — the projected-Newton box QP;
 //! * [`fddp`] — the [`BoxFddp`] solver;
-//! * [`numdiff`] — finite-difference checks of a model's derivatives.
+//! * [`numdiff`] — finite-difference checks of a model's derivatives;
+//! * [`ocp`] — the biped's optimal-control problem (report §3.3) and its solver wrapper.
 
 pub mod action;
 pub mod boxqp;
 pub mod fddp;
 pub mod numdiff;
+pub mod ocp;
 pub mod problem;
+pub mod tune;
+mod riccati;
 // Reserved for later additions by other work packages:
-// pub mod ocp;         // the biped's optimal-control problem (report §3)
 // pub mod limit_cycle; // periodic-gait search built on the solver
 
 /// Column vector of dimension `N` (`f64`).

@@ -3,3 +3,7 @@
 pub mod bench;
 pub mod eval;
 pub mod impact;
+pub mod ocp;
+pub mod integrators;
+pub mod tune;
+pub mod walk;

@@ -105,12 +105,6 @@ const MAX_FACTOR: f64 = 10.0;
 /// `−1 / (error estimator order + 1)`.
 const ERROR_EXPONENT: f64 = -1.0 / 5.0;
 
-/// RMS norm, scipy's `norm(x) = ‖x‖₂ / √n`.
-#[inline(always)]
-fn rms<const N: usize>(v: &SVector<f64, N>) -> f64 {
-    (v.norm_squared() / N as f64).sqrt()
-}
-
 /// Stages 2–7 of one step from `(t, x)` with `k[0] = f(t, x)`; returns the 5th-order solution
 /// and leaves `k[6] = f(t + h, x_new)`.
 #[inline(always)]
@@ -148,6 +142,7 @@ fn error_estimate<const N: usize>(k: &[SVector<f64, N>; 7], h: f64) -> SVector<f
 
 /// scipy's error norm `‖err / (atol + max(|x|, |x_new|)·rtol)‖_RMS` (a zero scale counts as
 /// exact if the error is 0 there, as infinite otherwise).
+/// Only the first `n_err` entries count (the others are quadrature states).
 #[inline(always)]
 fn error_norm<const N: usize>(
     err: &SVector<f64, N>,
@@ -155,9 +150,14 @@ fn error_norm<const N: usize>(
     x_new: &SVector<f64, N>,
     rtol: f64,
     atol: f64,
+    n_err: usize,
 ) -> f64 {
     let mut acc = 0.0;
+    // Over the compile-time N (unrolled), skipping the quadratures.
     for i in 0..N {
+        if i >= n_err {
+            break;
+        }
         let scale = atol + x[i].abs().max(x_new[i].abs()) * rtol;
         let r = if scale > 0.0 {
             err[i] / scale
@@ -168,7 +168,10 @@ fn error_norm<const N: usize>(
         };
         acc += r * r;
     }
-    (acc / N as f64).sqrt()
+    if n_err == 0 {
+        return 0.0;
+    }
+    (acc / n_err as f64).sqrt()
 }
 
 /// One Dormand–Prince step, with everything needed for error control and dense output.
@@ -281,16 +284,43 @@ pub fn select_initial_step<const N: usize, F: Rhs<N>>(
     rtol: f64,
     atol: f64,
 ) -> f64 {
+    initial_step(f, t0, x0, f0, t_end, max_step, rtol, atol, N)
+}
+
+/// RMS norm of `v / scale` over the first `n` entries (scipy's `norm(x) = ‖x‖₂ / √n`).
+#[inline(always)]
+fn scaled_rms<const N: usize>(v: &SVector<f64, N>, scale: &SVector<f64, N>, n: usize) -> f64 {
+    let mut acc = 0.0;
+    for i in 0..n {
+        let r = v[i] / scale[i];
+        acc += r * r;
+    }
+    (acc / n as f64).sqrt()
+}
+
+/// [`select_initial_step`] with norms over the first `n_err` entries only.
+#[allow(clippy::too_many_arguments)]
+fn initial_step<const N: usize, F: Rhs<N>>(
+    f: &mut F,
+    t0: f64,
+    x0: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    t_end: f64,
+    max_step: f64,
+    rtol: f64,
+    atol: f64,
+    n_err: usize,
+) -> f64 {
     let interval = (t_end - t0).abs();
     if interval == 0.0 {
         return 0.0;
     }
-    if N == 0 {
+    if n_err == 0 {
         return f64::INFINITY.min(interval).min(max_step);
     }
     let scale = x0.map(|v| atol + v.abs() * rtol);
-    let d0 = rms(&x0.component_div(&scale));
-    let d1 = rms(&f0.component_div(&scale));
+    let d0 = scaled_rms(x0, &scale, n_err);
+    let d1 = scaled_rms(f0, &scale, n_err);
     let h0 = if d0 < 1e-5 || d1 < 1e-5 {
         1e-6
     } else {
@@ -299,7 +329,7 @@ pub fn select_initial_step<const N: usize, F: Rhs<N>>(
     let h0 = h0.min(interval);
     let x1 = x0 + f0 * h0;
     let f1 = f.eval(t0 + h0, &x1);
-    let d2 = rms(&(f1 - f0).component_div(&scale)) / h0;
+    let d2 = scaled_rms(&(f1 - f0), &scale, n_err) / h0;
     let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
         (h0 * 1e-3).max(1e-6)
     } else {
@@ -312,6 +342,12 @@ pub fn select_initial_step<const N: usize, F: Rhs<N>>(
 ///
 /// Integration is forward in time. Defaults: no `max_step` bound, scipy's initial step, event
 /// tolerance 1e-12 s. `rtol` values below `100·ε` are raised to `100·ε`, as scipy does.
+///
+/// **Quadrature states** ([`with_quadratures`](Self::with_quadratures)): the last `k` entries
+/// of the state may be declared quadratures (e.g. the work done by the motors, integrated
+/// alongside the motion). They are integrated by the same stages but excluded from the error
+/// norm and the initial-step selection (SUNDIALS' `errconQ = false`), so the steps taken are
+/// exactly those of the run without them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dopri5 {
     rtol: f64,
@@ -319,6 +355,7 @@ pub struct Dopri5 {
     max_step: f64,
     first_step: Option<f64>,
     event_tol: f64,
+    n_quad: usize,
 }
 
 impl Dopri5 {
@@ -336,7 +373,20 @@ impl Dopri5 {
             max_step: f64::INFINITY,
             first_step: None,
             event_tol: 1e-12,
+            n_quad: 0,
         })
+    }
+
+    /// Declare the last `n_quad` state entries quadrature states, excluded from error control
+    /// (see the type's docs). Checked against the state dimension when solving.
+    pub fn with_quadratures(mut self, n_quad: usize) -> Self {
+        self.n_quad = n_quad;
+        self
+    }
+
+    /// Number of trailing quadrature states.
+    pub fn quadratures(&self) -> usize {
+        self.n_quad
     }
 
     /// Upper bound on the step size (> 0; `f64::INFINITY` for none).
@@ -401,6 +451,13 @@ impl Dopri5 {
         O: Observer<N>,
     {
         check_span(t0, t_end)?;
+        if self.n_quad > N {
+            return Err(IntegrateError::TooManyQuadratures {
+                n_quad: self.n_quad,
+                n: N,
+            });
+        }
+        let n_err = N - self.n_quad;
         let period = hooks.output_period;
         if O::ACTIVE {
             check_period(period)?;
@@ -453,7 +510,17 @@ impl Dopri5 {
             Some(h) => h.min(t_end - t0),
             None => {
                 stats.n_rhs += 1;
-                select_initial_step(&mut f, t0, &x0, &k[0], t_end, self.max_step, rtol, atol)
+                initial_step(
+                    &mut f,
+                    t0,
+                    &x0,
+                    &k[0],
+                    t_end,
+                    self.max_step,
+                    rtol,
+                    atol,
+                    n_err,
+                )
             }
         };
 
@@ -497,7 +564,7 @@ impl Dopri5 {
                 }
                 last_nonfinite = false;
                 let err = error_estimate(&k, h);
-                let en = error_norm(&err, &x, &x_new, rtol, atol);
+                let en = error_norm(&err, &x, &x_new, rtol, atol, n_err);
                 if en < 1.0 {
                     let mut factor = if en == 0.0 {
                         MAX_FACTOR

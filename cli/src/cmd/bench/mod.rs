@@ -1,6 +1,8 @@
 //! `biped bench …`: timings as JSON, medians over repeated measured loops.
 
 pub mod dynamics;
+pub mod ocp;
+pub mod walk;
 
 use anyhow::Result;
 use std::hint::black_box;
@@ -16,11 +18,17 @@ pub struct Args {
 enum What {
     /// ns per call of M, C, G, forward dynamics and its Jacobians.
     Dynamics(dynamics::Args),
+    /// Cold solves of the report's OCP: median ms, ms per iteration and the profile split.
+    Ocp(ocp::Args),
+    /// The 30-step walk of Table 1's velocity-0.9 row (dopri, rtol 1e-8): ms and real-time factor.
+    Walk(walk::Args),
 }
 
 pub fn run(a: Args) -> Result<()> {
     match a.what {
         What::Dynamics(a) => dynamics::run(a),
+        What::Ocp(a) => ocp::run(a),
+        What::Walk(a) => walk::run(a),
     }
 }
 

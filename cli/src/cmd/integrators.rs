@@ -1,0 +1,30 @@
+//! `biped integrators`: the integrator study of report §2.5 on the undamped oscillator.
+
+use anyhow::Result;
+use biped_sim::study::integrator_study;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Output folder of the phase portraits.
+    #[arg(long, value_name = "DIR", default_value = "out/integrators")]
+    out: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let report = integrator_study(Some(&a.out))?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{report}");
+        println!(
+            "wrote {} phase portraits to {}",
+            report.svg_files.len(),
+            a.out.display()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,387 @@
+//! `biped ocp`: the report's optimal-control problem (§3.3, SPEC.md) solved with Box-FDDP
+//! from the stated infeasible guess (all x = x0, all u = 0).
+
+use crate::args;
+use anyhow::{bail, Context, Result};
+use biped_dynamics::DefaultModel as M;
+use biped_solver::ocp::{
+    ocp_settings, table2_row, BipedOcp, CostConvention, OcpParams, OcpReport,
+    ReferenceInterpolation, REPORT_ROW, TABLE2,
+};
+use biped_solver::{FddpSettings, IterationRecord};
+use plotters::prelude::*;
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// Crocoddyl 3.2.1 on the "Vel 0.877" row (SPEC.md).
+pub const CROCODDYL: (usize, f64) = (26, 3.1299);
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A Table 2 row: vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117, step-0.372.
+    #[arg(long, default_value = REPORT_ROW, value_name = "NAME")]
+    row: String,
+    /// Override the row's initial joint angles q0 (rad).
+    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3")]
+    q0: Option<String>,
+    /// Override the row's initial joint velocities q̇0 (rad/s).
+    #[arg(long, allow_hyphen_values = true, value_name = "D1,D2,D3")]
+    dq0: Option<String>,
+    /// Override the desired torso angle α (rad).
+    #[arg(long, allow_hyphen_values = true)]
+    alpha: Option<f64>,
+    /// Override the step target x*_swf,T (m).
+    #[arg(long, allow_hyphen_values = true)]
+    step: Option<f64>,
+    /// Override the horizon T (s).
+    #[arg(long, allow_hyphen_values = true)]
+    horizon: Option<f64>,
+    /// Time step dt (s).
+    #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
+    dt: f64,
+    /// Cost convention: `spec` (w·r², reproduces Crocoddyl's 3.1299) or `half` (½·w·r²).
+    #[arg(long, default_value = "spec", value_parser = ["spec", "half"])]
+    convention: String,
+    /// Swing-foot height reference: `intervals` (z*_t over t/N) or `nodes` (over t/(N−1)).
+    #[arg(long, default_value = "intervals", value_parser = ["intervals", "nodes"])]
+    reference: String,
+    /// Use Crocoddyl's exact box-QP tolerance (1e-5) instead of 1e-9; on this problem the
+    /// solver may then cycle without meeting th_stop (see the solver's `ocp` docs).
+    #[arg(long)]
+    crocoddyl_qp: bool,
+    /// Maximum number of iterations.
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
+    max_iter: u32,
+    /// Write SVG plots (swing-foot height vs reference, q, q̇, u) into this directory.
+    #[arg(long, value_name = "DIR")]
+    out: Option<std::path::PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The problem and settings selected by the shared flags.
+pub fn problem(
+    row: &str,
+    convention: &str,
+    reference: &str,
+    crocoddyl_qp: bool,
+) -> Result<(OcpParams, FddpSettings)> {
+    let Some(r) = table2_row(row) else {
+        bail!(
+            "--row: unknown Table 2 row `{row}` (rows: {})",
+            TABLE2.map(|r| r.name).join(", ")
+        );
+    };
+    let mut p = r.params();
+    p.convention = match convention {
+        "half" => CostConvention::CrocoddylHalf,
+        _ => CostConvention::Spec,
+    };
+    p.interpolation = match reference {
+        "nodes" => ReferenceInterpolation::OverRunningNodes,
+        _ => ReferenceInterpolation::OverIntervals,
+    };
+    let settings = if crocoddyl_qp {
+        FddpSettings::default()
+    } else {
+        ocp_settings()
+    };
+    Ok((p, settings))
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let (mut p, mut settings) = problem(&a.row, &a.convention, &a.reference, a.crocoddyl_qp)?;
+    if let Some(q) = &a.q0 {
+        p.q0 = args::vector::<3>("--q0", q)?;
+    }
+    if let Some(q) = &a.dq0 {
+        p.dq0 = args::vector::<3>("--dq0", q)?;
+    }
+    if let Some(v) = a.alpha {
+        p.alpha = v;
+    }
+    if let Some(v) = a.step {
+        p.step = v;
+    }
+    if let Some(v) = a.horizon {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--horizon: T = {v} must be positive");
+        }
+        p.horizon = v;
+    }
+    if !(a.dt.is_finite() && a.dt > 0.0 && a.dt <= p.horizon) {
+        bail!(
+            "--dt: {} must be positive and at most T = {}",
+            a.dt,
+            p.horizon
+        );
+    }
+    p.dt = a.dt;
+    settings.max_iter = a.max_iter as usize;
+    let mut ocp = BipedOcp::<M>::with_settings(p, settings).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let r = ocp.solve();
+    let plots = match &a.out {
+        Some(dir) => write_plots(&ocp, dir)?,
+        None => Vec::new(),
+    };
+    if a.json {
+        let mut j = report_json(&a.row, &ocp, &r);
+        j["plots"] = json!(plots);
+        j["records"] = json!(ocp
+            .solver()
+            .records()
+            .iter()
+            .map(record_json)
+            .collect::<Vec<_>>());
+        println!("{}", serde_json::to_string_pretty(&j)?);
+    } else {
+        print_text(&a.row, &ocp, &r);
+        for f in &plots {
+            println!("wrote {f}");
+        }
+    }
+    Ok(())
+}
+
+/// The summary of a solve as JSON (shared with `biped bench ocp`).
+pub fn report_json(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) -> Value {
+    let p = ocp.params();
+    let s = &r.summary;
+    let ms = r.solve_time.as_secs_f64() * 1e3;
+    let b = ocp.cost_breakdown();
+    let mut j = json!({
+        "row": row,
+        "model": <M as biped_dynamics::Model>::NAME,
+        "iterations": s.iterations,
+        "crocoddyl_iter": s.iterations.saturating_sub(1),
+        "cost": s.cost,
+        "solve_ms": ms,
+        "ms_per_iteration": ms / s.iterations.max(1) as f64,
+        "foot_landing": [r.foot_landing[0], r.foot_landing[1]],
+        "converged": s.converged,
+        "status": format!("{:?}", s.status),
+        "stop": s.stop,
+        "max_torque": r.max_torque,
+        "nodes": ocp.nodes(),
+        "cost_terms": {
+            "foot_height": b.foot_height, "torso": b.torso, "control": b.control,
+            "terminal_step": b.terminal_step, "terminal_height": b.terminal_height,
+            "terminal_torso": b.terminal_torso,
+        },
+        "params": {
+            "q0": p.q0.as_slice(), "dq0": p.dq0.as_slice(), "alpha": p.alpha, "step": p.step,
+            "ground": p.ground, "horizon": p.horizon, "dt": p.dt, "u_max": p.u_max,
+            "convention": p.convention.name(), "reference": p.interpolation.name(),
+            "qp_th_grad": ocp.solver().settings().qp.th_grad,
+        },
+    });
+    if row == REPORT_ROW {
+        j["crocoddyl"] = json!({
+            "iterations": CROCODDYL.0, "cost": CROCODDYL.1, "foot_landing": [0.363, -0.011],
+        });
+    }
+    j
+}
+
+fn record_json(r: &IterationRecord) -> Value {
+    json!({
+        "iter": r.iter, "cost": r.cost, "stop": r.stop, "d1": r.d1, "d2": r.d2,
+        "steplength": r.steplength, "preg": r.preg, "gap": r.gap_norm,
+        "feasible": r.was_feasible, "accepted": r.accepted,
+        "calc_diff_us": r.t_calc_diff.as_secs_f64() * 1e6,
+        "backward_us": r.t_backward.as_secs_f64() * 1e6,
+        "forward_us": r.t_forward.as_secs_f64() * 1e6,
+    })
+}
+
+fn print_text(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) {
+    let p = ocp.params();
+    let s = &r.summary;
+    println!(
+        "OCP `{row}`: q0 = ({:.3}, {:.3}, {:.3}), q̇0 = ({:.3}, {:.3}, {:.3}), α = {}, step {} m, T = {} s, dt = {} s (N = {})",
+        p.q0[0], p.q0[1], p.q0[2], p.dq0[0], p.dq0[1], p.dq0[2], p.alpha, p.step, p.horizon, p.dt, ocp.nodes()
+    );
+    println!(
+        "cost convention {}, reference z* over {}, box-QP tolerance {:e}",
+        p.convention.name(),
+        p.interpolation.name(),
+        ocp.solver().settings().qp.th_grad
+    );
+    println!(
+        "{:>4} {:>14} {:>10} {:>10} {:>10} {:>9} {:>8} {:>9} {:>5} {:>7} {:>7} {:>7}",
+        "iter",
+        "cost",
+        "stop",
+        "d1",
+        "d2",
+        "step",
+        "reg",
+        "gap",
+        "feas",
+        "diff µs",
+        "bwd µs",
+        "fwd µs"
+    );
+    for rec in ocp.solver().records() {
+        println!(
+            "{:>4} {:>14.8} {:>10.3e} {:>10.3e} {:>10.3e} {:>9.6} {:>8.0e} {:>9.2e} {:>5} {:>7.0} {:>7.0} {:>7.0}{}",
+            rec.iter,
+            rec.cost,
+            rec.stop,
+            rec.d1,
+            rec.d2,
+            rec.steplength,
+            rec.preg,
+            rec.gap_norm,
+            if rec.was_feasible { "yes" } else { "no" },
+            rec.t_calc_diff.as_secs_f64() * 1e6,
+            rec.t_backward.as_secs_f64() * 1e6,
+            rec.t_forward.as_secs_f64() * 1e6,
+            if rec.accepted { "" } else { "  (no step accepted)" },
+        );
+    }
+    let ms = r.solve_time.as_secs_f64() * 1e3;
+    println!(
+        "{:?} after {} iterations (Crocoddyl's solver.iter = {}) in {ms:.2} ms ({:.3} ms per iteration)",
+        s.status,
+        s.iterations,
+        s.iterations.saturating_sub(1),
+        ms / s.iterations.max(1) as f64
+    );
+    println!(
+        "cost {:.6}; swing foot at T = ({:.4}, {:.4}) m; max |u| = {:.3} N·m",
+        s.cost, r.foot_landing[0], r.foot_landing[1], r.max_torque
+    );
+    let b = ocp.cost_breakdown();
+    println!(
+        "  running: foot height {:.5}, torso {:.5}, control {:.5}; terminal: step {:.5}, height {:.5}, torso {:.5}",
+        b.foot_height, b.torso, b.control, b.terminal_step, b.terminal_height, b.terminal_torso
+    );
+    if row == REPORT_ROW {
+        println!(
+            "Crocoddyl 3.2.1 (SPEC.md): {} iterations, cost {}, foot ≈ (0.363, −0.011) m",
+            CROCODDYL.0, CROCODDYL.1
+        );
+    }
+}
+
+const COLORS: [RGBColor; 3] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+];
+
+/// A plotted series: label, colour, dashed, points.
+type Series = (String, RGBColor, bool, Vec<(f64, f64)>);
+
+/// One SVG chart of several series against time.
+fn chart(path: &Path, title: &str, y_desc: &str, series: &[Series]) -> Result<()> {
+    let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (_, _, _, pts) in series {
+        for &(x, y) in pts {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    let pad = ((y1 - y0) * 0.05).max(1e-6);
+    let mut ch = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
+    ch.configure_mesh().x_desc("t (s)").y_desc(y_desc).draw()?;
+    for (label, color, dashed, pts) in series {
+        let style = if *dashed {
+            color.stroke_width(1)
+        } else {
+            color.stroke_width(2)
+        };
+        let anno = if *dashed {
+            ch.draw_series(DashedLineSeries::new(pts.iter().copied(), 6, 4, style))?
+        } else {
+            ch.draw_series(LineSeries::new(pts.iter().copied(), style))?
+        };
+        let c = *color;
+        anno.label(label.as_str())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// Swing-foot height vs reference, q, q̇ and u over the horizon; returns the files written.
+fn write_plots(ocp: &BipedOcp<M>, dir: &Path) -> Result<Vec<String>> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("--out: cannot create {}", dir.display()))?;
+    let dt = ocp.params().dt;
+    let n = ocp.nodes();
+    let xs = ocp.xs();
+    let us = ocp.us();
+    let t = |k: usize| k as f64 * dt;
+    let mut files = Vec::new();
+    let mut draw = |name: &str, title: &str, y: &str, series: Vec<Series>| -> Result<()> {
+        let path = dir.join(name);
+        chart(&path, title, y, &series)
+            .map_err(|e| anyhow::anyhow!("{e}"))
+            .with_context(|| format!("cannot draw {}", path.display()))?;
+        files.push(path.display().to_string());
+        Ok(())
+    };
+    let z: Vec<(f64, f64)> = (0..=n).map(|k| (t(k), ocp.foot(k)[1])).collect();
+    let mut zref: Vec<(f64, f64)> = (0..n).map(|k| (t(k), ocp.foot_reference(k))).collect();
+    zref.push((t(n), ocp.params().ground));
+    draw(
+        "ocp_swing_foot.svg",
+        "Swing-foot height and its reference",
+        "z_swf (m)",
+        vec![
+            ("z_swf".into(), COLORS[0], false, z),
+            ("reference z*".into(), COLORS[1], true, zref),
+        ],
+    )?;
+    let names = ["q1 (stance leg)", "q2 (swing leg)", "q3 (torso)"];
+    let q = (0..3)
+        .map(|i| {
+            (
+                names[i].to_string(),
+                COLORS[i],
+                false,
+                (0..=n).map(|k| (t(k), xs[k][i])).collect(),
+            )
+        })
+        .collect();
+    draw("ocp_q.svg", "Joint angles", "q (rad)", q)?;
+    let dq = (0..3)
+        .map(|i| {
+            (
+                format!("d{}/dt", &names[i][..2]),
+                COLORS[i],
+                false,
+                (0..=n).map(|k| (t(k), xs[k][3 + i])).collect(),
+            )
+        })
+        .collect();
+    draw("ocp_dq.svg", "Joint velocities", "dq/dt (rad/s)", dq)?;
+    let u = (0..2)
+        .map(|i| {
+            (
+                format!("u{}", i + 1),
+                COLORS[i],
+                false,
+                (0..n).map(|k| (t(k), us[k][i])).collect(),
+            )
+        })
+        .collect();
+    draw("ocp_u.svg", "Hip torques", "u (N·m)", u)?;
+    Ok(files)
+}

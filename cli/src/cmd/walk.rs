@@ -1,0 +1,412 @@
+//! `biped walk`: hybrid walking with the standard controller (report §2.4–2.6): a Table 1 row
+//! or a parameters file, a per-step table and the steady metrics, and the trajectory, plots
+//! and animation written to a folder.
+
+use crate::args;
+use anyhow::{bail, Context, Result};
+use biped_dynamics::{with_model, Model};
+use biped_sim::output::{write_all, AnimationOptions};
+use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
+use biped_sim::walk::{DEFAULT_ATOL, DEFAULT_DT, DEFAULT_OUTPUT_PERIOD, DEFAULT_RTOL};
+use biped_sim::{Integrator, Metrics, Walk, WalkConfig, WalkParams, Walker};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A row of the report's Table 1 (velocity-0.2, velocity-0.9, frequency-0.7, frequency-3.7,
+    /// step-length-0.21, step-length-0.4) [default: velocity-0.9].
+    #[arg(long, value_name = "NAME", conflicts_with = "params")]
+    row: Option<String>,
+    /// A parameters file (TOML: q0, dq0, [controller] kind = "standard", kp1, kp2, kd1, kd2,
+    /// alpha; optional steps, model, [integrator]).
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Steps (impacts) to walk [default: the file's `steps`, else 30].
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    steps: Option<String>,
+    /// Integrator [default: the file's, else dopri].
+    #[arg(long, value_parser = ["dopri", "rk4", "semi-implicit", "euler"])]
+    integrator: Option<String>,
+    /// Step of the fixed-step integrators, s [default: 0.001].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    dt: Option<f64>,
+    /// Relative tolerance of dopri [default: 1e-8].
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    rtol: Option<f64>,
+    /// Absolute tolerance of dopri [default: 1e-10].
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    atol: Option<f64>,
+    /// Override the initial angles q0, rad.
+    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3")]
+    q0: Option<String>,
+    /// Override the initial velocities q̇0, rad/s.
+    #[arg(long, allow_hyphen_values = true, value_name = "D1,D2,D3")]
+    dq0: Option<String>,
+    /// A generated model's name or model file [default: the file's `model`, else three_link].
+    #[arg(long, value_name = "FILE")]
+    model: Option<String>,
+    /// Output folder [default: out/walk-<row or file stem>].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write no files (table and metrics only).
+    #[arg(long, conflicts_with = "out")]
+    no_files: bool,
+    /// Trajectory output period, s (rounded to a multiple of dt for fixed-step integrators).
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_OUTPUT_PERIOD, allow_hyphen_values = true)]
+    sample_dt: f64,
+    /// Animation speed: simulated seconds per second shown (1 = real time, 0.25 = 4× slower).
+    #[arg(
+        long,
+        value_name = "X",
+        default_value_t = 1.0,
+        allow_hyphen_values = true
+    )]
+    realtime_factor: f64,
+    /// Animation key frame every SKIP trajectory samples (thins frames; speed is set by the
+    /// real-time factor).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 10,
+        allow_hyphen_values = true
+    )]
+    skip: i64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Where the parameters came from.
+struct Source {
+    params: WalkParams,
+    row: Option<&'static Row>,
+    label: String,
+}
+
+fn source(a: &Args) -> Result<Source> {
+    if let Some(path) = &a.params {
+        let params = WalkParams::read(path)?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "params".into());
+        return Ok(Source {
+            params,
+            row: None,
+            label: stem,
+        });
+    }
+    let name = a.row.as_deref().unwrap_or(DEFAULT_ROW);
+    let Some(r) = row(name) else {
+        bail!(
+            "--row: unknown row `{name}`; the rows of Table 1 are {}",
+            row_names().join(", ")
+        );
+    };
+    Ok(Source {
+        params: r.params(),
+        row: Some(r),
+        label: r.name.to_string(),
+    })
+}
+
+fn positive(flag: &str, v: f64) -> Result<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        bail!("{flag}: must be a finite number > 0, got {v}");
+    }
+    Ok(v)
+}
+
+fn integrator(a: &Args, p: &WalkParams) -> Result<Integrator> {
+    let from_file = p.integrator;
+    let name = match (&a.integrator, from_file) {
+        (Some(n), _) => n.clone(),
+        (None, Some(i)) => i.name().to_string(),
+        (None, None) => "dopri".to_string(),
+    };
+    let fixed = name != "dopri";
+    if let Some(dt) = a.dt {
+        positive("--dt", dt)?;
+        if !fixed {
+            bail!("--dt: applies to the fixed-step integrators (--integrator rk4, semi-implicit or euler), not dopri");
+        }
+    }
+    for (flag, v) in [("--rtol", a.rtol), ("--atol", a.atol)] {
+        if let Some(v) = v {
+            if fixed {
+                bail!("{flag}: applies to --integrator dopri only, not {name}");
+            }
+            if flag == "--atol" {
+                if !(v.is_finite() && v >= 0.0) {
+                    bail!("--atol: must be a finite number >= 0, got {v}");
+                }
+            } else {
+                positive(flag, v)?;
+            }
+        }
+    }
+    // Defaults from the file when it names the same method.
+    let (mut dt, mut rtol, mut atol) = (DEFAULT_DT, DEFAULT_RTOL, DEFAULT_ATOL);
+    if let Some(i) = from_file.filter(|i| i.name() == name) {
+        match i {
+            Integrator::Dopri { rtol: r, atol: t } => (rtol, atol) = (r, t),
+            _ => dt = i.dt().unwrap_or(dt),
+        }
+    }
+    let i = Integrator::from_name(
+        &name,
+        a.dt.unwrap_or(dt),
+        a.rtol.unwrap_or(rtol),
+        a.atol.unwrap_or(atol),
+    )
+    .expect("clap checked the name");
+    i.validate()?;
+    Ok(i)
+}
+
+fn steps(a: &Args, p: &WalkParams) -> Result<usize> {
+    match &a.steps {
+        Some(s) => {
+            let n: i64 = s
+                .trim()
+                .parse()
+                .with_context(|| format!("--steps: `{s}` is not a whole number"))?;
+            if n < 1 {
+                bail!("--steps: must be at least 1, got {n}");
+            }
+            if n > 1_000_000 {
+                bail!("--steps: at most 1000000, got {n}");
+            }
+            Ok(n as usize)
+        }
+        None => Ok(p.steps.unwrap_or(30)),
+    }
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let Source {
+        mut params,
+        row,
+        label,
+    } = source(&a)?;
+    if let Some(s) = &a.q0 {
+        let q = args::vector::<3>("--q0", s)?;
+        params.q0 = [q[0], q[1], q[2]];
+    }
+    if let Some(s) = &a.dq0 {
+        let d = args::vector::<3>("--dq0", s)?;
+        params.dq0 = [d[0], d[1], d[2]];
+    }
+    let model = match (&a.model, &params.model, &a.params) {
+        (None, Some(name), Some(file)) => {
+            match biped_dynamics::MODELS.iter().find(|m| *m == name) {
+                Some(m) => *m,
+                None => bail!(
+                    "parameters file {}: key `model`: `{name}` is not a generated model ({})",
+                    file.display(),
+                    biped_dynamics::MODELS.join(", ")
+                ),
+            }
+        }
+        _ => args::model(a.model.as_deref())?,
+    };
+    let steps = steps(&a, &params)?;
+    let integrator = integrator(&a, &params)?;
+    positive("--sample-dt", a.sample_dt)?;
+    positive("--realtime-factor", a.realtime_factor)?;
+    if a.skip < 1 {
+        bail!("--skip: must be at least 1, got {}", a.skip);
+    }
+    let out_dir = if a.no_files {
+        None
+    } else {
+        Some(
+            a.out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("out/walk-{label}"))),
+        )
+    };
+    let mut cfg = WalkConfig {
+        steps,
+        integrator,
+        ..WalkConfig::default()
+    };
+    if out_dir.is_some() {
+        cfg.output_period = Some(cfg.snap_output_period(a.sample_dt));
+    }
+    params.steps = Some(steps);
+    params.integrator = Some(integrator);
+    params.model = Some(model.to_string());
+    let opts = Run {
+        params: &params,
+        row,
+        label: &label,
+        cfg,
+        out_dir: out_dir.as_deref(),
+        anim: AnimationOptions {
+            title: format!("{label} ({model})"),
+            realtime_factor: a.realtime_factor,
+            skip: a.skip as usize,
+        },
+        json: a.json,
+    };
+    with_model!(model, M => run_model::<M>(&opts)).expect("resolved model")
+}
+
+struct Run<'a> {
+    params: &'a WalkParams,
+    row: Option<&'static Row>,
+    label: &'a str,
+    cfg: WalkConfig,
+    out_dir: Option<&'a Path>,
+    anim: AnimationOptions,
+    json: bool,
+}
+
+fn run_model<M: Model>(r: &Run) -> Result<()> {
+    let walker = Walker::<M>::new(r.cfg)?;
+    let mut controller = r.params.controller.build();
+    let start = Instant::now();
+    let walk = walker.run(&r.params.x0(), &mut controller);
+    let wall = start.elapsed().as_secs_f64();
+    let metrics = Metrics::of(&walk);
+    let mut files = Vec::new();
+    if let Some(dir) = r.out_dir {
+        files = write_all::<M>(&walk, dir, &r.anim)?.files;
+        let p = dir.join("params.toml");
+        r.params.write(&p)?;
+        files.push(p);
+    }
+    let summary = summary(r, &walk, &metrics, wall, &files);
+    if let Some(dir) = r.out_dir {
+        let p = dir.join("summary.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n")
+            .with_context(|| format!("cannot write {}", p.display()))?;
+        files.push(p);
+    }
+    if r.json {
+        let mut s = summary;
+        s["files"] = json!(files);
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        print_text(r, &walk, &metrics, wall, &files);
+    }
+    Ok(())
+}
+
+fn summary(r: &Run, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) -> serde_json::Value {
+    let label = r.row.map(|row| {
+        let got = row.criterion.measure(m);
+        json!({
+            "criterion": row.criterion.name(), "target": row.target, "steady": got,
+            "error": got - row.target, "relative_error": (got - row.target) / row.target,
+        })
+    });
+    json!({
+        "model": walk.model,
+        "row": r.row.map(|row| row.name),
+        "params_file": r.row.is_none().then_some(r.label),
+        "params": r.params,
+        "integrator": r.cfg.integrator,
+        "outcome": walk.outcome,
+        "steps_walked": m.steps_walked,
+        "steps": walk.steps,
+        "steady": m.steady,
+        "cot": m.cot,
+        "distance": m.distance,
+        "time": walk.t_end,
+        "work": m.work,
+        "table_1_label": label,
+        "stats": {
+            "rhs_evaluations": walk.stats.n_rhs, "integrator_steps": walk.stats.n_accepted,
+            "rejected_steps": walk.stats.n_rejected, "event_evaluations": walk.stats.n_event_evals,
+            "samples": walk.samples.len(), "wall_time_s": wall,
+        },
+        "out_dir": r.out_dir,
+        "files": files,
+    })
+}
+
+fn print_text(r: &Run, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) {
+    let what = match r.row {
+        Some(row) => format!("Table 1 row {} (standard controller)", row.name),
+        None => format!("parameters file {}", r.label),
+    };
+    println!(
+        "walking {what} on model {}: {} steps, {}",
+        walk.model,
+        r.cfg.steps,
+        r.cfg.integrator.describe()
+    );
+    let g = r.params.controller.standard_gains();
+    println!(
+        "  q0 = {:?}, dq0 = {:?}; (k1P, k2P, k1D, k2D, alpha) = {:?}",
+        r.params.q0,
+        r.params.dq0,
+        g.to_table()
+    );
+    println!(
+        "{:>4} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8}",
+        "step", "t0 (s)", "T (s)", "L (m)", "v (m/s)", "f (Hz)", "W (J)", "KE loss"
+    );
+    for s in &walk.steps {
+        println!(
+            "{:>4} {:>8.4} {:>8.4} {:>9.4} {:>9.4} {:>8.4} {:>8.2} {:>7.2}%",
+            s.step,
+            s.t_start,
+            s.duration,
+            s.length,
+            s.velocity,
+            s.frequency,
+            s.work,
+            100.0 * s.impact_loss()
+        );
+    }
+    println!("outcome: {}", walk.outcome);
+    if m.steps_walked > 0 {
+        let st = &m.steady;
+        if !walk.outcome.is_completed() {
+            println!(
+                "(the run failed: the metrics below cover the {} completed steps only)",
+                m.steps_walked
+            );
+        }
+        println!(
+            "steady state (mean of the last {} steps): velocity {:.4} m/s, frequency {:.4} Hz, step length {:.4} m, step time {:.4} s",
+            st.steps, st.velocity, st.frequency, st.step_length, st.step_time
+        );
+        println!(
+            "cost of transport {:.2} J/m (steady {:.2}): {:.2} J of positive motor work over {:.3} m in {:.3} s",
+            m.cot, st.cot, m.work, m.distance, walk.t_end
+        );
+        if let Some(row) = r.row {
+            let got = row.criterion.measure(m);
+            println!(
+                "Table 1 label: {} {} {} -> steady {:.4} {} ({:+.1} %)",
+                row.criterion,
+                row.target,
+                row.criterion.unit(),
+                got,
+                row.criterion.unit(),
+                100.0 * (got - row.target) / row.target
+            );
+        }
+    }
+    println!(
+        "simulated {:.3} s in {:.3} ms ({} right-hand-side evaluations)",
+        walk.t_end,
+        wall * 1e3,
+        walk.stats.n_rhs
+    );
+    if let Some(dir) = r.out_dir {
+        println!(
+            "wrote {} files to {}: open animation.svg in a browser; plots angles.svg, velocities.svg, \
+             phase_portraits.svg, torques.svg, energy.svg, hip_velocity.svg, steps.svg, gait.svg; \
+             data trajectory.csv, steps.csv, summary.json, params.toml",
+            files.len(),
+            dir.display()
+        );
+    }
+}

@@ -1,0 +1,163 @@
+//! `biped tune`: a small tune replayed by `biped walk`, a sharded sweep merged, and clear
+//! errors on bad input (tiny budgets and short walks: a few seconds in release).
+
+use assert_cmd::Command;
+use std::path::Path;
+
+fn biped() -> Command {
+    Command::cargo_bin("biped").expect("binary")
+}
+
+/// Run and return (exit success, stdout, stderr).
+fn run(args: &[&str], dir: &Path) -> (bool, String, String) {
+    let out = biped().current_dir(dir).args(args).output().expect("runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn fails_with(args: &[&str], needles: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, _, err) = run(args, dir.path());
+    assert!(!ok, "{args:?} should fail");
+    for n in needles {
+        assert!(
+            err.contains(n),
+            "{args:?}: stderr does not mention `{n}`:\n{err}"
+        );
+    }
+}
+
+#[test]
+fn a_small_tune_writes_a_file_that_walk_replays() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, out, err) = run(
+        &[
+            "tune", "--criterion", "velocity", "--target", "0.85", "--from", "velocity-0.9",
+            "--steps", "6", "--starts", "2", "--max-evals", "120", "--continuation", "0",
+            "--json", "--out", "v.toml",
+        ],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for k in ["criterion", "target", "achieved", "cot", "evaluations", "params_file"] {
+        assert!(!j[k].is_null(), "key {k} missing: {out}");
+    }
+    assert_eq!(j["criterion"], "velocity");
+    assert_eq!(j["target"], 0.85);
+    // Two starts of at most 120 walks, the draws of start 2's point, and the probe of the start.
+    assert!(j["evaluations"].as_u64().unwrap() <= 2 * 120 + 20 + 1, "{out}");
+    let achieved = j["achieved"].as_f64().unwrap();
+    assert!((achieved - 0.85).abs() < 0.02 * 0.85, "{achieved}");
+    assert!(dir.path().join("v.toml").exists());
+    // `biped walk --params` replays it (the file holds the 6 steps) to the same value.
+    let (ok, out, err) = run(&["walk", "--params", "v.toml", "--no-files", "--json"], dir.path());
+    assert!(ok, "{err}");
+    let w: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(w["outcome"]["kind"], "completed");
+    assert_eq!(w["steps_walked"], 6);
+    assert_eq!(w["steady"]["velocity"].as_f64().unwrap(), achieved);
+    assert_eq!(w["cot"].as_f64().unwrap(), j["cot"].as_f64().unwrap());
+}
+
+#[test]
+fn a_sharded_sweep_merges() {
+    let dir = tempfile::tempdir().unwrap();
+    for k in ["1/2", "2/2"] {
+        let (ok, out, err) = run(
+            &[
+                "tune", "--sweep", "frequency", "--range", "2.2:2.5:0.1", "--shard", k,
+                "--steps", "3", "--starts", "1", "--max-evals", "25", "--from", "velocity-0.9",
+                "--json", "--out", "shards",
+            ],
+            dir.path(),
+        );
+        assert!(ok, "{err}");
+        let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(j["targets"], 2, "{out}");
+    }
+    let shards = dir.path().join("shards");
+    for f in ["sweep-frequency.shard-1-of-2.jsonl", "sweep-frequency.shard-2-of-2.csv", "sweep-frequency.shard-2-of-2.svg"] {
+        assert!(shards.join(f).exists(), "{f}");
+    }
+    assert!(shards.join("params/frequency-2.4.toml").exists());
+    let (ok, out, err) = run(
+        &[
+            "tune", "--merge", "shards/sweep-frequency.shard-2-of-2.jsonl",
+            "shards/sweep-frequency.shard-1-of-2.jsonl", "--out", "merged", "--json",
+        ],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let targets: Vec<f64> = j["records"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["target"].as_f64().unwrap())
+        .collect();
+    assert_eq!(targets, vec![2.2, 2.3, 2.4, 2.5]);
+    let csv = std::fs::read_to_string(dir.path().join("merged/sweep-frequency.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5);
+    let svg = std::fs::read_to_string(dir.path().join("merged/sweep-frequency.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("cost of transport"));
+    // One shard alone is incomplete.
+    let (ok, _, err) = run(
+        &["tune", "--merge", "shards/sweep-frequency.shard-1-of-2.jsonl", "--out", "m2"],
+        dir.path(),
+    );
+    assert!(!ok);
+    assert!(err.contains("--merge") && err.contains("2/2"), "{err}");
+}
+
+#[test]
+fn bad_input_names_the_flag_or_file() {
+    fails_with(&["tune", "--criterion", "speed", "--target", "1"], &["--criterion", "speed"]);
+    fails_with(&["tune", "--sweep", "speed"], &["--sweep", "speed"]);
+    fails_with(&["tune", "--criterion", "velocity", "--target", "fast"], &["--target", "fast"]);
+    fails_with(&["tune", "--criterion", "velocity", "--target", "-1"], &["--target"]);
+    fails_with(&["tune", "--sweep", "velocity", "--range", "0.9:0.2:0.1"], &["--range", "below"]);
+    fails_with(&["tune", "--sweep", "velocity", "--range", "0.2:0.9"], &["--range", "A:B:STEP"]);
+    fails_with(&["tune", "--sweep", "velocity", "--range", "0.2:0.9:0"], &["--range", "step"]);
+    fails_with(&["tune", "--sweep", "velocity", "--shard", "3/2"], &["--shard", "3/2"]);
+    fails_with(&["tune", "--sweep", "velocity", "--shard", "x"], &["--shard", "K/N"]);
+    fails_with(
+        &["tune", "--criterion", "velocity", "--target", "0.5", "--from", "missing.toml"],
+        &["--from", "missing.toml"],
+    );
+    fails_with(
+        &["tune", "--criterion", "velocity", "--target", "0.5", "--from", "velocity-9"],
+        &["--from", "velocity-9", "velocity-0.9"],
+    );
+    fails_with(
+        &["tune", "--criterion", "velocity", "--target", "0.5", "--starts", "0"],
+        &["--starts"],
+    );
+    fails_with(
+        &["tune", "--criterion", "velocity", "--target", "0.5", "--max-evals", "many"],
+        &["--max-evals", "many"],
+    );
+    fails_with(&["tune", "--merge", "nothing.jsonl"], &["--merge", "nothing.jsonl"]);
+    fails_with(&["tune"], &["--criterion", "--sweep", "--merge"]);
+    // A parameters file with a bad key names the file and the key.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "q0 = [0.1, 0.2, 0.3]\ndq0 = [0.0, 0.0, 0.0]\n[controller]\nkind = \"standard\"\nkp1 = 1.0\nkp2 = 1.0\nkd1 = 1.0\nkd2 = \"x\"\nalpha = 0.1\n",
+    )
+    .unwrap();
+    let (ok, _, err) = run(
+        &["tune", "--criterion", "velocity", "--target", "0.5", "--from", "bad.toml"],
+        dir.path(),
+    );
+    assert!(!ok);
+    assert!(err.contains("bad.toml") && err.contains("controller.kd2"), "{err}");
+    // A broken JSON-lines file names the file and the line.
+    std::fs::write(dir.path().join("broken.jsonl"), "{\"criterion\": 1}\n").unwrap();
+    let (ok, _, err) = run(&["tune", "--merge", "broken.jsonl"], dir.path());
+    assert!(!ok);
+    assert!(err.contains("broken.jsonl") && err.contains("line 1"), "{err}");
+}

@@ -1,0 +1,194 @@
+//! Controllers of the swing phase (report §2.6) behind one trait, [`Controller`].
+//!
+//! The walker asks the controller for the hip torques `u = (u1, u2)` (SPEC.md "Actuation": u1
+//! between torso and stance leg, u2 between torso and swing leg) as a function of the time
+//! since the start of the current step, the state `x = (q, q̇)` and the step index. The
+//! walker then applies the actuator limit `|uᵢ| ≤ u_max` (30 N·m) itself, so a controller
+//! need not saturate (the [`StandardController`] does anyway, as the report's does).
+//!
+//! The trait is shaped for the controllers that come later:
+//!
+//! * a time-varying iLQR feedback `u = u*(t) + K(t)(x − x*(t))` (report eq 40) is a function of
+//!   the time since the step started and the state — exactly [`Controller::control`]'s
+//!   arguments; it re-arms its trajectory in [`Controller::reset`] / [`Controller::on_impact`];
+//! * a model-predictive controller re-plans from the post-impact state in
+//!   [`Controller::on_impact`] (and may re-plan from the initial state in `reset`).
+//!
+//! **Contract.** Within a step, `control` must be a deterministic function of its arguments:
+//! the adaptive integrator evaluates it at trial states of rejected steps and at stage times
+//! that are not in increasing order, and the torques written to the trajectory are
+//! re-evaluated from the controller at the sample states after each step. State that changes
+//! (a plan, a schedule) must change only in `reset` and `on_impact`.
+
+use nalgebra::{Vector2, Vector6};
+use serde::{Deserialize, Serialize};
+
+/// The 6-state `x = (q1, q2, q3, q̇1, q̇2, q̇3)` of the swing phase.
+pub type State = Vector6<f64>;
+
+/// The actuator limit of SPEC.md: |u1|, |u2| ≤ 30 N·m (eq 43 and the standard controller).
+pub const U_MAX: f64 = 30.0;
+
+/// A feedback law of the swing phase.
+pub trait Controller {
+    /// Called once at the start of a run, with the initial state of step 0.
+    fn reset(&mut self, _step: usize, _x0: &State) {}
+
+    /// Hip torques `(u1, u2)` at `t` seconds after the start of step `step` (0-based) in state
+    /// `x` (see the module docs for the contract).
+    fn control(&mut self, t: f64, x: &State, step: usize) -> Vector2<f64>;
+
+    /// Called after the impact that ends step `step − 1`: step `step` (≥ 1) starts from the
+    /// post-impact state `x_plus` (relabelled, so `q1` is the new stance leg). The place to
+    /// re-plan. Called after every impact, the last one of a run included.
+    fn on_impact(&mut self, _step: usize, _x_plus: &State) {}
+}
+
+impl<C: Controller + ?Sized> Controller for &mut C {
+    fn reset(&mut self, step: usize, x0: &State) {
+        (**self).reset(step, x0)
+    }
+    #[inline(always)]
+    fn control(&mut self, t: f64, x: &State, step: usize) -> Vector2<f64> {
+        (**self).control(t, x, step)
+    }
+    fn on_impact(&mut self, step: usize, x_plus: &State) {
+        (**self).on_impact(step, x_plus)
+    }
+}
+
+impl<C: Controller + ?Sized> Controller for Box<C> {
+    fn reset(&mut self, step: usize, x0: &State) {
+        (**self).reset(step, x0)
+    }
+    #[inline(always)]
+    fn control(&mut self, t: f64, x: &State, step: usize) -> Vector2<f64> {
+        (**self).control(t, x, step)
+    }
+    fn on_impact(&mut self, step: usize, x_plus: &State) {
+        (**self).on_impact(step, x_plus)
+    }
+}
+
+/// Clamp both torques to `[−u_max, u_max]`.
+#[inline(always)]
+pub fn saturate(u: Vector2<f64>, u_max: f64) -> Vector2<f64> {
+    Vector2::new(u[0].clamp(-u_max, u_max), u[1].clamp(-u_max, u_max))
+}
+
+/// The gains of the standard controller in Table 1's order `(k1P, k2P, k1D, k2D, α)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StandardGains {
+    /// k1P, proportional gain of the torso constraint y1 (N·m/rad).
+    pub kp1: f64,
+    /// k2P, proportional gain of the leg constraint y2 (N·m/rad).
+    pub kp2: f64,
+    /// k1D, derivative gain of y1 (N·m·s/rad).
+    pub kd1: f64,
+    /// k2D, derivative gain of y2 (N·m·s/rad).
+    pub kd2: f64,
+    /// α, the desired torso angle (rad).
+    pub alpha: f64,
+}
+
+impl StandardGains {
+    /// From Table 1's tuple `(k1P, k2P, k1D, k2D, α)`.
+    pub const fn from_table(p: [f64; 5]) -> Self {
+        StandardGains {
+            kp1: p[0],
+            kp2: p[1],
+            kd1: p[2],
+            kd2: p[3],
+            alpha: p[4],
+        }
+    }
+
+    /// As Table 1's tuple `(k1P, k2P, k1D, k2D, α)`.
+    pub const fn to_table(&self) -> [f64; 5] {
+        [self.kp1, self.kp2, self.kd1, self.kd2, self.alpha]
+    }
+}
+
+/// The standard controller of report §2.6 (eqs 29–34): virtual constraints
+/// `y1 = q3 − α` (torso at α) and `y2 = −q2 − q1` (swing leg mirrors the stance leg), PD
+/// control `u1 = k1P·y1 + k1D·ẏ1`, `u2 = k2P·y2 + k2D·ẏ2`, saturated at `±u_max`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StandardController {
+    /// Gains and α.
+    pub gains: StandardGains,
+    /// Saturation (N·m), [`U_MAX`] by default.
+    pub u_max: f64,
+}
+
+impl StandardController {
+    /// With the default saturation of ±30 N·m.
+    pub fn new(gains: StandardGains) -> Self {
+        StandardController {
+            gains,
+            u_max: U_MAX,
+        }
+    }
+
+    /// The unsaturated PD law.
+    #[inline(always)]
+    pub fn pd(&self, x: &State) -> Vector2<f64> {
+        let g = &self.gains;
+        let y1 = x[2] - g.alpha;
+        let y2 = -x[1] - x[0];
+        let dy1 = x[5];
+        let dy2 = -x[4] - x[3];
+        Vector2::new(g.kp1 * y1 + g.kd1 * dy1, g.kp2 * y2 + g.kd2 * dy2)
+    }
+}
+
+impl Controller for StandardController {
+    #[inline(always)]
+    fn control(&mut self, _t: f64, x: &State, _step: usize) -> Vector2<f64> {
+        saturate(self.pd(x), self.u_max)
+    }
+}
+
+/// No torque at all: the passive biped (it falls; useful for tests).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ZeroController;
+
+impl Controller for ZeroController {
+    #[inline(always)]
+    fn control(&mut self, _t: f64, _x: &State, _step: usize) -> Vector2<f64> {
+        Vector2::zeros()
+    }
+}
+
+/// Any closure `FnMut(t, &x, step) -> u` is a (stateless between steps) controller.
+#[derive(Debug, Clone, Copy)]
+pub struct FnController<F>(pub F);
+
+impl<F: FnMut(f64, &State, usize) -> Vector2<f64>> Controller for FnController<F> {
+    #[inline(always)]
+    fn control(&mut self, t: f64, x: &State, step: usize) -> Vector2<f64> {
+        (self.0)(t, x, step)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn standard_law_and_saturation() {
+        let mut c =
+            StandardController::new(StandardGains::from_table([100.0, 50.0, 10.0, 5.0, 0.1]));
+        let x = State::from([0.1, -0.05, 0.2, 0.3, 0.2, -0.1]);
+        let u = c.pd(&x);
+        // y1 = 0.1, ẏ1 = −0.1; y2 = −0.05, ẏ2 = −0.5.
+        assert!((u[0] - (100.0 * 0.1 - 10.0 * 0.1)).abs() < 1e-12);
+        assert!((u[1] - (50.0 * -0.05 + 5.0 * -0.5)).abs() < 1e-12);
+        let big = State::from([0.0, 0.0, 3.0, 0.0, 0.0, 0.0]);
+        assert_eq!(c.control(0.0, &big, 0), Vector2::new(30.0, 0.0));
+        assert_eq!(
+            StandardGains::from_table([1.0, 2.0, 3.0, 4.0, 5.0]).to_table(),
+            [1.0, 2.0, 3.0, 4.0, 5.0]
+        );
+    }
+}

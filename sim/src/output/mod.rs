@@ -1,0 +1,154 @@
+//! What a walk writes for its user: the trajectory and the per-step records as CSV, SVG plots
+//! (plotters) and an animated SVG of the walker.
+//!
+//! [`write_all`] writes everything into a folder; the pieces are public too:
+//! [`csv::write_trajectory`], [`csv::write_steps`], [`plots::write_plots`],
+//! [`animate::write_animation`], [`animate::write_snapshot`] and [`animate::write_gait`].
+//!
+//! World coordinates: x forward, z up; the stance foot sits at `(r0, 0)` where `r0` is the sum
+//! of the previous step lengths (report §2.4.1), so every step is drawn on the same ground line
+//! (the event fires 1 cm below it, SPEC.md).
+
+pub mod animate;
+pub mod csv;
+pub mod plots;
+
+use std::path::{Path, PathBuf};
+
+use biped_dynamics::model::point;
+use biped_dynamics::{Model, Trig};
+use nalgebra::{Vector2, Vector3};
+
+use crate::walk::{Sample, Walk};
+
+/// A failure to write an output file.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// File-system error.
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        /// File or folder.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// Drawing error.
+    #[error("cannot draw {}: {message}", path.display())]
+    Plot {
+        /// File.
+        path: PathBuf,
+        /// Cause.
+        message: String,
+    },
+    /// Nothing to draw.
+    #[error("cannot draw {}: the walk has no trajectory samples (set an output period)", path.display())]
+    NoSamples {
+        /// File.
+        path: PathBuf,
+    },
+}
+
+pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+    move |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+pub(crate) fn write_file(path: &Path, text: &str) -> Result<(), OutputError> {
+    std::fs::write(path, text).map_err(io_err(path))
+}
+
+/// Options of the animation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnimationOptions {
+    /// Title drawn above the walker.
+    pub title: String,
+    /// Simulated seconds per second of animation: 1 plays in real time, 0.5 at half speed.
+    pub realtime_factor: f64,
+    /// Use every `skip`-th trajectory sample as a key frame (≥ 1). The playback speed is set
+    /// by the real-time factor alone: skipping thins the frames, it does not speed them up
+    /// (unlike the report's animate.m, whose frames each took a fixed time to draw).
+    pub skip: usize,
+}
+
+impl Default for AnimationOptions {
+    fn default() -> Self {
+        AnimationOptions {
+            title: String::new(),
+            realtime_factor: 1.0,
+            skip: 10,
+        }
+    }
+}
+
+/// Everything [`write_all`] wrote.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Written {
+    /// Paths, in the order written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Write into `dir` (created if missing): `trajectory.csv`, `steps.csv`, the plots of
+/// [`plots::write_plots`], `gait.svg` and `animation.svg`. The walk must have samples (run
+/// it with an output period).
+pub fn write_all<M: Model>(
+    walk: &Walk,
+    dir: &Path,
+    anim: &AnimationOptions,
+) -> Result<Written, OutputError> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let mut files = Vec::new();
+    let p = dir.join("trajectory.csv");
+    csv::write_trajectory::<M>(walk, &p)?;
+    files.push(p);
+    let p = dir.join("steps.csv");
+    csv::write_steps(walk, &p)?;
+    files.push(p);
+    files.extend(plots::write_plots::<M>(walk, dir, &anim.title)?);
+    let p = dir.join("gait.svg");
+    animate::write_gait::<M>(walk, &p, &anim.title)?;
+    files.push(p);
+    let p = dir.join("animation.svg");
+    animate::write_animation::<M>(walk, &p, anim)?;
+    files.push(p);
+    Ok(Written { files })
+}
+
+/// Quantities derived from a sample for output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Derived {
+    /// Kinetic energy (J).
+    pub ke: f64,
+    /// Potential energy relative to the stance foot (J).
+    pub pe: f64,
+    /// World positions of r1, r2, r3, hip, torso tip, swing foot (see `biped_dynamics::model::point`).
+    pub points: [Vector2<f64>; 6],
+    /// Hip velocity (m/s).
+    pub hip_velocity: Vector2<f64>,
+}
+
+impl Derived {
+    /// World position of the stance foot.
+    pub fn stance_foot(&self, s: &Sample) -> Vector2<f64> {
+        Vector2::new(s.r0, 0.0)
+    }
+}
+
+/// Energies, world points and hip velocity of a sample.
+pub fn derive<M: Model>(s: &Sample) -> Derived {
+    let q = Vector3::new(s.x[0], s.x[1], s.x[2]);
+    let dq = Vector3::new(s.x[3], s.x[4], s.x[5]);
+    let tr = Trig::new(&q);
+    let mut points = M::points(&tr);
+    for p in &mut points {
+        p[0] += s.r0;
+    }
+    let hip_velocity = M::point_jacobians(&tr)[point::HIP] * dq;
+    Derived {
+        ke: M::kinetic_energy(&tr, &dq),
+        pe: M::potential_energy(&tr),
+        points,
+        hip_velocity,
+    }
+}
