@@ -265,11 +265,12 @@ impl Progress {
         );
         bar.set_style(
             ProgressStyle::with_template(
-                "{spinner} {prefix} [{elapsed_precise}] {pos} walks ({per_sec}) {msg}",
+                "{spinner} {prefix} [{elapsed_precise}] {pos} walks, {msg}",
             )
             .expect("template"),
         );
         bar.set_prefix(label.to_string());
+        bar.set_message("starting");
         let done = Arc::new(AtomicBool::new(false));
         let (m, b, d) = (monitor.clone(), bar.clone(), done.clone());
         let thread = std::thread::spawn(move || {
