@@ -35,26 +35,54 @@ fn a_small_tune_writes_a_file_that_walk_replays() {
     let dir = tempfile::tempdir().unwrap();
     let (ok, out, err) = run(
         &[
-            "tune", "--criterion", "velocity", "--target", "0.85", "--from", "velocity-0.9",
-            "--steps", "6", "--starts", "2", "--max-evals", "120", "--continuation", "0",
-            "--json", "--out", "v.toml",
+            "tune",
+            "--criterion",
+            "velocity",
+            "--target",
+            "0.85",
+            "--from",
+            "velocity-0.9",
+            "--steps",
+            "6",
+            "--starts",
+            "2",
+            "--max-evals",
+            "120",
+            "--continuation",
+            "0",
+            "--json",
+            "--out",
+            "v.toml",
         ],
         dir.path(),
     );
     assert!(ok, "{err}");
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
-    for k in ["criterion", "target", "achieved", "cot", "evaluations", "params_file"] {
+    for k in [
+        "criterion",
+        "target",
+        "achieved",
+        "cot",
+        "evaluations",
+        "params_file",
+    ] {
         assert!(!j[k].is_null(), "key {k} missing: {out}");
     }
     assert_eq!(j["criterion"], "velocity");
     assert_eq!(j["target"], 0.85);
     // Two starts of at most 120 walks, the draws of start 2's point, and the probe of the start.
-    assert!(j["evaluations"].as_u64().unwrap() <= 2 * 120 + 20 + 1, "{out}");
+    assert!(
+        j["evaluations"].as_u64().unwrap() <= 2 * 120 + 20 + 1,
+        "{out}"
+    );
     let achieved = j["achieved"].as_f64().unwrap();
     assert!((achieved - 0.85).abs() < 0.02 * 0.85, "{achieved}");
     assert!(dir.path().join("v.toml").exists());
     // `biped walk --params` replays it (the file holds the 6 steps) to the same value.
-    let (ok, out, err) = run(&["walk", "--params", "v.toml", "--no-files", "--json"], dir.path());
+    let (ok, out, err) = run(
+        &["walk", "--params", "v.toml", "--no-files", "--json"],
+        dir.path(),
+    );
     assert!(ok, "{err}");
     let w: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(w["outcome"]["kind"], "completed");
@@ -69,9 +97,24 @@ fn a_sharded_sweep_merges() {
     for k in ["1/2", "2/2"] {
         let (ok, out, err) = run(
             &[
-                "tune", "--sweep", "frequency", "--range", "2.2:2.5:0.1", "--shard", k,
-                "--steps", "3", "--starts", "1", "--max-evals", "25", "--from", "velocity-0.9",
-                "--json", "--out", "shards",
+                "tune",
+                "--sweep",
+                "frequency",
+                "--range",
+                "2.2:2.5:0.1",
+                "--shard",
+                k,
+                "--steps",
+                "3",
+                "--starts",
+                "1",
+                "--max-evals",
+                "25",
+                "--from",
+                "velocity-0.9",
+                "--json",
+                "--out",
+                "shards",
             ],
             dir.path(),
         );
@@ -80,14 +123,23 @@ fn a_sharded_sweep_merges() {
         assert_eq!(j["targets"], 2, "{out}");
     }
     let shards = dir.path().join("shards");
-    for f in ["sweep-frequency.shard-1-of-2.jsonl", "sweep-frequency.shard-2-of-2.csv", "sweep-frequency.shard-2-of-2.svg"] {
+    for f in [
+        "sweep-frequency.shard-1-of-2.jsonl",
+        "sweep-frequency.shard-2-of-2.csv",
+        "sweep-frequency.shard-2-of-2.svg",
+    ] {
         assert!(shards.join(f).exists(), "{f}");
     }
     assert!(shards.join("params/frequency-2.4.toml").exists());
     let (ok, out, err) = run(
         &[
-            "tune", "--merge", "shards/sweep-frequency.shard-2-of-2.jsonl",
-            "shards/sweep-frequency.shard-1-of-2.jsonl", "--out", "merged", "--json",
+            "tune",
+            "--merge",
+            "shards/sweep-frequency.shard-2-of-2.jsonl",
+            "shards/sweep-frequency.shard-1-of-2.jsonl",
+            "--out",
+            "merged",
+            "--json",
         ],
         dir.path(),
     );
@@ -106,7 +158,13 @@ fn a_sharded_sweep_merges() {
     assert!(svg.contains("<svg") && svg.contains("cost of transport"));
     // One shard alone is incomplete.
     let (ok, _, err) = run(
-        &["tune", "--merge", "shards/sweep-frequency.shard-1-of-2.jsonl", "--out", "m2"],
+        &[
+            "tune",
+            "--merge",
+            "shards/sweep-frequency.shard-1-of-2.jsonl",
+            "--out",
+            "m2",
+        ],
         dir.path(),
     );
     assert!(!ok);
@@ -115,32 +173,91 @@ fn a_sharded_sweep_merges() {
 
 #[test]
 fn bad_input_names_the_flag_or_file() {
-    fails_with(&["tune", "--criterion", "speed", "--target", "1"], &["--criterion", "speed"]);
-    fails_with(&["tune", "--sweep", "speed"], &["--sweep", "speed"]);
-    fails_with(&["tune", "--criterion", "velocity", "--target", "fast"], &["--target", "fast"]);
-    fails_with(&["tune", "--criterion", "velocity", "--target", "-1"], &["--target"]);
-    fails_with(&["tune", "--sweep", "velocity", "--range", "0.9:0.2:0.1"], &["--range", "below"]);
-    fails_with(&["tune", "--sweep", "velocity", "--range", "0.2:0.9"], &["--range", "A:B:STEP"]);
-    fails_with(&["tune", "--sweep", "velocity", "--range", "0.2:0.9:0"], &["--range", "step"]);
-    fails_with(&["tune", "--sweep", "velocity", "--shard", "3/2"], &["--shard", "3/2"]);
-    fails_with(&["tune", "--sweep", "velocity", "--shard", "x"], &["--shard", "K/N"]);
     fails_with(
-        &["tune", "--criterion", "velocity", "--target", "0.5", "--from", "missing.toml"],
+        &["tune", "--criterion", "speed", "--target", "1"],
+        &["--criterion", "speed"],
+    );
+    fails_with(&["tune", "--sweep", "speed"], &["--sweep", "speed"]);
+    fails_with(
+        &["tune", "--criterion", "velocity", "--target", "fast"],
+        &["--target", "fast"],
+    );
+    fails_with(
+        &["tune", "--criterion", "velocity", "--target", "-1"],
+        &["--target"],
+    );
+    fails_with(
+        &["tune", "--sweep", "velocity", "--range", "0.9:0.2:0.1"],
+        &["--range", "below"],
+    );
+    fails_with(
+        &["tune", "--sweep", "velocity", "--range", "0.2:0.9"],
+        &["--range", "A:B:STEP"],
+    );
+    fails_with(
+        &["tune", "--sweep", "velocity", "--range", "0.2:0.9:0"],
+        &["--range", "step"],
+    );
+    fails_with(
+        &["tune", "--sweep", "velocity", "--shard", "3/2"],
+        &["--shard", "3/2"],
+    );
+    fails_with(
+        &["tune", "--sweep", "velocity", "--shard", "x"],
+        &["--shard", "K/N"],
+    );
+    fails_with(
+        &[
+            "tune",
+            "--criterion",
+            "velocity",
+            "--target",
+            "0.5",
+            "--from",
+            "missing.toml",
+        ],
         &["--from", "missing.toml"],
     );
     fails_with(
-        &["tune", "--criterion", "velocity", "--target", "0.5", "--from", "velocity-9"],
+        &[
+            "tune",
+            "--criterion",
+            "velocity",
+            "--target",
+            "0.5",
+            "--from",
+            "velocity-9",
+        ],
         &["--from", "velocity-9", "velocity-0.9"],
     );
     fails_with(
-        &["tune", "--criterion", "velocity", "--target", "0.5", "--starts", "0"],
+        &[
+            "tune",
+            "--criterion",
+            "velocity",
+            "--target",
+            "0.5",
+            "--starts",
+            "0",
+        ],
         &["--starts"],
     );
     fails_with(
-        &["tune", "--criterion", "velocity", "--target", "0.5", "--max-evals", "many"],
+        &[
+            "tune",
+            "--criterion",
+            "velocity",
+            "--target",
+            "0.5",
+            "--max-evals",
+            "many",
+        ],
         &["--max-evals", "many"],
     );
-    fails_with(&["tune", "--merge", "nothing.jsonl"], &["--merge", "nothing.jsonl"]);
+    fails_with(
+        &["tune", "--merge", "nothing.jsonl"],
+        &["--merge", "nothing.jsonl"],
+    );
     fails_with(&["tune"], &["--criterion", "--sweep", "--merge"]);
     // A parameters file with a bad key names the file and the key.
     let dir = tempfile::tempdir().unwrap();
@@ -150,14 +267,28 @@ fn bad_input_names_the_flag_or_file() {
     )
     .unwrap();
     let (ok, _, err) = run(
-        &["tune", "--criterion", "velocity", "--target", "0.5", "--from", "bad.toml"],
+        &[
+            "tune",
+            "--criterion",
+            "velocity",
+            "--target",
+            "0.5",
+            "--from",
+            "bad.toml",
+        ],
         dir.path(),
     );
     assert!(!ok);
-    assert!(err.contains("bad.toml") && err.contains("controller.kd2"), "{err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("controller.kd2"),
+        "{err}"
+    );
     // A broken JSON-lines file names the file and the line.
     std::fs::write(dir.path().join("broken.jsonl"), "{\"criterion\": 1}\n").unwrap();
     let (ok, _, err) = run(&["tune", "--merge", "broken.jsonl"], dir.path());
     assert!(!ok);
-    assert!(err.contains("broken.jsonl") && err.contains("line 1"), "{err}");
+    assert!(
+        err.contains("broken.jsonl") && err.contains("line 1"),
+        "{err}"
+    );
 }

@@ -9,9 +9,9 @@ use biped_sim::params::{row, Criterion};
 use biped_sim::ControllerParams;
 use biped_solver::tune::output::{merge, read_jsonl, write_jsonl};
 use biped_solver::tune::{
-    chain_order, continuation_targets, multistart, nelder_mead, phi_of, sweep, tune_target, Bounds, Monitor,
-    MultistartSettings, NmSettings, Objective, ObjectiveSpec, Shard, StopReason, SweepPlan,
-    TargetRange, FAILURE,
+    chain_order, continuation_targets, multistart, nelder_mead, phi_of, sweep, tune_target, Bounds,
+    Monitor, MultistartSettings, NmSettings, Objective, ObjectiveSpec, Shard, StopReason,
+    SweepPlan, TargetRange, FAILURE,
 };
 
 fn settings(starts: usize, seed: u64, max_evals: u64) -> MultistartSettings {
@@ -47,7 +47,11 @@ fn same_seed_same_parameters_on_1_and_2_threads() {
     assert_eq!(one.runs.len(), 4);
     for (a, b) in one.runs.iter().zip(&two.runs) {
         let bits = |p: &[f64]| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&a.phi), bits(&b.phi), "the same start gives the same optimum");
+        assert_eq!(
+            bits(&a.phi),
+            bits(&b.phi),
+            "the same start gives the same optimum"
+        );
         assert_eq!(a.eval.value.to_bits(), b.eval.value.to_bits());
         assert_eq!(a.evaluations, b.evaluations);
     }
@@ -58,8 +62,14 @@ fn same_seed_same_parameters_on_1_and_2_threads() {
     assert_ne!(one.runs[1].start_value, one.runs[2].start_value);
     // Another seed draws other starts.
     let other = pool(2).install(|| {
-        multistart::<M>(&spec, &Bounds::default(), &x0, &settings(2, 8, 20), &Monitor::new())
-            .unwrap()
+        multistart::<M>(
+            &spec,
+            &Bounds::default(),
+            &x0,
+            &settings(2, 8, 20),
+            &Monitor::new(),
+        )
+        .unwrap()
     });
     assert_ne!(other.runs[1].start_value, one.runs[1].start_value);
 }
@@ -129,7 +139,9 @@ fn a_small_tune_reaches_a_target_near_a_table_1_row() {
     // The written parameters carry the objective's steps and integrator: a replay of the file
     // walks the same.
     assert_eq!(t.params.steps, Some(10));
-    let replay = Objective::<M>::new(spec).unwrap().evaluate_params(&t.params);
+    let replay = Objective::<M>::new(spec)
+        .unwrap()
+        .evaluate_params(&t.params);
     assert_eq!(replay.achieved.to_bits(), e.achieved.to_bits());
 }
 
@@ -177,7 +189,14 @@ fn ranges_and_shards() {
     let r = TargetRange::parse("0.2:0.4:0.05").unwrap();
     assert_eq!(r.targets(), vec![0.2, 0.25, 0.3, 0.35, 0.4]);
     assert_eq!(TargetRange::parse("0.5").unwrap().targets(), vec![0.5]);
-    for bad in ["0.9:0.2:0.1", "0.2:0.9", "0.2:0.9:0", "a:1:0.1", "0.2:0.9:-1", "0.1:1e9:1e-9"] {
+    for bad in [
+        "0.9:0.2:0.1",
+        "0.2:0.9",
+        "0.2:0.9:0",
+        "a:1:0.1",
+        "0.2:0.9:-1",
+        "0.1:1e9:1e-9",
+    ] {
         assert!(TargetRange::parse(bad).is_err(), "{bad}");
     }
     for bad in ["3/2", "0/2", "1/0", "2", "a/b"] {
@@ -204,7 +223,10 @@ fn ranges_and_shards() {
     assert!(continuation_targets(f64::NAN, 0.75, 0.15).is_empty());
     // The chain starts nearest the start's value and fans out.
     let order = chain_order(&[0.2, 0.3, 0.4, 0.5], 0.42);
-    assert_eq!(order, vec![(2, None), (3, Some(2)), (1, Some(2)), (0, Some(1))]);
+    assert_eq!(
+        order,
+        vec![(2, None), (3, Some(2)), (1, Some(2)), (0, Some(1))]
+    );
 }
 
 #[test]
@@ -239,13 +261,19 @@ fn sharded_sweep_merges() {
     // A missing shard is an error naming it, unless partial.
     let err = merge(&files[..1], false).unwrap_err().to_string();
     assert!(err.contains("2/2"), "{err}");
-    assert_eq!(merge(&files[..1], true).unwrap().missing_shards, vec!["2/2"]);
+    assert_eq!(
+        merge(&files[..1], true).unwrap().missing_shards,
+        vec!["2/2"]
+    );
     // Records of another criterion do not merge.
     let mut other = files[1].1.clone();
     other[0].criterion = Criterion::Frequency;
     let err = merge(&[files[0].clone(), (dir.join("x.jsonl"), other)], false)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("x.jsonl") && err.contains("criterion"), "{err}");
+    assert!(
+        err.contains("x.jsonl") && err.contains("criterion"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -7,7 +7,9 @@ use anyhow::{bail, Context, Result};
 use biped_dynamics::{with_model, Model};
 use biped_sim::params::{row, row_names, Criterion};
 use biped_sim::WalkParams;
-use biped_solver::tune::output::{append_jsonl, merge, read_jsonl, write_csv, write_jsonl, write_svg};
+use biped_solver::tune::output::{
+    append_jsonl, merge, read_jsonl, write_csv, write_jsonl, write_svg,
+};
 use biped_solver::tune::sweep::{achieved_span, reached_span};
 use biped_solver::tune::{
     best_row, criterion_from_name, report_span, sweep, tune_target, Bounds, Monitor,
@@ -32,7 +34,12 @@ pub struct Args {
     #[arg(long, value_name = "NAME", value_parser = CRITERION_NAMES, conflicts_with_all = ["sweep", "merge"], requires = "target")]
     criterion: Option<String>,
     /// The target value of --criterion: m/s, Hz or m.
-    #[arg(long, value_name = "X", allow_hyphen_values = true, requires = "criterion")]
+    #[arg(
+        long,
+        value_name = "X",
+        allow_hyphen_values = true,
+        requires = "criterion"
+    )]
     target: Option<String>,
     /// Map the achievable range of this criterion: tune every target of --range, each
     /// warm-started from its neighbour's optimum.
@@ -69,20 +76,45 @@ pub struct Args {
     #[arg(long, value_name = "E", default_value = "2000")]
     max_evals: String,
     /// Weight w1 of |ε − ε_d| (eq 35).
-    #[arg(long, value_name = "W", default_value_t = 3.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 3.0,
+        allow_hyphen_values = true
+    )]
     w1: f64,
     /// Weight w2 of the cost of transport (eq 35).
-    #[arg(long, value_name = "W", default_value_t = 0.001, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 0.001,
+        allow_hyphen_values = true
+    )]
     w2: f64,
     /// Weight of the first-step limit-cycle residual ‖x0 − x⁺‖ (0: off).
-    #[arg(long, value_name = "W", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     cycle_weight: f64,
     /// Approach a target farther than this (relative) from what the start walks at through
     /// intermediate targets spaced by this ratio (0: straight at it).
-    #[arg(long, value_name = "X", default_value_t = 0.15, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "X",
+        default_value_t = 0.15,
+        allow_hyphen_values = true
+    )]
     continuation: f64,
     /// Relative error within which a sweep's target counts as reached.
-    #[arg(long, value_name = "X", default_value_t = 0.02, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "X",
+        default_value_t = 0.02,
+        allow_hyphen_values = true
+    )]
     tolerance: f64,
     /// Worker threads [default: rayon's, all cores or RAYON_NUM_THREADS].
     #[arg(long, value_name = "N")]
@@ -171,7 +203,10 @@ fn common(a: &Args, criterion: Criterion, target: f64) -> Result<Common> {
         ..ObjectiveSpec::new(criterion, target).with_steps(steps as usize)
     };
     if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
-        bail!("--tolerance: must be a finite number > 0, got {}", a.tolerance);
+        bail!(
+            "--tolerance: must be a finite number > 0, got {}",
+            a.tolerance
+        );
     }
     Ok(Common {
         multistart: MultistartSettings {
@@ -235,8 +270,9 @@ pub fn run(a: Args) -> Result<()> {
     };
     let job = move || -> Result<()> {
         match target {
-            Some(t) => with_model!(model, M => run_single::<M>(&a, &c, t, from))
-                .expect("resolved model"),
+            Some(t) => {
+                with_model!(model, M => run_single::<M>(&a, &c, t, from)).expect("resolved model")
+            }
             None => with_model!(model, M => run_sweep::<M>(&a, &c, from)).expect("resolved model"),
         }
     };
@@ -333,7 +369,10 @@ fn resolve_start<M: Model>(
             let (r, e) = best_row::<M>(spec)?;
             Ok((
                 r.params(),
-                format!("Table 1 row {} (the lowest F of the rows, {:.4})", r.name, e.value),
+                format!(
+                    "Table 1 row {} (the lowest F of the rows, {:.4})",
+                    r.name, e.value
+                ),
             ))
         }
     }
@@ -425,13 +464,7 @@ fn single_summary(
     })
 }
 
-fn print_single(
-    spec: &ObjectiveSpec,
-    t: &Tuned,
-    from: &str,
-    out: &Path,
-    ms: &MultistartSettings,
-) {
+fn print_single(spec: &ObjectiveSpec, t: &Tuned, from: &str, out: &Path, ms: &MultistartSettings) {
     let (c, e, r) = (spec.criterion, t.eval(), &t.result);
     println!(
         "tuned the standard controller for steady {c} {} {} (F = {}·|ε − ε_d| + {}·CoT{}, {} steps)",
@@ -523,7 +556,12 @@ fn run_sweep<M: Model>(a: &Args, c: &Common, from: Option<(WalkParams, String)>)
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/tune-sweep-{}", crit.name())));
     let stem = if shard.count > 1 {
-        format!("sweep-{}.shard-{}-of-{}", crit.name(), shard.index, shard.count)
+        format!(
+            "sweep-{}.shard-{}-of-{}",
+            crit.name(),
+            shard.index,
+            shard.count
+        )
     } else {
         format!("sweep-{}", crit.name())
     };
@@ -531,7 +569,8 @@ fn run_sweep<M: Model>(a: &Args, c: &Common, from: Option<(WalkParams, String)>)
     std::fs::create_dir_all(&params_dir)
         .with_context(|| format!("--out: cannot create folder {}", params_dir.display()))?;
     let jsonl = dir.join(format!("{stem}.jsonl"));
-    std::fs::write(&jsonl, "").with_context(|| format!("--out: cannot write {}", jsonl.display()))?;
+    std::fs::write(&jsonl, "")
+        .with_context(|| format!("--out: cannot write {}", jsonl.display()))?;
     if block.is_empty() {
         bail!(
             "--shard {}: no targets (the range {} has {} targets for {} shards)",
@@ -601,8 +640,15 @@ fn run_sweep<M: Model>(a: &Args, c: &Common, from: Option<(WalkParams, String)>)
                 r.cot,
                 r.evaluations,
                 r.seconds,
-                if r.reached { "yes" } else if r.completed { "no" } else { "fell" },
-                r.warm_start.map_or("start point".to_string(), |w| w.to_string())
+                if r.reached {
+                    "yes"
+                } else if r.completed {
+                    "no"
+                } else {
+                    "fell"
+                },
+                r.warm_start
+                    .map_or("start point".to_string(), |w| w.to_string())
             ));
         }
     });
@@ -612,9 +658,22 @@ fn run_sweep<M: Model>(a: &Args, c: &Common, from: Option<(WalkParams, String)>)
         return Err(e);
     }
     let seconds = t0.elapsed().as_secs_f64();
-    let files = write_sweep_files(&dir, &stem, &records, &format!("{crit} sweep {}", range.text()))?;
+    let files = write_sweep_files(
+        &dir,
+        &stem,
+        &records,
+        &format!("{crit} sweep {}", range.text()),
+    )?;
     let interrupted = monitor.stopped();
-    let summary = sweep_summary(&records, crit, Some(&range), Some(shard), &files, seconds, interrupted);
+    let summary = sweep_summary(
+        &records,
+        crit,
+        Some(&range),
+        Some(shard),
+        &files,
+        seconds,
+        interrupted,
+    );
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
@@ -623,7 +682,12 @@ fn run_sweep<M: Model>(a: &Args, c: &Common, from: Option<(WalkParams, String)>)
     Ok(())
 }
 
-fn write_sweep_files(dir: &Path, stem: &str, records: &[SweepRecord], title: &str) -> Result<Vec<PathBuf>> {
+fn write_sweep_files(
+    dir: &Path,
+    stem: &str,
+    records: &[SweepRecord],
+    title: &str,
+) -> Result<Vec<PathBuf>> {
     let jsonl = dir.join(format!("{stem}.jsonl"));
     write_jsonl(&jsonl, records)?;
     let csv = dir.join(format!("{stem}.csv"));
@@ -673,7 +737,7 @@ fn print_sweep_summary(s: &Value, crit: Criterion) {
     let unit = crit.unit();
     let span = |v: &Value| match v.as_array() {
         Some(a) if a.len() == 2 => format!(
-            "{}–{} {unit}",
+            "{:.4}–{:.4} {unit}",
             a[0].as_f64().unwrap_or(f64::NAN),
             a[1].as_f64().unwrap_or(f64::NAN)
         ),
@@ -702,7 +766,10 @@ fn print_sweep_summary(s: &Value, crit: Criterion) {
         }
     );
     if let Some(f) = s["files"].as_array() {
-        let names: Vec<String> = f.iter().filter_map(|v| v.as_str().map(String::from)).collect();
+        let names: Vec<String> = f
+            .iter()
+            .filter_map(|v| v.as_str().map(String::from))
+            .collect();
         println!("wrote {}", names.join(", "));
     }
 }
@@ -733,7 +800,15 @@ fn run_merge(a: &Args) -> Result<()> {
         &format!("{crit} sweep {} (merged)", first.sweep.range),
     )?;
     let seconds: f64 = merged.records.iter().map(|r| r.seconds).sum();
-    let mut summary = sweep_summary(&merged.records, crit, range.as_ref(), None, &files_out, seconds, false);
+    let mut summary = sweep_summary(
+        &merged.records,
+        crit,
+        range.as_ref(),
+        None,
+        &files_out,
+        seconds,
+        false,
+    );
     summary["merged_files"] = json!(a.merge);
     summary["shards"] = json!(first.sweep.shards);
     summary["missing_shards"] = json!(merged.missing_shards);
@@ -749,7 +824,10 @@ fn run_merge(a: &Args) -> Result<()> {
             first.sweep.range,
             merged.records.len(),
             if merged.duplicates > 0 {
-                format!(", {} duplicates resolved by the lower objective", merged.duplicates)
+                format!(
+                    ", {} duplicates resolved by the lower objective",
+                    merged.duplicates
+                )
             } else {
                 String::new()
             },

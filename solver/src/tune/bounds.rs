@@ -39,7 +39,9 @@ impl Default for Bounds {
             lower: [
                 -1.0, -1.5, -1.2, -15.0, -15.0, -15.0, 0.0, 0.0, 0.0, -20.0, -0.8,
             ],
-            upper: [1.0, 1.5, 1.2, 15.0, 15.0, 15.0, 1500.0, 1500.0, 400.0, 100.0, 0.8],
+            upper: [
+                1.0, 1.5, 1.2, 15.0, 15.0, 15.0, 1500.0, 1500.0, 400.0, 100.0, 0.8,
+            ],
         }
     }
 }
@@ -49,7 +51,9 @@ impl Bounds {
     pub fn check(&self) -> Result<(), String> {
         for ((name, &l), &u) in PHI_NAMES.iter().zip(&self.lower).zip(&self.upper) {
             if !(l.is_finite() && u.is_finite() && l <= u) {
-                return Err(format!("bounds of {name}: [{l}, {u}] is not a finite interval"));
+                return Err(format!(
+                    "bounds of {name}: [{l}, {u}] is not a finite interval"
+                ));
             }
         }
         Ok(())
@@ -99,7 +103,9 @@ mod tests {
     fn round_trip_and_containment() {
         let b = Bounds::default();
         b.check().unwrap();
-        let x: Phi = [0.1, -0.3, 0.2, 1.0, -2.0, 3.0, 300.0, 200.0, 80.0, -0.05, 0.1];
+        let x: Phi = [
+            0.1, -0.3, 0.2, 1.0, -2.0, 3.0, 300.0, 200.0, 80.0, -0.05, 0.1,
+        ];
         let back = b.to_box(&b.to_unbounded(&x));
         for i in 0..N_PHI {
             assert!((back[i] - x[i]).abs() < 1e-9 * (1.0 + x[i].abs()), "{i}");

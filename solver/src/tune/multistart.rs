@@ -132,7 +132,10 @@ pub fn multistart<M: Model>(
         .map(|i| {
             let objective = Objective::<M>::new(*spec).expect("validated");
             let (x, draws) = start_point(&objective, bounds, x0, i, settings, monitor);
-            (nelder_mead(&objective, bounds, &x, &settings.nm, monitor), draws)
+            (
+                nelder_mead(&objective, bounds, &x, &settings.nm, monitor),
+                draws,
+            )
         })
         .collect();
     let evaluations = runs.iter().map(|(r, d)| r.evaluations + d).sum();

@@ -30,8 +30,8 @@
 use std::cell::{Cell, RefCell};
 
 use argmin::core::{
-    CostFunction, Error as ArgminError, Executor, IterState, Problem, Solver,
-    State as _, TerminationReason, TerminationStatus, KV,
+    CostFunction, Error as ArgminError, Executor, IterState, Problem, Solver, State as _,
+    TerminationReason, TerminationStatus, KV,
 };
 use argmin::solver::neldermead::NelderMead;
 use biped_dynamics::Model;
@@ -157,9 +157,10 @@ impl<M: Model> Tracker<'_, M> {
     fn reached(&self, tol: f64) -> bool {
         let target = self.objective.spec().target;
         tol > 0.0
-            && self.best.borrow().is_some_and(|(_, e)| {
-                e.completed() && (e.achieved - target).abs() <= tol * target
-            })
+            && self
+                .best
+                .borrow()
+                .is_some_and(|(_, e)| e.completed() && (e.achieved - target).abs() <= tol * target)
     }
 
     fn round_over(&self) -> bool {
@@ -224,7 +225,9 @@ where
             return TerminationStatus::Terminated(TerminationReason::Interrupt);
         }
         if t.evals.get() >= t.budget {
-            return TerminationStatus::Terminated(TerminationReason::SolverExit(BUDGET_SPENT.into()));
+            return TerminationStatus::Terminated(TerminationReason::SolverExit(
+                BUDGET_SPENT.into(),
+            ));
         }
         if t.reached(self.stop_within) {
             return TerminationStatus::Terminated(TerminationReason::SolverExit(REACHED.into()));
@@ -244,7 +247,11 @@ fn simplex(bounds: &Bounds, x0: &Phi) -> Vec<Vec<f64>> {
     for i in 0..N_PHI {
         let mut x = *x0;
         let up = x0[i] + steps[i];
-        x[i] = if up <= bounds.upper[i] { up } else { x0[i] - steps[i] };
+        x[i] = if up <= bounds.upper[i] {
+            up
+        } else {
+            x0[i] - steps[i]
+        };
         let mut z = bounds.to_unbounded(&bounds.clamp(&x));
         if (z[i] - z0[i]).abs() < 1e-12 {
             // A fixed parameter (equal bounds): any move of z keeps x, but keeps the simplex
@@ -317,7 +324,9 @@ pub fn nelder_mead<M: Model>(
             TerminationStatus::Terminated(TerminationReason::Interrupt) => {
                 break StopReason::Interrupted;
             }
-            TerminationStatus::Terminated(TerminationReason::SolverExit(r)) if r == BUDGET_SPENT => {
+            TerminationStatus::Terminated(TerminationReason::SolverExit(r))
+                if r == BUDGET_SPENT =>
+            {
                 break StopReason::MaxEvaluations;
             }
             TerminationStatus::Terminated(TerminationReason::SolverExit(r)) if r == REACHED => {

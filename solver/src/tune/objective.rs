@@ -17,7 +17,9 @@ use std::cell::RefCell;
 use biped_dynamics::Model;
 use biped_sim::params::Criterion;
 use biped_sim::walk::WalkError;
-use biped_sim::{ControllerParams, Integrator, Metrics, Outcome, Walk, WalkConfig, WalkParams, Walker};
+use biped_sim::{
+    ControllerParams, Integrator, Metrics, Outcome, Walk, WalkConfig, WalkParams, Walker,
+};
 use serde::{Deserialize, Serialize};
 
 /// The objective value of a failed walk (fall, backward walk, timeout, non-finite state, …),
@@ -117,9 +119,16 @@ impl ObjectiveSpec {
     /// Check the values; `Err((field, message))`.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         if !(self.target.is_finite() && self.target > 0.0) {
-            return Err(("target", format!("must be a finite number > 0, got {}", self.target)));
+            return Err((
+                "target",
+                format!("must be a finite number > 0, got {}", self.target),
+            ));
         }
-        for (name, v) in [("w1", self.w1), ("w2", self.w2), ("cycle_weight", self.cycle_weight)] {
+        for (name, v) in [
+            ("w1", self.w1),
+            ("w2", self.w2),
+            ("cycle_weight", self.cycle_weight),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err((name, format!("must be a finite number >= 0, got {v}")));
             }

@@ -103,13 +103,12 @@ pub fn write_csv(path: &Path, records: &[SweepRecord]) -> Result<(), OutputError
         let p = &r.params;
         let g = p.controller.standard_gains().to_table();
         let warm = r.warm_start.map(|w| w.to_string()).unwrap_or_default();
-        let nums: Vec<String> = p
-            .q0
-            .iter()
-            .chain(p.dq0.iter())
-            .chain(g.iter())
-            .map(|v| v.to_string())
-            .collect();
+        let nums: Vec<String> =
+            p.q0.iter()
+                .chain(p.dq0.iter())
+                .chain(g.iter())
+                .map(|v| v.to_string())
+                .collect();
         s.push_str(&format!(
             "{},{},{},{},{},{},{},{},{:.3},{},{},{},\"{}\"\n",
             r.index,
@@ -262,7 +261,9 @@ pub fn write_svg(path: &Path, records: &[SweepRecord], title: &str) -> Result<()
     let (alo, ahi) = records
         .iter()
         .filter(|r| r.completed && fin(r.achieved))
-        .fold((tlo, thi), |(a, b), r| (a.min(r.achieved), b.max(r.achieved)));
+        .fold((tlo, thi), |(a, b), r| {
+            (a.min(r.achieved), b.max(r.achieved))
+        });
     let cots: Vec<(f64, f64)> = records
         .iter()
         .filter(|r| r.completed && fin(r.cot))
@@ -270,7 +271,9 @@ pub fn write_svg(path: &Path, records: &[SweepRecord], title: &str) -> Result<()
         .collect();
     let (clo, chi) = cots
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
     let xr = padded(tlo, thi);
     let mut svg = String::new();
     {
@@ -278,7 +281,10 @@ pub fn write_svg(path: &Path, records: &[SweepRecord], title: &str) -> Result<()
         root.fill(&WHITE).map_err(|e| perr(&e))?;
         let (top, bottom) = root.split_vertically(560);
         let mut ch = ChartBuilder::on(&top)
-            .caption(format!("{title}: achieved {c} against target"), ("sans-serif", 18))
+            .caption(
+                format!("{title}: achieved {c} against target"),
+                ("sans-serif", 18),
+            )
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(60)
@@ -291,19 +297,32 @@ pub fn write_svg(path: &Path, records: &[SweepRecord], title: &str) -> Result<()
             .draw()
             .map_err(|e| perr(&e))?;
         let (d0, d1) = (xr.start, xr.end);
-        ch.draw_series(DashedLineSeries::new([(d0, d0), (d1, d1)], 6, 4, BLACK.mix(0.6).stroke_width(1)))
-            .map_err(|e| perr(&e))?
-            .label("achieved = target")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+        ch.draw_series(DashedLineSeries::new(
+            [(d0, d0), (d1, d1)],
+            6,
+            4,
+            BLACK.mix(0.6).stroke_width(1),
+        ))
+        .map_err(|e| perr(&e))?
+        .label("achieved = target")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
         let ay = padded(alo, ahi);
         for s in [span_lo, span_hi] {
-            ch.draw_series(DashedLineSeries::new([(s, ay.start), (s, ay.end)], 3, 5, RED.mix(0.5).stroke_width(1)))
-                .map_err(|e| perr(&e))?;
+            ch.draw_series(DashedLineSeries::new(
+                [(s, ay.start), (s, ay.end)],
+                3,
+                5,
+                RED.mix(0.5).stroke_width(1),
+            ))
+            .map_err(|e| perr(&e))?;
         }
-        ch.draw_series(std::iter::once(PathElement::new(Vec::<(f64, f64)>::new(), RED.mix(0.5))))
-            .map_err(|e| perr(&e))?
-            .label(format!("report's Table 1 span {span_lo}–{span_hi} {unit}"))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.5)));
+        ch.draw_series(std::iter::once(PathElement::new(
+            Vec::<(f64, f64)>::new(),
+            RED.mix(0.5),
+        )))
+        .map_err(|e| perr(&e))?
+        .label(format!("report's Table 1 span {span_lo}–{span_hi} {unit}"))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.mix(0.5)));
         let done: Vec<(f64, f64)> = records
             .iter()
             .filter(|r| r.completed && fin(r.achieved))
@@ -353,10 +372,16 @@ pub fn write_svg(path: &Path, records: &[SweepRecord], title: &str) -> Result<()
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(|e| perr(&e))?;
-        cb.draw_series(LineSeries::new(cots.iter().copied(), RGBColor(0, 128, 64).stroke_width(1)))
-            .map_err(|e| perr(&e))?;
-        cb.draw_series(cots.iter().map(|&p| Circle::new(p, 3, RGBColor(0, 128, 64).filled())))
-            .map_err(|e| perr(&e))?;
+        cb.draw_series(LineSeries::new(
+            cots.iter().copied(),
+            RGBColor(0, 128, 64).stroke_width(1),
+        ))
+        .map_err(|e| perr(&e))?;
+        cb.draw_series(
+            cots.iter()
+                .map(|&p| Circle::new(p, 3, RGBColor(0, 128, 64).filled())),
+        )
+        .map_err(|e| perr(&e))?;
         root.present().map_err(|e| perr(&e))?;
     }
     std::fs::write(path, svg).map_err(io(path))

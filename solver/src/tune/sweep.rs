@@ -27,8 +27,8 @@ use serde::{Deserialize, Serialize};
 use super::bounds::Bounds;
 use super::monitor::Monitor;
 use super::multistart::{multistart, MultistartResult, MultistartSettings};
-use super::objective::{params_of, phi_of, Evaluation, Objective, ObjectiveError, ObjectiveSpec};
 use super::nan_as_null;
+use super::objective::{params_of, phi_of, Evaluation, Objective, ObjectiveError, ObjectiveSpec};
 
 /// Default relative tolerance within which a target counts as reached (2 %).
 pub const DEFAULT_TOLERANCE: f64 = 0.02;
@@ -52,9 +52,9 @@ impl TargetRange {
     pub fn parse(text: &str) -> Result<Self, String> {
         let parts: Vec<&str> = text.split(':').map(str::trim).collect();
         let num = |s: &str, what: &str| -> Result<f64, String> {
-            let v: f64 = s
-                .parse()
-                .map_err(|_| format!("{what} `{s}` is not a number (expected A:B:STEP, e.g. 0.2:0.9:0.1)"))?;
+            let v: f64 = s.parse().map_err(|_| {
+                format!("{what} `{s}` is not a number (expected A:B:STEP, e.g. 0.2:0.9:0.1)")
+            })?;
             if !v.is_finite() || v <= 0.0 {
                 return Err(format!("{what} {v} must be a finite number > 0"));
             }
@@ -74,11 +74,7 @@ impl TargetRange {
                 end: num(b, "end")?,
                 step: num(s, "step")?,
             },
-            _ => {
-                return Err(format!(
-                    "`{text}` is not A:B:STEP (e.g. 0.2:0.9:0.1)"
-                ))
-            }
+            _ => return Err(format!("`{text}` is not A:B:STEP (e.g. 0.2:0.9:0.1)")),
         };
         if r.end < r.start {
             return Err(format!("end {} is below start {}", r.end, r.start));
@@ -150,7 +146,9 @@ impl Shard {
     /// Parse `K/N` with `1 ≤ K ≤ N`.
     pub fn parse(text: &str) -> Result<Self, String> {
         let Some((k, n)) = text.split_once('/') else {
-            return Err(format!("`{text}` is not K/N (e.g. 3/8: the third of 8 shards)"));
+            return Err(format!(
+                "`{text}` is not K/N (e.g. 3/8: the third of 8 shards)"
+            ));
         };
         let parse = |s: &str, what: &str| -> Result<usize, String> {
             s.trim()
@@ -291,7 +289,11 @@ impl Tuned {
 }
 
 /// The parameter set of a tuned Φ, for `biped walk --params FILE`.
-pub fn tuned_params<M: Model>(spec: &ObjectiveSpec, phi: &super::objective::Phi, e: &Evaluation) -> WalkParams {
+pub fn tuned_params<M: Model>(
+    spec: &ObjectiveSpec,
+    phi: &super::objective::Phi,
+    e: &Evaluation,
+) -> WalkParams {
     let c = spec.criterion;
     WalkParams {
         name: Some(format!("tuned-{}-{}", c.name(), spec.target)),
@@ -390,7 +392,9 @@ pub fn tune_target<M: Model>(
 
 /// The Table 1 row with the lowest objective under `spec`, and its evaluation (the default
 /// start of a tune).
-pub fn best_row<M: Model>(spec: &ObjectiveSpec) -> Result<(&'static Row, Evaluation), ObjectiveError> {
+pub fn best_row<M: Model>(
+    spec: &ObjectiveSpec,
+) -> Result<(&'static Row, Evaluation), ObjectiveError> {
     let obj = Objective::<M>::new(*spec)?;
     let mut best: Option<(&'static Row, Evaluation)> = None;
     for r in &TABLE_1 {
@@ -520,14 +524,20 @@ pub fn sweep<M: Model>(
 
 /// The reached targets' span: `(lowest, highest)` target reached, `None` if none was.
 pub fn reached_span(records: &[SweepRecord]) -> Option<(f64, f64)> {
-    let reached: Vec<f64> = records.iter().filter(|r| r.reached).map(|r| r.target).collect();
+    let reached: Vec<f64> = records
+        .iter()
+        .filter(|r| r.reached)
+        .map(|r| r.target)
+        .collect();
     if reached.is_empty() {
         return None;
     }
     Some(
         reached
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| (lo.min(t), hi.max(t))),
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
+                (lo.min(t), hi.max(t))
+            }),
     )
 }
 
@@ -541,5 +551,10 @@ pub fn achieved_span(records: &[SweepRecord]) -> Option<(f64, f64)> {
     if v.is_empty() {
         return None;
     }
-    Some(v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| (lo.min(t), hi.max(t))))
+    Some(
+        v.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
+                (lo.min(t), hi.max(t))
+            }),
+    )
 }
