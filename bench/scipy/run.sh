@@ -3,14 +3,19 @@
 #
 #   bench/scipy/run.sh [extra args of `walk.py bench`, e.g. --rounds 9 --biped-rounds 11]
 #
-# 1. a venv with numpy and scipy pinned by bench/scipy/requirements.txt, made once;
-# 2. bench/scipy/walk.py bench: in one run, alternating for --rounds rounds (default 5),
-#    the walk by solve_ivp RK45 at rtol 1e-8 with atol 1e-6 (scipy's default) and atol 1e-10,
-#    and `biped bench walk --json`; then the same walk by `biped walk --json` as a cross-check;
-# 3. one JSON object on stdout: scipy_walk_30_steps_s, scipy_walk_30_steps_s_atol_1e-10,
-#    walk_30_steps_ms, walk_30_steps_ms_default_atol, speedup (atol 1e-6 against 1e-6),
-#    speedup_atol_1e-10, steady_velocity_scipy, steady_velocity_ours, max_impact_time_diff_s
-#    (atol 1e-10 on both sides), and the per-round samples, load averages and versions.
+# 1. a venv with numpy, scipy and sympy pinned by bench/scipy/requirements.txt, made once;
+# 2. bench/scipy/walk.py bench: the model derived and lambdified with SymPy (timed), then in one
+#    run, alternating for --rounds rounds (default 5), the walk by solve_ivp RK45 at rtol 1e-8
+#    with two right-hand sides: the numpy closed form at atol 1e-6 (scipy's default) and 1e-10,
+#    the report's SymPy-lambdified M, C, G at atol 1e-6, and `biped bench walk --json`; then the
+#    same walk by `biped walk --json` as a cross-check, and the two peers against each other;
+# 3. one JSON object on stdout: scipy_walk_30_steps_s (numpy peer),
+#    scipy_walk_30_steps_s_atol_1e-10, scipy_lambdify_walk_30_steps_s, walk_30_steps_ms,
+#    walk_30_steps_ms_default_atol, speedup (numpy peer, atol 1e-6 against 1e-6),
+#    speedup_atol_1e-10, speedup_vs_lambdify (atol 1e-6), lambdify_derivation_s,
+#    steady_velocity_scipy, steady_velocity_scipy_lambdify, steady_velocity_ours,
+#    max_impact_time_diff_s (atol 1e-10 on both sides), max_impact_time_diff_s_lambdify_vs_numpy,
+#    scipy_nfev, scipy_lambdify_nfev, and the per-round samples, load averages and versions.
 #
 # Needs python3 (3.11+, for tomllib) with pip and venv. The venv is made only when it is missing
 # or holds other versions than the pins. Environment:
@@ -30,9 +35,10 @@ target_dir="${CARGO_TARGET_DIR:-$root/target}"
 biped="${BIPED:-$target_dir/release/biped}"
 want_numpy="$(sed -n 's/^numpy==//p' "$here/requirements.txt")"
 want_scipy="$(sed -n 's/^scipy==//p' "$here/requirements.txt")"
+want_sympy="$(sed -n 's/^sympy==//p' "$here/requirements.txt")"
 
-if ! "$venv/bin/python" -c "import numpy, scipy, sys; sys.exit((numpy.__version__, scipy.__version__) != ('$want_numpy', '$want_scipy'))" 2>/dev/null; then
-    echo "run.sh: installing numpy $want_numpy and scipy $want_scipy into $venv" >&2
+if ! "$venv/bin/python" -c "import numpy, scipy, sympy, sys; sys.exit((numpy.__version__, scipy.__version__, sympy.__version__) != ('$want_numpy', '$want_scipy', '$want_sympy'))" 2>/dev/null; then
+    echo "run.sh: installing numpy $want_numpy, scipy $want_scipy and sympy $want_sympy into $venv" >&2
     "${PYTHON:-python3}" -m venv "$venv"
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$here/requirements.txt"
 fi

@@ -4,7 +4,20 @@
 This is the peer of the project's walking-speed goal (SPEC.md, "Figures"): "30 steps of Table 1's
 Velocity 0.9 row | scipy solve_ivp RK45, rtol 1e-8 | 2.45–3.05 s, 0.888 m/s". It is independent
 of the Rust code: it reads the same model file (model/three_link.toml) and derives everything
-again, in plain numpy, from the report's equations (§2.1–2.6):
+again from the report's equations (§2.1–2.6), with one of two right-hand sides (`--rhs`):
+
+- `numpy` (the default, class `Biped`): the closed form below, written out by hand in numpy;
+- `lambdify` (class `LambdifiedBiped`), the report's way: SymPy 1.14 derives the same model from
+  its Lagrangian (the points of eqs 1–12 as expressions of q1, q2, q3 with the parameters of the
+  model file, velocities by Jacobians, T and V, M = ∂²T/∂q̇², C from the Christoffel symbols
+  C_kj = Σᵢ ½ (∂M_kj/∂qᵢ + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇ᵢ, G = ∂V/∂q, A± as the Jacobians in q̇ of
+  the angular momenta of eqs 22–27), nothing simplified, and `sympy.lambdify` turns M, C, G,
+  T, x_swf, z_swf and A± into numpy functions; the right-hand side is the same as the numpy
+  one's, M, C, G called and `np.linalg.solve`d at every evaluation (SPEC.md: "symbolic
+  derivation of M, C, G, A± | SymPy 1.14 (derivation + lambdify) | 0.34–0.38 s").
+  `check_lambdify` verifies its M, C, G and impact map against the numpy ones (to 1e-12).
+
+The numpy model:
 
 - points of eqs 1–12. Every point r of the model has the form x = Σₖ aₖ sin qₖ, z = Σₖ aₖ cos qₖ
   with constant coefficients a (r1: (l1/2, 0, 0), r2: (l1, −l2/2, 0), r3: (l1, 0, l3/2),
@@ -29,15 +42,18 @@ again, in plain numpy, from the report's equations (§2.1–2.6):
 
 Commands (the numbers go to stdout, progress to stderr):
 
-  walk.py walk  [--atol 1e-6] [--repeats 3] [--json] [--compare BIPED]
+  walk.py walk  [--rhs numpy|lambdify] [--atol 1e-6] [--repeats 3] [--json] [--compare BIPED]
       one configuration: wall time (median of the repeats), per-step impact times and states,
       steady velocity; with --compare, the same walk by `BIPED walk --row velocity-0.9 --steps 30
       --atol ATOL --json --no-files` and the largest differences.
   walk.py bench --biped BIPED [--rounds 5]
-      in one run: the model checks, the right-hand side timed alone, one untimed warm-up walk,
-      then scipy at atol 1e-6 and 1e-10 alternating with `BIPED bench walk --json` for --rounds
-      rounds (the order swapped every round), the cross-check against `BIPED walk`, and one JSON
-      object with the medians (over the rounds) and their ratios (bench/scipy/run.sh runs this).
+      in one run: the SymPy derivation (timed once, cold), the model checks, both right-hand
+      sides timed alone, one untimed warm-up walk, then for --rounds rounds (the order reversed
+      every round) the numpy peer at atol 1e-6 and 1e-10, the lambdify peer at atol 1e-6 and
+      `BIPED bench walk --json`; the cross-checks against `BIPED walk` and between the two peers
+      (impact times), and one JSON object with the medians (over the rounds) and their ratios
+      (bench/scipy/run.sh runs this). `speedup` is against the numpy peer, `speedup_vs_lambdify`
+      against the lambdify one, both at atol 1e-6 on both sides.
       Wall times are the figures; the CPU times of the scipy process are given beside them,
       because on a loaded machine the two differ by up to 2×.
 """
@@ -173,6 +189,85 @@ class Biped:
         return qp, dqp
 
 
+class LambdifiedBiped:
+    """The same model the report's way (§2.1–2.3): derived from the Lagrangian with SymPy and
+    turned into numpy functions by `sympy.lambdify`, none of it simplified or hand-optimised.
+    Same interface as `Biped` for `swing_phase` and `walk`."""
+
+    def __init__(self, model: dict):
+        t = time.perf_counter()
+        import sympy as sp
+        self.import_s = time.perf_counter() - t
+        t = time.perf_counter()
+        m1, m2, m3 = model["masses"]
+        l1, l2, l3 = model["lengths"]
+        g = model["gravity"]
+        q = q1, q2, q3 = sp.symbols("q1:4")
+        dq = sp.symbols("dq1:4")
+        sin, cos = sp.sin, sp.cos
+        r = {  # eqs 1–12
+            "r1": sp.Matrix([l1 / 2 * sin(q1), l1 / 2 * cos(q1)]),
+            "r2": sp.Matrix([l1 * sin(q1) - l2 / 2 * sin(q2), l1 * cos(q1) - l2 / 2 * cos(q2)]),
+            "r3": sp.Matrix([l1 * sin(q1) + l3 / 2 * sin(q3), l1 * cos(q1) + l3 / 2 * cos(q3)]),
+            "h": sp.Matrix([l1 * sin(q1), l1 * cos(q1)]),
+            "swf": sp.Matrix([l1 * sin(q1) - l2 * sin(q2), l1 * cos(q1) - l2 * cos(q2)]),
+            "t": sp.Matrix([l1 * sin(q1) + l3 * sin(q3), l1 * cos(q1) + l3 * cos(q3)]),
+        }
+        v = {k: p.jacobian(q) * sp.Matrix(dq) for k, p in r.items()}  # eq 13
+        masses = [("r1", m1), ("r2", m2), ("r3", m3)]
+        T = sum(m / 2 * v[k].dot(v[k]) for k, m in masses)  # eq 14
+        V = sum(m * g * r[k][1] for k, m in masses)  # eq 15
+        M = sp.hessian(T, dq)  # eq 18
+        C = sp.Matrix(3, 3, lambda k, j: sum(  # Christoffel symbols of the first kind
+            (M[k, j].diff(q[i]) + M[k, i].diff(q[j]) - M[i, j].diff(q[k])) / 2 * dq[i]
+            for i in range(3)))
+        G = sp.derive_by_array(V, q)
+
+        def H(about, points):  # planar angular momentum Σ mᵢ (rᵢ − about) × ṙᵢ
+            return sum(m * ((r[k][0] - about[0]) * v[k][1] - (r[k][1] - about[1]) * v[k][0])
+                       for k, m in points)
+
+        # eqs 22–27; A₊ is evaluated at q⁺
+        A_minus = sp.Matrix([H(r["swf"], masses), H(r["h"], [("r1", m1)]),
+                             H(r["h"], [("r3", m3)])]).jacobian(dq)
+        A_plus = sp.Matrix([H((0, 0), masses), H(r["h"], [("r2", m1)]),
+                            H(r["h"], [("r3", m3)])]).jacobian(dq)
+        self.M = sp.lambdify([q], M, "numpy")
+        self.C = sp.lambdify([q, dq], C, "numpy")
+        self.G = sp.lambdify([q], G, "numpy")
+        self.kinetic_energy = sp.lambdify([q, dq], T, "numpy")
+        self.x_swf = sp.lambdify([q], r["swf"][0], "numpy")
+        self.z_swf = sp.lambdify([q], r["swf"][1], "numpy")
+        self.A_minus = sp.lambdify([q], A_minus, "numpy")
+        self.A_plus = sp.lambdify([q], A_plus, "numpy")
+        self.derivation_s = time.perf_counter() - t  # derivation + lambdify
+
+    def impact(self, q_minus, dq_minus):
+        qm = np.asarray(q_minus, dtype=float)
+        qp = qm[[1, 0, 2]]  # eqs 19–21
+        dqp = np.linalg.solve(self.A_plus(qp), self.A_minus(qm) @ np.asarray(dq_minus))  # eq 28
+        return qp, dqp
+
+
+LAMBDIFY_TOL = 1e-12
+
+
+def check_lambdify(lb: LambdifiedBiped, b: Biped, seed: int = 2) -> dict:
+    """The lambdified M, C, G and impact map against the numpy closed form at random states,
+    relative to 1 + the largest entry."""
+    rng = np.random.default_rng(seed)
+    dyn, imp = 0.0, 0.0
+    for _ in range(10):
+        q = rng.uniform(-1.0, 1.0, 3)
+        dq = rng.uniform(-3.0, 3.0, 3)
+        for f, g in ((lb.M(q), b.M(q)), (lb.C(q, dq), b.C(q, dq)), (lb.G(q), b.G(q))):
+            dyn = max(dyn, np.abs(f - g).max() / (1.0 + np.abs(g).max()))
+        (_, f), (_, g) = lb.impact(q, dq), b.impact(q, dq)
+        imp = max(imp, np.abs(f - g).max() / (1.0 + np.abs(g).max()))
+    return {"max_relative_error_M_C_G_vs_numpy": dyn, "max_relative_error_impact_vs_numpy": imp,
+            "derivation_s": lb.derivation_s, "sympy_import_s": lb.import_s}
+
+
 def check_model(b: Biped, seed: int = 1) -> dict:
     """M, C q̇ and G against central differences of the points (eqs 1–6 written out), and the
     report's impact answer (§2.3.1: 27.92 % of the kinetic energy lost)."""
@@ -215,8 +310,7 @@ def swing_phase(b: Biped):
     """The right-hand side ẋ = (q̇, M⁻¹(B u − C q̇ − G)) under the standard controller, and the
     touchdown event z_swf + 0.01 = 0 crossed downwards."""
     k1p, k2p, k1d, k2d, alpha = ROW["gains"]
-    M, C, G = b.M, b.C, b.G
-    l1, l2, _ = b.l
+    M, C, G, z_swf = b.M, b.C, b.G, b.z_swf
 
     def rhs(t, x):
         q, dq = x[:3], x[3:]
@@ -228,7 +322,7 @@ def swing_phase(b: Biped):
         return np.concatenate((dq, ddq))
 
     def touchdown(t, x):
-        return l1 * math.cos(x[0]) - l2 * math.cos(x[1]) - GROUND
+        return z_swf(x[:3]) - GROUND
 
     touchdown.terminal = True
     touchdown.direction = -1
@@ -331,8 +425,23 @@ def compare(ours: dict, theirs: dict) -> dict:
     }
 
 
+def peer_diff(a: dict, b: dict) -> dict:
+    """Largest differences between two scipy walks (the two right-hand sides)."""
+    pairs = list(zip(a["steps"], b["steps"]))
+    return {
+        "steps": [len(a["steps"]), len(b["steps"])],
+        "max_impact_time_diff_s": max(abs(x["t_impact"] - y["t_impact"]) for x, y in pairs),
+        "max_post_impact_state_diff": max(max(abs(u - w) for u, w in zip(x["x_plus"], y["x_plus"]))
+                                          for x, y in pairs),
+        "nfev": [a["nfev"], b["nfev"]],
+    }
+
+
 def versions() -> dict:
-    return {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__}
+    v = {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__}
+    if "sympy" in sys.modules:
+        v["sympy"] = sys.modules["sympy"].__version__
+    return v
 
 
 def log(*a):
@@ -340,17 +449,23 @@ def log(*a):
 
 
 def cmd_walk(a) -> int:
-    b = Biped(load_model(a.model))
+    model = load_model(a.model)
+    nb = Biped(model)
+    b = nb if a.rhs == "numpy" else LambdifiedBiped(model)
+    mc = check_model(nb)
+    if b is not nb:
+        mc["lambdify"] = check_lambdify(b, nb)
     times, cpu, w = [], [], None
     for _ in range(a.repeats):
         s, c, w = timed_walk(b, a.atol)
         times.append(s)
         cpu.append(c)
     out = {
-        "row": ROW["name"], "steps": STEPS, "method": "RK45", "rtol": RTOL, "atol": a.atol,
+        "row": ROW["name"], "steps": STEPS, "rhs": a.rhs, "method": "RK45", "rtol": RTOL,
+        "atol": a.atol,
         "wall_s": statistics.median(times), "wall_s_min": min(times), "wall_s_all": times,
         "cpu_s": statistics.median(cpu),
-        "versions": versions(), "model_check": check_model(b),
+        "versions": versions(), "model_check": mc,
         **{k: v for k, v in w.items()},
     }
     if a.compare:
@@ -358,7 +473,8 @@ def cmd_walk(a) -> int:
     if a.json:
         print(json.dumps(out, indent=2))
         return 0
-    print(f"{ROW['name']}, {STEPS} steps, solve_ivp RK45 rtol {RTOL:g} atol {a.atol:g} "
+    print(f"{ROW['name']}, {STEPS} steps, solve_ivp RK45 rtol {RTOL:g} atol {a.atol:g}, "
+          f"rhs {a.rhs} "
           f"(scipy {scipy.__version__}, numpy {np.__version__}): outcome {w['outcome']}")
     print(f"{'step':>4} {'t_impact':>10} {'T (s)':>8} {'L (m)':>8} {'v (m/s)':>8}  x_plus")
     for r in w["steps"]:
@@ -368,9 +484,14 @@ def cmd_walk(a) -> int:
     print(f"steady velocity (last {STEADY_WINDOW} steps) {w['steady_velocity']:.6f} m/s; "
           f"{w['nfev']} rhs evaluations, {w['integrator_steps']} steps; wall time median "
           f"{out['wall_s']:.3f} s (min {out['wall_s_min']:.3f} s) of {a.repeats}")
-    mc = out["model_check"]
     print(f"model check: M, Cq̇, G vs finite differences {mc['max_relative_error_vs_finite_differences']:.1e}; "
           f"report impact answer {mc['impact_ke_loss_percent']:.2f} % KE lost")
+    if "lambdify" in mc:
+        lc = mc["lambdify"]
+        print(f"lambdify: derivation + lambdify {lc['derivation_s']:.3f} s "
+              f"(import {lc['sympy_import_s']:.3f} s); "
+              f"vs numpy: M, C, G {lc['max_relative_error_M_C_G_vs_numpy']:.1e}, "
+              f"impact {lc['max_relative_error_impact_vs_numpy']:.1e}")
     if a.compare:
         c = out["compare"]
         print(f"vs {a.compare} walk --atol {a.atol:g}: max |Δt_impact| {c['max_impact_time_diff_s']:.2e} s, "
@@ -380,72 +501,109 @@ def cmd_walk(a) -> int:
 
 
 def cmd_bench(a) -> int:
-    b = Biped(load_model(a.model))
+    model = load_model(a.model)
     load_before = os.getloadavg()
+    b = Biped(model)
+    lb = LambdifiedBiped(model)
     mc = check_model(b)
+    lc = check_lambdify(lb, b)
+    dyn, imp = lc["max_relative_error_M_C_G_vs_numpy"], lc["max_relative_error_impact_vs_numpy"]
     log(f"model check: {mc['max_relative_error_vs_finite_differences']:.1e} vs finite differences, "
-        f"impact KE loss {mc['impact_ke_loss_percent']:.2f} % (report: 27.92 %)")
-    us = rhs_us(b)
+        f"impact KE loss {mc['impact_ke_loss_percent']:.2f} % (report: 27.92 %); lambdify: "
+        f"derivation {lb.derivation_s:.3f} s, vs numpy {dyn:.1e} (M, C, G), {imp:.1e} (impact)")
+    if max(dyn, imp) > LAMBDIFY_TOL:
+        log(f"the lambdified model disagrees with the numpy one by more than {LAMBDIFY_TOL:g}")
+        return 1
+    us, us_l = rhs_us(b), rhs_us(lb, n=2000)
     timed_walk(b, SCIPY_DEFAULT_ATOL)  # warm-up, untimed
-    s6, s10, c6, c10, ours, w6, w10 = [], [], [], [], [], None, None
+    s6, s10, sl, c6, c10, cl, ours = [], [], [], [], [], [], []
+    w6 = w10 = wl = None
     for r in range(a.rounds):
-        # Alternate the order too, so that neither side always runs first in a round.
-        order = ("scipy", "ours") if r % 2 == 0 else ("ours", "scipy")
+        # Reverse the order every round, so that no side always runs first.
+        order = ("numpy", "lambdify", "ours") if r % 2 == 0 else ("ours", "lambdify", "numpy")
         for who in order:
-            if who == "scipy":
+            if who == "numpy":
                 t, c, w6 = timed_walk(b, SCIPY_DEFAULT_ATOL)
                 s6.append(t)
                 c6.append(c)
                 t, c, w10 = timed_walk(b, TIGHT_ATOL)
                 s10.append(t)
                 c10.append(c)
+            elif who == "lambdify":
+                t, c, wl = timed_walk(lb, SCIPY_DEFAULT_ATOL)
+                sl.append(t)
+                cl.append(c)
             else:
                 cmd = [a.biped, "bench", "walk", "--json"] + (["--rounds", str(a.biped_rounds)]
                                                               if a.biped_rounds else [])
                 ours.append(run_json(cmd))
-        log(f"round {r + 1}/{a.rounds}: scipy {s6[-1]:.3f} s (atol 1e-6), {s10[-1]:.3f} s (atol 1e-10); "
+        log(f"round {r + 1}/{a.rounds}: scipy numpy {s6[-1]:.3f} s (atol 1e-6), "
+            f"{s10[-1]:.3f} s (atol 1e-10); lambdify {sl[-1]:.3f} s (atol 1e-6); "
             f"ours {ours[-1]['walk_30_steps_ms']:.4f} ms, {ours[-1]['walk_30_steps_ms_default_atol']:.4f} ms")
-    for w in (w6, w10):
+    for w in (w6, w10, wl):
         if w["outcome"] != "completed":
-            log(f"the scipy walk did not complete: {w['outcome']}")
+            log(f"a scipy walk did not complete: {w['outcome']}")
             return 1
+    ours6 = biped_walk(a.biped, SCIPY_DEFAULT_ATOL)
     cross10 = compare(w10, biped_walk(a.biped, TIGHT_ATOL))
-    cross6 = compare(w6, biped_walk(a.biped, SCIPY_DEFAULT_ATOL))
+    cross6 = compare(w6, ours6)
+    cross_l = compare(wl, ours6)
+    peers = peer_diff(wl, w6)
+    log(f"lambdify vs numpy peer (atol 1e-6): max |Δt_impact| {peers['max_impact_time_diff_s']:.1e} s, "
+        f"max |Δx⁺| {peers['max_post_impact_state_diff']:.1e}"
+        + ("" if peers["max_impact_time_diff_s"] <= 1e-9 else "  (more than 1e-9 s!)"))
     ms6 = statistics.median(o["walk_30_steps_ms"] for o in ours)
     ms10 = statistics.median(o["walk_30_steps_ms_default_atol"] for o in ours)
-    sc6, sc10 = statistics.median(s6), statistics.median(s10)
+    sc6, sc10, scl = statistics.median(s6), statistics.median(s10), statistics.median(sl)
     out = {
         "scipy_walk_30_steps_s": sc6,
         "scipy_walk_30_steps_s_atol_1e-10": sc10,
+        "scipy_lambdify_walk_30_steps_s": scl,
         "walk_30_steps_ms": ms6,
         "walk_30_steps_ms_default_atol": ms10,
         "speedup": sc6 / (ms6 * 1e-3),
         "speedup_atol_1e-10": sc10 / (ms10 * 1e-3),
+        "speedup_vs_lambdify": scl / (ms6 * 1e-3),
+        "lambdify_vs_numpy_walk_time_ratio": scl / sc6,
+        "lambdify_derivation_s": lb.derivation_s,
+        "sympy_import_s": lb.import_s,
         "steady_velocity_scipy": w6["steady_velocity"],
+        "steady_velocity_scipy_lambdify": wl["steady_velocity"],
         "steady_velocity_ours": statistics.median(o["steady_velocity"] for o in ours),
         "max_impact_time_diff_s": cross10["max_impact_time_diff_s"],
         "max_impact_time_diff_s_atol_1e-6": cross6["max_impact_time_diff_s"],
+        "max_impact_time_diff_s_lambdify_vs_numpy": peers["max_impact_time_diff_s"],
         "steady_velocity_scipy_atol_1e-10": w10["steady_velocity"],
         "cross_check_atol_1e-10": cross10,
         "cross_check_atol_1e-6": cross6,
+        "cross_check_lambdify_atol_1e-6": cross_l,
+        "lambdify_vs_numpy_atol_1e-6": peers,
         "rounds": a.rounds,
         "scipy_walk_30_steps_s_all": s6,
         "scipy_walk_30_steps_s_atol_1e-10_all": s10,
+        "scipy_lambdify_walk_30_steps_s_all": sl,
         "walk_30_steps_ms_all": [o["walk_30_steps_ms"] for o in ours],
         "walk_30_steps_ms_default_atol_all": [o["walk_30_steps_ms_default_atol"] for o in ours],
         "forward_dynamics_ns_all": [o.get("forward_dynamics_ns") for o in ours],
         "scipy_nfev": w6["nfev"],
         "scipy_nfev_atol_1e-10": w10["nfev"],
+        "scipy_lambdify_nfev": wl["nfev"],
         "scipy_integrator_steps": w6["integrator_steps"],
         "scipy_integrator_steps_atol_1e-10": w10["integrator_steps"],
+        "scipy_lambdify_integrator_steps": wl["integrator_steps"],
         "rhs_evaluations_ours": ours[-1].get("rhs_evaluations"),
         "rhs_evaluations_ours_default_atol": ours[-1].get("rhs_evaluations_default_atol"),
         "scipy_us_per_rhs_evaluation": sc6 * 1e6 / w6["nfev"],
+        "scipy_lambdify_us_per_rhs_evaluation": scl * 1e6 / wl["nfev"],
         "scipy_rhs_alone_us": us[0],
         "scipy_rhs_alone_cpu_us": us[1],
+        "scipy_lambdify_rhs_alone_us": us_l[0],
+        "scipy_lambdify_rhs_alone_cpu_us": us_l[1],
         "scipy_walk_30_steps_cpu_s": statistics.median(c6),
         "scipy_walk_30_steps_cpu_s_atol_1e-10": statistics.median(c10),
+        "scipy_lambdify_walk_30_steps_cpu_s": statistics.median(cl),
         "model_check": mc,
+        "model_check_lambdify": lc,
         "rtol": RTOL,
         "versions": versions(),
         "biped": a.biped,
@@ -463,10 +621,13 @@ def main() -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
     w = sub.add_parser("walk", help="one configuration, with the per-step table")
     w.add_argument("--atol", type=float, default=SCIPY_DEFAULT_ATOL)
+    w.add_argument("--rhs", choices=("numpy", "lambdify"), default="numpy",
+                   help="numpy closed form or the report's SymPy lambdify (default: %(default)s)")
     w.add_argument("--repeats", type=int, default=3, help="timed walks; the median is reported")
     w.add_argument("--json", action="store_true")
     w.add_argument("--compare", metavar="BIPED", help="cross-check against `BIPED walk`")
-    bn = sub.add_parser("bench", help="scipy and `biped bench walk` alternating, one JSON object")
+    bn = sub.add_parser("bench", help="both scipy peers and `biped bench walk` alternating, "
+                                      "one JSON object")
     bn.add_argument("--biped", required=True)
     bn.add_argument("--rounds", type=int, default=5, help="alternations (default: %(default)s)")
     bn.add_argument("--biped-rounds", type=int, default=None,

@@ -28,6 +28,10 @@ enum Command {
     Walk(cmd::walk::Args),
     /// The integrator study of report §2.5 (table and phase portraits).
     Integrators(cmd::integrators::Args),
+    /// Walk with the report's iLQR controller (eq 40): a Table 2 row or an iLQR parameters file; outputs as `walk`.
+    IlqrWalk(cmd::ilqr::WalkArgs),
+    /// The limit-cycle search of the iLQR controller (report §3.4, eq 45), then its walk.
+    IlqrTune(cmd::ilqr::TuneArgs),
     /// Tune the standard controller with Nelder–Mead (report §2.6, eq 35): one target, a sweep of targets (sharded), or a merge of shards.
     Tune(cmd::tune::Args),
 }
@@ -42,6 +46,8 @@ fn main() -> ExitCode {
         Command::Walk(a) => cmd::walk::run(a),
         Command::Integrators(a) => cmd::integrators::run(a),
         Command::Tune(a) => cmd::tune::run(a),
+        Command::IlqrWalk(a) => cmd::ilqr::run_walk(a),
+        Command::IlqrTune(a) => cmd::ilqr::run_tune(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

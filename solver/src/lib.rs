@@ -22,18 +22,21 @@
 //! * [`boxqp`] — the projected-Newton box QP;
 //! * [`fddp`] — the [`BoxFddp`] solver;
 //! * [`numdiff`] — finite-difference checks of a model's derivatives;
-//! * [`ocp`] — the biped's optimal-control problem (report §3.3) and its solver wrapper.
+//! * [`ocp`] — the biped's optimal-control problem (report §3.3) and its solver wrapper;
+//! * [`walking`] — the iLQR walking controller (eq 40) and its parameters `Φ`;
+//! * [`limit_cycle`] — the limit-cycle search of §3.4;
+//! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35).
 
 pub mod action;
 pub mod boxqp;
 pub mod fddp;
+pub mod limit_cycle;
 pub mod numdiff;
 pub mod ocp;
 pub mod problem;
 pub mod tune;
+pub mod walking;
 mod riccati;
-// Reserved for later additions by other work packages:
-// pub mod limit_cycle; // periodic-gait search built on the solver
 
 /// Column vector of dimension `N` (`f64`).
 pub type Vector<const N: usize> = nalgebra::SVector<f64, N>;

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod eval;
+pub mod ilqr;
 pub mod impact;
 pub mod ocp;
 pub mod integrators;

@@ -26,18 +26,8 @@ pub struct Args {
     /// Steps (impacts) to walk [default: the file's `steps`, else 30].
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     steps: Option<String>,
-    /// Integrator [default: the file's, else dopri].
-    #[arg(long, value_parser = ["dopri", "rk4", "semi-implicit", "euler"])]
-    integrator: Option<String>,
-    /// Step of the fixed-step integrators, s [default: 0.001].
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
-    dt: Option<f64>,
-    /// Relative tolerance of dopri [default: 1e-8].
-    #[arg(long, value_name = "X", allow_hyphen_values = true)]
-    rtol: Option<f64>,
-    /// Absolute tolerance of dopri [default: 1e-10].
-    #[arg(long, value_name = "X", allow_hyphen_values = true)]
-    atol: Option<f64>,
+    #[command(flatten)]
+    int: IntegratorArgs,
     /// Override the initial angles q0, rad.
     #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3")]
     q0: Option<String>,
@@ -78,6 +68,23 @@ pub struct Args {
     json: bool,
 }
 
+/// `--integrator`, `--dt`, `--rtol`, `--atol`.
+#[derive(clap::Args)]
+pub(crate) struct IntegratorArgs {
+    /// Integrator [default: the file's, else dopri].
+    #[arg(long, value_parser = ["dopri", "rk4", "semi-implicit", "euler"])]
+    integrator: Option<String>,
+    /// Step of the fixed-step integrators, s [default: 0.001].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    dt: Option<f64>,
+    /// Relative tolerance of dopri [default: 1e-8].
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    rtol: Option<f64>,
+    /// Absolute tolerance of dopri [default: 1e-10].
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    atol: Option<f64>,
+}
+
 /// Where the parameters came from.
 struct Source {
     params: WalkParams,
@@ -112,15 +119,15 @@ fn source(a: &Args) -> Result<Source> {
     })
 }
 
-fn positive(flag: &str, v: f64) -> Result<f64> {
+pub(crate) fn positive(flag: &str, v: f64) -> Result<f64> {
     if !(v.is_finite() && v > 0.0) {
         bail!("{flag}: must be a finite number > 0, got {v}");
     }
     Ok(v)
 }
 
-fn integrator(a: &Args, p: &WalkParams) -> Result<Integrator> {
-    let from_file = p.integrator;
+/// The integrator of `--integrator`, `--dt`, `--rtol`, `--atol` over the parameters file's.
+pub(crate) fn integrator(a: &IntegratorArgs, from_file: Option<Integrator>) -> Result<Integrator> {
     let name = match (&a.integrator, from_file) {
         (Some(n), _) => n.clone(),
         (None, Some(i)) => i.name().to_string(),
@@ -166,8 +173,9 @@ fn integrator(a: &Args, p: &WalkParams) -> Result<Integrator> {
     Ok(i)
 }
 
-fn steps(a: &Args, p: &WalkParams) -> Result<usize> {
-    match &a.steps {
+/// `--steps` over the parameters file's `steps`, else 30.
+pub(crate) fn steps(flag: &Option<String>, from_file: Option<usize>) -> Result<usize> {
+    match flag {
         Some(s) => {
             let n: i64 = s
                 .trim()
@@ -181,7 +189,7 @@ fn steps(a: &Args, p: &WalkParams) -> Result<usize> {
             }
             Ok(n as usize)
         }
-        None => Ok(p.steps.unwrap_or(30)),
+        None => Ok(from_file.unwrap_or(30)),
     }
 }
 
@@ -212,8 +220,8 @@ pub fn run(a: Args) -> Result<()> {
         }
         _ => args::model(a.model.as_deref())?,
     };
-    let steps = steps(&a, &params)?;
-    let integrator = integrator(&a, &params)?;
+    let steps = steps(&a.steps, params.steps)?;
+    let integrator = integrator(&a.int, params.integrator)?;
     positive("--sample-dt", a.sample_dt)?;
     positive("--realtime-factor", a.realtime_factor)?;
     if a.skip < 1 {
@@ -272,44 +280,124 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
     let walk = walker.run(&r.params.x0(), &mut controller);
     let wall = start.elapsed().as_secs_f64();
     let metrics = Metrics::of(&walk);
-    let mut files = Vec::new();
-    if let Some(dir) = r.out_dir {
-        files = write_all::<M>(&walk, dir, &r.anim)?.files;
-        let p = dir.join("params.toml");
-        r.params.write(&p)?;
-        files.push(p);
-    }
-    let summary = summary(r, &walk, &metrics, wall, &files);
-    if let Some(dir) = r.out_dir {
-        let p = dir.join("summary.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n")
-            .with_context(|| format!("cannot write {}", p.display()))?;
-        files.push(p);
-    }
-    if r.json {
-        let mut s = summary;
-        s["files"] = json!(files);
-        println!("{}", serde_json::to_string_pretty(&s)?);
-    } else {
-        print_text(r, &walk, &metrics, wall, &files);
-    }
-    Ok(())
-}
-
-fn summary(r: &Run, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) -> serde_json::Value {
+    let mut fields = serde_json::Map::new();
+    fields.insert("row".into(), json!(r.row.map(|row| row.name)));
+    fields.insert(
+        "params_file".into(),
+        json!(r.row.is_none().then_some(r.label)),
+    );
+    fields.insert("params".into(), json!(r.params));
+    let mut footer = Vec::new();
     let label = r.row.map(|row| {
-        let got = row.criterion.measure(m);
+        let got = row.criterion.measure(&metrics);
+        footer.push(format!(
+            "Table 1 label: {} {} {} -> steady {:.4} {} ({:+.1} %)",
+            row.criterion,
+            row.target,
+            row.criterion.unit(),
+            got,
+            row.criterion.unit(),
+            100.0 * (got - row.target) / row.target
+        ));
         json!({
             "criterion": row.criterion.name(), "target": row.target, "steady": got,
             "error": got - row.target, "relative_error": (got - row.target) / row.target,
         })
     });
-    json!({
+    fields.insert("table_1_label".into(), json!(label));
+    let what = match r.row {
+        Some(row) => format!("Table 1 row {} (standard controller)", row.name),
+        None => format!("parameters file {}", r.label),
+    };
+    let g = r.params.controller.standard_gains();
+    let described = Described {
+        heading: what,
+        details: vec![format!(
+            "  q0 = {:?}, dq0 = {:?}; (k1P, k2P, k1D, k2D, alpha) = {:?}",
+            r.params.q0,
+            r.params.dq0,
+            g.to_table()
+        )],
+        fields,
+        footer,
+    };
+    let out = Output {
+        cfg: &r.cfg,
+        out_dir: r.out_dir,
+        anim: &r.anim,
+        json: r.json,
+    };
+    report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
+        let p = dir.join("params.toml");
+        r.params.write(&p)?;
+        Ok(p)
+    })
+}
+
+/// What a walk's outputs say about its controller.
+pub(crate) struct Described {
+    /// First line of the text output: what walked.
+    pub heading: String,
+    /// Lines after it (parameters).
+    pub details: Vec<String>,
+    /// Keys added to the JSON summary (`row`, `params`, …).
+    pub fields: serde_json::Map<String, serde_json::Value>,
+    /// Lines after the steady metrics.
+    pub footer: Vec<String>,
+}
+
+/// Where and how a walk is reported.
+pub(crate) struct Output<'a> {
+    pub cfg: &'a WalkConfig,
+    pub out_dir: Option<&'a Path>,
+    pub anim: &'a AnimationOptions,
+    pub json: bool,
+}
+
+/// Writes a walk's files (trajectory CSV, plots, animation, the parameters by `save_params`,
+/// summary.json) and prints its table or JSON: the outputs of `biped walk`, shared by every
+/// walking command.
+pub(crate) fn report<M: Model>(
+    walk: &Walk,
+    metrics: &Metrics,
+    wall: f64,
+    d: &Described,
+    o: &Output,
+    save_params: impl FnOnce(&Path) -> Result<PathBuf>,
+) -> Result<()> {
+    let mut files = Vec::new();
+    if let Some(dir) = o.out_dir {
+        files = write_all::<M>(walk, dir, o.anim)?.files;
+        files.push(save_params(dir)?);
+    }
+    let summary = summary(d, o, walk, metrics, wall, &files);
+    if let Some(dir) = o.out_dir {
+        let p = dir.join("summary.json");
+        std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n")
+            .with_context(|| format!("cannot write {}", p.display()))?;
+        files.push(p);
+    }
+    if o.json {
+        let mut s = summary;
+        s["files"] = json!(files);
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        print_text(d, o, walk, metrics, wall, &files);
+    }
+    Ok(())
+}
+
+fn summary(
+    d: &Described,
+    o: &Output,
+    walk: &Walk,
+    m: &Metrics,
+    wall: f64,
+    files: &[PathBuf],
+) -> serde_json::Value {
+    let mut s = json!({
         "model": walk.model,
-        "row": r.row.map(|row| row.name),
-        "params_file": r.row.is_none().then_some(r.label),
-        "params": r.params,
-        "integrator": r.cfg.integrator,
+        "integrator": o.cfg.integrator,
         "outcome": walk.outcome,
         "steps_walked": m.steps_walked,
         "steps": walk.steps,
@@ -318,35 +406,31 @@ fn summary(r: &Run, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) -> s
         "distance": m.distance,
         "time": walk.t_end,
         "work": m.work,
-        "table_1_label": label,
         "stats": {
             "rhs_evaluations": walk.stats.n_rhs, "integrator_steps": walk.stats.n_accepted,
             "rejected_steps": walk.stats.n_rejected, "event_evaluations": walk.stats.n_event_evals,
             "samples": walk.samples.len(), "wall_time_s": wall,
         },
-        "out_dir": r.out_dir,
+        "out_dir": o.out_dir,
         "files": files,
-    })
+    });
+    for (k, v) in &d.fields {
+        s[k] = v.clone();
+    }
+    s
 }
 
-fn print_text(r: &Run, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) {
-    let what = match r.row {
-        Some(row) => format!("Table 1 row {} (standard controller)", row.name),
-        None => format!("parameters file {}", r.label),
-    };
+fn print_text(d: &Described, o: &Output, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) {
     println!(
-        "walking {what} on model {}: {} steps, {}",
+        "walking {} on model {}: {} steps, {}",
+        d.heading,
         walk.model,
-        r.cfg.steps,
-        r.cfg.integrator.describe()
+        o.cfg.steps,
+        o.cfg.integrator.describe()
     );
-    let g = r.params.controller.standard_gains();
-    println!(
-        "  q0 = {:?}, dq0 = {:?}; (k1P, k2P, k1D, k2D, alpha) = {:?}",
-        r.params.q0,
-        r.params.dq0,
-        g.to_table()
-    );
+    for line in &d.details {
+        println!("{line}");
+    }
     println!(
         "{:>4} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8}",
         "step", "t0 (s)", "T (s)", "L (m)", "v (m/s)", "f (Hz)", "W (J)", "KE loss"
@@ -381,17 +465,8 @@ fn print_text(r: &Run, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) {
             "cost of transport {:.2} J/m (steady {:.2}): {:.2} J of positive motor work over {:.3} m in {:.3} s",
             m.cot, st.cot, m.work, m.distance, walk.t_end
         );
-        if let Some(row) = r.row {
-            let got = row.criterion.measure(m);
-            println!(
-                "Table 1 label: {} {} {} -> steady {:.4} {} ({:+.1} %)",
-                row.criterion,
-                row.target,
-                row.criterion.unit(),
-                got,
-                row.criterion.unit(),
-                100.0 * (got - row.target) / row.target
-            );
+        for line in &d.footer {
+            println!("{line}");
         }
     }
     println!(
@@ -400,7 +475,7 @@ fn print_text(r: &Run, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) {
         wall * 1e3,
         walk.stats.n_rhs
     );
-    if let Some(dir) = r.out_dir {
+    if let Some(dir) = o.out_dir {
         println!(
             "wrote {} files to {}: open animation.svg in a browser; plots angles.svg, velocities.svg, \
              phase_portraits.svg, torques.svg, energy.svg, hip_velocity.svg, steps.svg, gait.svg; \

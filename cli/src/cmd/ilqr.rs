@@ -1,0 +1,437 @@
+//! `biped ilqr-walk` and `biped ilqr-tune`: the report's iLQR walking controller (§3.2–3.4)
+//! on the hybrid simulator, and its limit-cycle search, with the outputs of `biped walk`.
+
+use crate::cmd::walk::{self, Described, IntegratorArgs, Output};
+use anyhow::{bail, Context, Result};
+use biped_dynamics::{DefaultModel as M, Model};
+use biped_sim::output::AnimationOptions;
+use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
+use biped_sim::{Metrics, Walk, WalkConfig, Walker};
+use biped_solver::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
+use biped_solver::ocp::REPORT_ROW;
+use biped_solver::walking::{IlqrController, IlqrParams, IlqrStats, ImpactPolicy, PlanInterpolation};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::json;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Where Φ comes from and how the walk is shown (shared by both commands).
+#[derive(clap::Args)]
+pub struct Common {
+    /// A row of the report's Table 2 (vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117,
+    /// step-0.372) [default: vel-0.877].
+    #[arg(long, value_name = "NAME", conflicts_with = "params")]
+    row: Option<String>,
+    /// An iLQR parameters file (TOML: q0, dq0, alpha, step, horizon; optional steps, impact),
+    /// as `biped ilqr-tune` writes it.
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Steps (impacts) to walk [default: the file's `steps`, else 30].
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    steps: Option<String>,
+    /// How the plan is read: `phase` (indexed by the stance-leg angle q1, interpolated),
+    /// `linear` (by time, interpolated) or `zoh` (by time, held per 1 ms node)
+    /// [default: the file's, else phase].
+    #[arg(long, value_parser = PlanInterpolation::NAMES)]
+    interpolation: Option<String>,
+    #[command(flatten)]
+    int: IntegratorArgs,
+    /// Output folder [default: out/ilqr-walk-<row or file stem> (ilqr-tune: out/ilqr-tune-…)].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write no files.
+    #[arg(long, conflicts_with = "out")]
+    no_files: bool,
+    /// Trajectory output period, s.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_OUTPUT_PERIOD, allow_hyphen_values = true)]
+    sample_dt: f64,
+    /// Animation speed: simulated seconds per second shown.
+    #[arg(long, value_name = "X", default_value_t = 1.0, allow_hyphen_values = true)]
+    realtime_factor: f64,
+    /// Animation key frame every SKIP trajectory samples.
+    #[arg(long, value_name = "N", default_value_t = 10, allow_hyphen_values = true)]
+    skip: i64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+pub struct WalkArgs {
+    #[command(flatten)]
+    common: Common,
+    /// At an impact: `hold` replays the plan from node 0 (the report's controller), `replan`
+    /// re-solves the problem from the post-impact state [default: the file's, else hold].
+    #[arg(long, value_parser = ImpactPolicy::NAMES)]
+    impact: Option<String>,
+}
+
+#[derive(clap::Args)]
+pub struct TuneArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Steps per evaluation of each stage (report §3.4: one step first, then longer walks
+    /// from the previous optimum).
+    #[arg(long, value_name = "N,N,…", default_value = "1,2,4,8,16,30")]
+    schedule: String,
+    /// Nelder–Mead iterations per round (a stage runs up to --rounds rounds of re-anchoring
+    /// x0 to its step's post-impact state and Nelder–Mead from a fresh simplex).
+    #[arg(long, value_name = "N", default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
+    iterations: u64,
+    /// Rounds per stage.
+    #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=100))]
+    rounds: u64,
+    /// Also hold this steady velocity (m/s), with weight --velocity-weight.
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
+    velocity: Option<f64>,
+    /// Weight of the velocity term w_v·((v − v*)/v*)².
+    #[arg(long, value_name = "W", default_value_t = 1.0, allow_hyphen_values = true)]
+    velocity_weight: f64,
+    /// Where to write the tuned parameters [default: <out>/ilqr_params.toml; with --no-files
+    /// none].
+    #[arg(long, value_name = "FILE")]
+    save: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+struct Resolved {
+    params: IlqrParams,
+    label: String,
+    is_row: bool,
+    cfg: WalkConfig,
+    out_dir: Option<PathBuf>,
+    anim: AnimationOptions,
+}
+
+fn resolve(c: &Common, command: &str) -> Result<Resolved> {
+    let (params, label, is_row) = match &c.params {
+        Some(path) => {
+            let p = IlqrParams::read(path)?;
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "params".into());
+            (p, stem, false)
+        }
+        None => {
+            let name = c.row.as_deref().unwrap_or(REPORT_ROW);
+            let p = IlqrParams::row(name).map_err(|e| anyhow::anyhow!("--row: {e}"))?;
+            (p, name.to_string(), true)
+        }
+    };
+    let mut params = params;
+    if let Some(i) = &c.interpolation {
+        params.interpolation =
+            Some(i.parse().map_err(|e: String| anyhow::anyhow!("--interpolation: {e}"))?);
+    }
+    let steps = walk::steps(&c.steps, params.steps)?;
+    let integrator = walk::integrator(&c.int, None)?;
+    walk::positive("--sample-dt", c.sample_dt)?;
+    walk::positive("--realtime-factor", c.realtime_factor)?;
+    if c.skip < 1 {
+        bail!("--skip: must be at least 1, got {}", c.skip);
+    }
+    let out_dir = (!c.no_files).then(|| {
+        c.out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("out/{command}-{label}")))
+    });
+    let mut cfg = WalkConfig {
+        steps,
+        integrator,
+        ..WalkConfig::default()
+    };
+    if out_dir.is_some() {
+        cfg.output_period = Some(cfg.snap_output_period(c.sample_dt));
+    }
+    let anim = AnimationOptions {
+        title: format!("{label} (iLQR, {})", M::NAME),
+        realtime_factor: c.realtime_factor,
+        skip: c.skip as usize,
+    };
+    Ok(Resolved {
+        params,
+        label,
+        is_row,
+        cfg,
+        out_dir,
+        anim,
+    })
+}
+
+/// Plans, walks, and reports the walk as `biped walk` does, plus the plan and the
+/// controller's counters.
+fn walk_and_report(r: &Resolved, policy: ImpactPolicy, extra: serde_json::Value, json: bool) -> Result<()> {
+    let mut ctrl = IlqrController::<M>::new(&r.params, policy)
+        .map_err(|e| anyhow::anyhow!("iLQR parameters: {e}"))?;
+    let plan = *ctrl.plan_report();
+    let walker = Walker::<M>::new(r.cfg)?;
+    let start = Instant::now();
+    let walk = walker.run(&r.params.x0(), &mut ctrl);
+    let wall = start.elapsed().as_secs_f64();
+    let metrics = Metrics::of(&walk);
+    let stats = *ctrl.stats();
+    let timing = impact_timing(&walk, r.params.horizon);
+    let residuals = residuals(&r.params, &walk);
+    let mut fields = serde_json::Map::new();
+    fields.insert("controller".into(), json!("ilqr"));
+    fields.insert("row".into(), json!(r.is_row.then_some(&r.label)));
+    fields.insert("params_file".into(), json!((!r.is_row).then_some(&r.label)));
+    let mut params = r.params.clone();
+    params.steps = Some(r.cfg.steps);
+    params.impact = Some(policy);
+    params.interpolation = Some(r.params.interpolation.unwrap_or_default());
+    fields.insert("params".into(), json!(params));
+    fields.insert(
+        "plan".into(),
+        json!({
+            "iterations": plan.summary.iterations, "converged": plan.summary.converged,
+            "cost": plan.summary.cost, "solve_ms": plan.solve_time.as_secs_f64() * 1e3,
+            "foot_landing": [plan.foot_landing[0], plan.foot_landing[1]],
+            "horizon": r.params.horizon,
+        }),
+    );
+    fields.insert("impact_policy".into(), json!(policy));
+    fields.insert("ilqr".into(), json!(stats));
+    fields.insert("impact_timing".into(), json!(timing));
+    fields.insert("cycle_residuals".into(), json!(residuals));
+    if !extra.is_null() {
+        fields.insert("search".into(), extra);
+    }
+    let p = &r.params;
+    let described = Described {
+        heading: format!(
+            "{} {} (iLQR controller, impacts: {policy}, plan read: {})",
+            if r.is_row { "Table 2 row" } else { "parameters file" },
+            r.label,
+            r.params.interpolation.unwrap_or_default()
+        ),
+        details: vec![
+            format!(
+                "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
+                p.q0, p.dq0, p.alpha, p.step, p.horizon
+            ),
+            format!(
+                "  plan: {} iterations, cost {:.6}, {}, {:.2} ms; swing foot at T = ({:.4}, {:.4}) m",
+                plan.summary.iterations,
+                plan.summary.cost,
+                if plan.summary.converged { "converged" } else { "not converged" },
+                plan.solve_time.as_secs_f64() * 1e3,
+                plan.foot_landing[0],
+                plan.foot_landing[1]
+            ),
+        ],
+        fields,
+        footer: footer(&timing, &residuals, &stats, policy),
+    };
+    let out = Output {
+        cfg: &r.cfg,
+        out_dir: r.out_dir.as_deref(),
+        anim: &r.anim,
+        json,
+    };
+    walk::report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
+        let path = dir.join("ilqr_params.toml");
+        params.write(&path)?;
+        Ok(path)
+    })
+}
+
+/// Impact times against the plan's `T`: mean, earliest and latest `duration − T` (s).
+fn impact_timing(walk: &Walk, horizon: f64) -> serde_json::Value {
+    let d: Vec<f64> = walk.steps.iter().map(|s| s.duration - horizon).collect();
+    if d.is_empty() {
+        return serde_json::Value::Null;
+    }
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    let min = d.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = d.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    json!({"mean_s": mean, "earliest_s": min, "latest_s": max,
+           "early_steps": d.iter().filter(|v| **v < 0.0).count()})
+}
+
+/// `‖x0 − x⁺ₖ‖₂` after every completed step (eq 45 per step).
+fn residuals(p: &IlqrParams, walk: &Walk) -> Vec<f64> {
+    let x0 = p.x0();
+    walk.steps
+        .iter()
+        .map(|s| (0..6).map(|i| (x0[i] - s.x_plus[i]).powi(2)).sum::<f64>().sqrt())
+        .collect()
+}
+
+fn footer(timing: &serde_json::Value, res: &[f64], stats: &IlqrStats, policy: ImpactPolicy) -> Vec<String> {
+    let mut lines = Vec::new();
+    if let Some(mean) = timing["mean_s"].as_f64() {
+        lines.push(format!(
+            "impacts against the plan's T: mean {:+.1} ms, earliest {:+.1} ms, latest {:+.1} ms ({} early)",
+            mean * 1e3,
+            timing["earliest_s"].as_f64().unwrap_or(f64::NAN) * 1e3,
+            timing["latest_s"].as_f64().unwrap_or(f64::NAN) * 1e3,
+            timing["early_steps"]
+        ));
+    }
+    if let (Some(first), Some(last)) = (res.first(), res.last()) {
+        lines.push(format!(
+            "limit cycle: ||x0 - x+|| = {first:.3e} after step 1, {last:.3e} after step {}",
+            res.len()
+        ));
+    }
+    if policy == ImpactPolicy::Replan {
+        lines.push(format!(
+            "re-plans: {} ({} not converged, {} failed), {} iterations, {:.1} ms in all",
+            stats.replans,
+            stats.replans_not_converged,
+            stats.replans_failed,
+            stats.replan_iterations,
+            stats.replan_seconds * 1e3
+        ));
+    }
+    lines
+}
+
+pub fn run_walk(a: WalkArgs) -> Result<()> {
+    let r = resolve(&a.common, "ilqr-walk")?;
+    let policy = match &a.impact {
+        Some(s) => s.parse().map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?,
+        None => r.params.impact.unwrap_or_default(),
+    };
+    walk_and_report(&r, policy, serde_json::Value::Null, a.common.json)
+}
+
+/// Steps of `--schedule`.
+fn schedule(text: &str) -> Result<Vec<usize>> {
+    let mut v = Vec::new();
+    for part in text.split(',').map(str::trim) {
+        let n: usize = part
+            .parse()
+            .with_context(|| format!("--schedule: `{part}` is not a whole number"))?;
+        if n == 0 || n > 10_000 {
+            bail!("--schedule: step counts must be 1–10000, got {n}");
+        }
+        v.push(n);
+    }
+    Ok(v)
+}
+
+/// Progress bar and Ctrl-C for the search.
+struct Bar {
+    bar: ProgressBar,
+    stop: Arc<AtomicBool>,
+    stages: usize,
+}
+
+impl SearchProgress for Bar {
+    fn update(&self, stage: usize, steps: usize, evaluations: u64, best: f64) {
+        self.bar.set_prefix(format!("stage {}/{} ({steps} steps)", stage + 1, self.stages));
+        self.bar.set_position(evaluations);
+        self.bar.set_message(format!("best f {best:.4e}"));
+    }
+    fn stopped(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+pub fn run_tune(a: TuneArgs) -> Result<()> {
+    let mut r = resolve(&a.common, "ilqr-tune")?;
+    let stages = schedule(&a.schedule)?;
+    if let Some(v) = a.velocity {
+        walk::positive("--velocity", v)?;
+    }
+    if !(a.velocity_weight.is_finite() && a.velocity_weight >= 0.0) {
+        bail!("--velocity-weight: must be a finite number >= 0, got {}", a.velocity_weight);
+    }
+    let settings = SearchSettings {
+        schedule: stages.clone(),
+        iterations: a.iterations,
+        rounds: a.rounds as usize,
+        velocity: a.velocity.map(|v| (v, a.velocity_weight)),
+        ..SearchSettings::default()
+    };
+    let hidden = a.quiet || a.common.json || !std::io::stderr().is_terminal();
+    let bar = ProgressBar::with_draw_target(
+        None,
+        if hidden { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
+    );
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {prefix} [{elapsed_precise}] {pos} evaluations, {msg}")
+            .expect("template"),
+    );
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if s.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
+    let progress = Bar {
+        bar,
+        stop,
+        stages: stages.len(),
+    };
+    let walk_cfg = WalkConfig {
+        output_period: None,
+        ..r.cfg
+    };
+    let start = Instant::now();
+    let results = search::<M, _>(&r.params, &settings, walk_cfg, &progress)?;
+    let seconds = start.elapsed().as_secs_f64();
+    progress.bar.finish_and_clear();
+    let Some(last) = results.last() else {
+        bail!("--schedule: no stages");
+    };
+    let mut tuned = r.params.with_phi(&last.phi);
+    tuned.description = Some(format!(
+        "limit-cycle search (report §3.4) from {}: stages {:?}, f = {:.4e} with {} of {} steps",
+        r.label, stages, last.best.value, last.best.completed, last.steps
+    ));
+    if !a.common.json {
+        print_stages(&results, seconds);
+    }
+    let save = match (&a.save, &r.out_dir) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(dir)) => Some(dir.join("ilqr_params.toml")),
+        (None, None) => None,
+    };
+    if let Some(p) = &save {
+        if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("cannot create {}", parent.display()))?;
+        }
+        tuned.write(p)?;
+        if !a.common.json {
+            println!("wrote the tuned parameters to {} (replay: biped ilqr-walk --params {})", p.display(), p.display());
+        }
+    }
+    let extra = json!({
+        "stages": results, "seconds": seconds, "interrupted": progress.stopped(),
+        "start": r.params, "saved": save,
+    });
+    r.params = tuned;
+    walk_and_report(&r, ImpactPolicy::Hold, extra, a.common.json)
+}
+
+fn print_stages(results: &[StageResult], seconds: f64) {
+    println!("limit-cycle search (report §3.4, eq 45), {seconds:.1} s:");
+    println!(
+        "{:>6} {:>6} {:>12} {:>12} {:>9} {:>10} {:>10}",
+        "steps", "evals", "f start", "f best", "walked", "||x0-x1+||", "v (m/s)"
+    );
+    for s in results {
+        println!(
+            "{:>6} {:>6} {:>12.4e} {:>12.4e} {:>9} {:>10.3e} {:>10.4}",
+            s.steps,
+            s.evaluations,
+            s.start.value,
+            s.best.value,
+            format!("{}/{}", s.best.completed, s.steps),
+            s.best.first_residual,
+            s.best.velocity
+        );
+    }
+}
+
