@@ -32,6 +32,8 @@ enum Command {
     IlqrWalk(cmd::ilqr::WalkArgs),
     /// The limit-cycle search of the iLQR controller (report §3.4, eq 45), then its walk.
     IlqrTune(cmd::ilqr::TuneArgs),
+    /// Standard vs iLQR controller at matched speed: cost of transport and the largest joint-state noise and hip force survived (report §3.5.1).
+    Robustness(cmd::robustness::Args),
     /// Tune the standard controller with Nelder–Mead (report §2.6, eq 35): one target, a sweep of targets (sharded), or a merge of shards.
     Tune(cmd::tune::Args),
 }
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Tune(a) => cmd::tune::run(a),
         Command::IlqrWalk(a) => cmd::ilqr::run_walk(a),
         Command::IlqrTune(a) => cmd::ilqr::run_tune(a),
+        Command::Robustness(a) => cmd::robustness::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

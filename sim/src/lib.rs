@@ -5,7 +5,9 @@
 //! * [`study`]: the report's §2.5 integrator study on the undamped harmonic oscillator;
 //! * [`control`]: the [`Controller`] trait and the standard controller of
 //!   §2.6;
-//! * [`walk`](mod@walk): hybrid walking — swing phases, impacts, stance-foot advance, failure outcomes;
+//! * [`walk`](mod@walk): hybrid walking — swing phases, impacts, stance-foot advance, failure outcomes
+//!   (and a constant horizontal hip force, [`WalkConfig::hip_force`]);
+//! * [`disturbance`]: measurement noise on the joint state (report §3.5.1);
 //! * [`metrics`]: step length, step time, frequency, velocity, steady state, cost of transport;
 //! * [`params`]: Table 1's rows as presets and the TOML parameters file;
 //! * [`output`]: trajectory CSV, SVG plots and the animated SVG of the walker.
@@ -23,6 +25,7 @@
 //! ```
 
 pub mod control;
+pub mod disturbance;
 pub mod integrate;
 pub mod metrics;
 pub mod output;

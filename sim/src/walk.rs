@@ -41,7 +41,7 @@
 use std::fmt;
 use std::marker::PhantomData;
 
-use biped_dynamics::dynamics::impact;
+use biped_dynamics::dynamics::{impact, solve_symmetric_adjugate, torque};
 use biped_dynamics::model::point;
 use biped_dynamics::{Model, Trig};
 use nalgebra::{SVector, Vector2, Vector3};
@@ -215,6 +215,9 @@ pub struct WalkConfig {
     /// within every step) plus the pre-impact state of each step. `None`: no samples (the
     /// fastest run). For the fixed-step methods it must be a whole multiple of `dt`.
     pub output_period: Option<f64>,
+    /// A constant horizontal force on the hip (N, + forwards), the external perturbation of
+    /// report §3.5.1; it enters the swing dynamics as `τ_ext = J_hip,xᵀ F`.
+    pub hip_force: f64,
 }
 
 impl Default for WalkConfig {
@@ -227,6 +230,7 @@ impl Default for WalkConfig {
             u_max: U_MAX,
             fall: FallCriteria::default(),
             output_period: None,
+            hip_force: 0.0,
         }
     }
 }
@@ -249,6 +253,9 @@ impl WalkConfig {
         pos("u_max", self.u_max)?;
         if !self.ground.is_finite() {
             return Err(WalkError::invalid("ground", self.ground, "must be finite"));
+        }
+        if !self.hip_force.is_finite() {
+            return Err(WalkError::invalid("hip_force", self.hip_force, "must be finite"));
         }
         if let Some(h) = self.fall.min_hip_height {
             if !h.is_finite() {
@@ -856,6 +863,7 @@ impl<M: Model> Walker<M> {
             ctrl,
             step: k,
             u_max,
+            hip_force: cfg.hip_force,
             _model: PhantomData,
         };
         let ground = cfg.ground;
@@ -929,6 +937,7 @@ struct SwingRhs<'a, M, C> {
     ctrl: &'a mut C,
     step: usize,
     u_max: f64,
+    hip_force: f64,
     _model: PhantomData<M>,
 }
 
@@ -939,7 +948,15 @@ impl<M: Model, C: Controller> Rhs<7> for SwingRhs<'_, M, C> {
         let u = saturate(self.ctrl.control(t, &s, self.step), self.u_max);
         let q = Vector3::new(x[0], x[1], x[2]);
         let dq = Vector3::new(x[3], x[4], x[5]);
-        let ddq = swing_dynamics::<M>(&q, &dq, &u);
+        let ddq = if self.hip_force == 0.0 {
+            swing_dynamics::<M>(&q, &dq, &u)
+        } else {
+            let tr = Trig::new(&q);
+            let (m, h) = M::mass_and_bias(&tr, &dq);
+            let j = M::point_jacobians(&tr)[point::HIP];
+            let tau = torque(&u) + j.row(0).transpose() * self.hip_force;
+            solve_symmetric_adjugate(&m, &(tau - h))
+        };
         Aug::from([
             x[3],
             x[4],

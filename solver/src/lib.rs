@@ -25,6 +25,7 @@
 //! * [`ocp`] — the biped's optimal-control problem (report §3.3) and its solver wrapper;
 //! * [`walking`] — the iLQR walking controller (eq 40) and its parameters `Φ`;
 //! * [`limit_cycle`] — the limit-cycle search of §3.4;
+//! * [`robustness`] — the perturbation tests of §3.5.1;
 //! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35).
 
 pub mod action;
@@ -34,6 +35,7 @@ pub mod limit_cycle;
 pub mod numdiff;
 pub mod ocp;
 pub mod problem;
+pub mod robustness;
 pub mod tune;
 pub mod walking;
 mod riccati;

@@ -18,11 +18,28 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+/// The iLQR limit cycle found by `biped ilqr-tune` from Table 2's vel-0.877 row.
+pub const CYCLE_PRESET: &str = include_str!("../../presets/ilqr-vel-0.877-cycle.toml");
+/// Its `--row` name.
+pub const CYCLE_ROW: &str = "vel-0.877-cycle";
+
+/// A Table 2 row, or the limit-cycle preset.
+pub fn row_params(name: &str) -> Result<IlqrParams> {
+    if name == CYCLE_ROW {
+        return Ok(IlqrParams::from_toml(
+            CYCLE_PRESET,
+            std::path::Path::new("cli/presets/ilqr-vel-0.877-cycle.toml"),
+        )?);
+    }
+    IlqrParams::row(name).map_err(|e| anyhow::anyhow!("--row: {e}, or {CYCLE_ROW}"))
+}
+
 /// Where Φ comes from and how the walk is shown (shared by both commands).
 #[derive(clap::Args)]
 pub struct Common {
     /// A row of the report's Table 2 (vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117,
-    /// step-0.372) [default: vel-0.877].
+    /// step-0.372), or vel-0.877-cycle: the limit cycle `ilqr-tune` finds from vel-0.877
+    /// [default: ilqr-walk vel-0.877-cycle, ilqr-tune vel-0.877].
     #[arg(long, value_name = "NAME", conflicts_with = "params")]
     row: Option<String>,
     /// An iLQR parameters file (TOML: q0, dq0, alpha, step, horizon; optional steps, impact),
@@ -39,6 +56,9 @@ pub struct Common {
     interpolation: Option<String>,
     #[command(flatten)]
     int: IntegratorArgs,
+    /// A constant horizontal force on the hip, N (+ forwards; report §3.5.1).
+    #[arg(long, value_name = "N", default_value_t = 0.0, allow_hyphen_values = true)]
+    hip_force: f64,
     /// Output folder [default: out/ilqr-walk-<row or file stem> (ilqr-tune: out/ilqr-tune-…)].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -119,9 +139,9 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
             (p, stem, false)
         }
         None => {
-            let name = c.row.as_deref().unwrap_or(REPORT_ROW);
-            let p = IlqrParams::row(name).map_err(|e| anyhow::anyhow!("--row: {e}"))?;
-            (p, name.to_string(), true)
+            let default = if command == "ilqr-walk" { CYCLE_ROW } else { REPORT_ROW };
+            let name = c.row.as_deref().unwrap_or(default);
+            (row_params(name)?, name.to_string(), true)
         }
     };
     let mut params = params;
@@ -141,9 +161,13 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
             .clone()
             .unwrap_or_else(|| PathBuf::from(format!("out/{command}-{label}")))
     });
+    if !c.hip_force.is_finite() {
+        bail!("--hip-force: must be a finite number, got {}", c.hip_force);
+    }
     let mut cfg = WalkConfig {
         steps,
         integrator,
+        hip_force: c.hip_force,
         ..WalkConfig::default()
     };
     if out_dir.is_some() {
@@ -207,7 +231,13 @@ fn walk_and_report(r: &Resolved, policy: ImpactPolicy, extra: serde_json::Value,
     let described = Described {
         heading: format!(
             "{} {} (iLQR controller, impacts: {policy}, plan read: {})",
-            if r.is_row { "Table 2 row" } else { "parameters file" },
+            if !r.is_row {
+                "parameters file"
+            } else if r.label == CYCLE_ROW {
+                "preset"
+            } else {
+                "Table 2 row"
+            },
             r.label,
             r.params.interpolation.unwrap_or_default()
         ),

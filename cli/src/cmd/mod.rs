@@ -5,6 +5,7 @@ pub mod eval;
 pub mod ilqr;
 pub mod impact;
 pub mod ocp;
+pub mod robustness;
 pub mod integrators;
 pub mod tune;
 pub mod walk;

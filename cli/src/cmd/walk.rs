@@ -37,6 +37,9 @@ pub struct Args {
     /// A generated model's name or model file [default: the file's `model`, else three_link].
     #[arg(long, value_name = "FILE")]
     model: Option<String>,
+    /// A constant horizontal force on the hip, N (+ forwards; report §3.5.1).
+    #[arg(long, value_name = "N", default_value_t = 0.0, allow_hyphen_values = true)]
+    hip_force: f64,
     /// Output folder [default: out/walk-<row or file stem>].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -236,9 +239,13 @@ pub fn run(a: Args) -> Result<()> {
                 .unwrap_or_else(|| PathBuf::from(format!("out/walk-{label}"))),
         )
     };
+    if !a.hip_force.is_finite() {
+        bail!("--hip-force: must be a finite number, got {}", a.hip_force);
+    }
     let mut cfg = WalkConfig {
         steps,
         integrator,
+        hip_force: a.hip_force,
         ..WalkConfig::default()
     };
     if out_dir.is_some() {
