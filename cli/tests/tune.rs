@@ -1,34 +1,9 @@
 //! `biped tune`: a small tune replayed by `biped walk`, a sharded sweep merged, and clear
 //! errors on bad input (tiny budgets and short walks: a few seconds in release).
 
-use assert_cmd::Command;
+mod common;
+use common::{fails_with, run};
 use std::path::Path;
-
-fn biped() -> Command {
-    Command::cargo_bin("biped").expect("binary")
-}
-
-/// Run and return (exit success, stdout, stderr).
-fn run(args: &[&str], dir: &Path) -> (bool, String, String) {
-    let out = biped().current_dir(dir).args(args).output().expect("runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn fails_with(args: &[&str], needles: &[&str]) {
-    let dir = tempfile::tempdir().unwrap();
-    let (ok, _, err) = run(args, dir.path());
-    assert!(!ok, "{args:?} should fail");
-    for n in needles {
-        assert!(
-            err.contains(n),
-            "{args:?}: stderr does not mention `{n}`:\n{err}"
-        );
-    }
-}
 
 #[test]
 fn a_small_tune_writes_a_file_that_walk_replays() {

@@ -1,32 +1,7 @@
 //! `biped walk`, `biped integrators`, `biped bench walk`: outputs and clear errors on bad input.
 
-use assert_cmd::Command;
-
-fn biped() -> Command {
-    Command::cargo_bin("biped").expect("binary")
-}
-
-/// Run and return (exit success, stdout, stderr).
-fn run(args: &[&str], dir: &std::path::Path) -> (bool, String, String) {
-    let out = biped().current_dir(dir).args(args).output().expect("runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn fails_with(args: &[&str], needles: &[&str]) {
-    let dir = tempfile::tempdir().unwrap();
-    let (ok, _, err) = run(args, dir.path());
-    assert!(!ok, "{args:?} should fail");
-    for n in needles {
-        assert!(
-            err.contains(n),
-            "{args:?}: stderr does not mention `{n}`:\n{err}"
-        );
-    }
-}
+mod common;
+use common::{fails_with, run};
 
 #[test]
 fn default_walk_writes_its_outputs() {

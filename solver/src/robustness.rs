@@ -206,3 +206,16 @@ pub fn limits<M: Model, C: Controller>(
     l.walks = t.walks;
     Ok(l)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::largest;
+
+    #[test]
+    fn bisection_finds_the_threshold() {
+        let v = largest(10.0, 30, |x| x <= 3.7);
+        assert!((v - 3.7).abs() < 1e-7 && v <= 3.7, "{v}");
+        assert_eq!(largest(10.0, 30, |x| x <= 20.0), 10.0);
+        assert_eq!(largest(10.0, 30, |x| x == 0.0), 0.0);
+    }
+}

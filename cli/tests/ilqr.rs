@@ -1,0 +1,97 @@
+//! `biped ilqr-walk`, `biped ilqr-tune`, `biped robustness`: the iLQR controller's outputs and
+//! clear errors on bad input.
+
+mod common;
+use common::{fails_with, json, run};
+
+#[test]
+fn the_limit_cycle_preset_walks_30_steps_at_0_88() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = json(&["ilqr-walk", "--json", "--no-files"], dir.path());
+    assert_eq!(j["outcome"]["kind"], "completed", "{}", j["outcome"]);
+    assert_eq!(j["steps"].as_array().unwrap().len(), 30);
+    let v = j["steady"]["velocity"].as_f64().unwrap();
+    assert!((v - 0.88).abs() < 0.01, "velocity {v}");
+    // A limit cycle: every step ends where the first one started.
+    let res = j["cycle_residuals"].as_array().unwrap();
+    let worst = res.iter().map(|r| r.as_f64().unwrap()).fold(0.0, f64::max);
+    assert!(worst < 1e-4, "largest ||x0 - x+|| {worst}");
+    assert!(j["plan"]["converged"].as_bool().unwrap());
+    assert!(j["cot"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn table_2_plan_alone_is_not_a_limit_cycle_and_writes_the_walk_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, out, err) = run(&["ilqr-walk", "--row", "vel-0.877", "--steps", "5"], dir.path());
+    assert!(ok, "{err}");
+    assert!(out.contains("Table 2 row vel-0.877"), "{out}");
+    let d = dir.path().join("out/ilqr-walk-vel-0.877");
+    for f in ["trajectory.csv", "animation.svg", "torques.svg", "summary.json", "ilqr_params.toml"] {
+        assert!(d.join(f).is_file(), "missing {f}");
+    }
+    // The first step ends far from where it started: the plan alone is no limit cycle.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let r1 = summary["cycle_residuals"][0].as_f64().unwrap();
+    assert!(r1 > 0.1, "||x0 - x1+|| = {r1}");
+    // The written parameters replay.
+    let p = d.join("ilqr_params.toml");
+    let j = json(
+        &["ilqr-walk", "--params", p.to_str().unwrap(), "--steps", "5", "--json", "--no-files"],
+        dir.path(),
+    );
+    assert_eq!(j["params"]["alpha"], 0.34);
+}
+
+#[test]
+fn a_short_search_lowers_eq_45() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = json(
+        &[
+            "ilqr-tune", "--row", "vel-0.877", "--schedule", "1", "--iterations", "15",
+            "--rounds", "1", "--steps", "3", "--json", "--out", "t",
+        ],
+        dir.path(),
+    );
+    let stage = &j["search"]["stages"][0];
+    let (start, best) = (
+        stage["start"]["value"].as_f64().unwrap(),
+        stage["best"]["value"].as_f64().unwrap(),
+    );
+    assert!(best < 0.5 * start, "f {start} -> {best}");
+    assert!(dir.path().join("t/ilqr_params.toml").is_file());
+}
+
+#[test]
+fn robustness_reports_both_controllers() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = json(
+        &["robustness", "--seeds", "1", "--iterations", "2", "--json"],
+        dir.path(),
+    );
+    for c in ["standard", "ilqr"] {
+        let v = j[c]["velocity"].as_f64().unwrap();
+        assert!((v - 0.88).abs() < 0.01, "{c}: {v}");
+        let f = j[c]["limits"]["hip_force_n"].as_array().unwrap();
+        assert!(f[0].as_f64().unwrap() <= 0.0 && f[1].as_f64().unwrap() >= 0.0);
+    }
+    assert!(j["cot_change_ilqr_vs_standard"].as_f64().unwrap().is_finite());
+}
+
+#[test]
+fn bad_input_is_named() {
+    fails_with(&["ilqr-walk", "--row", "vel-9"], &["--row", "vel-9", "vel-0.877"]);
+    fails_with(&["ilqr-walk", "--steps", "0"], &["--steps"]);
+    fails_with(&["ilqr-walk", "--impact", "sometimes"], &["--impact"]);
+    fails_with(&["ilqr-walk", "--hip-force", "nan"], &["--hip-force"]);
+    fails_with(&["ilqr-tune", "--schedule", "1,0"], &["--schedule"]);
+    fails_with(&["ilqr-tune", "--velocity", "-1"], &["--velocity"]);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.toml");
+    std::fs::write(&p, "q0 = [0, 0, 0]\ndq0 = [0, 0, 0]\nalpha = 0.3\nstep = 0.3\nhorizon = -1\n").unwrap();
+    fails_with(&["ilqr-walk", "--params", p.to_str().unwrap()], &["bad.toml", "horizon"]);
+    std::fs::write(&p, "q0 = [0, 0]\n").unwrap();
+    fails_with(&["ilqr-walk", "--params", p.to_str().unwrap()], &["bad.toml", "q0"]);
+    fails_with(&["robustness", "--ilqr", "missing.toml"], &["missing.toml"]);
+}
