@@ -70,13 +70,17 @@ fn robustness_reports_both_controllers() {
         &["robustness", "--seeds", "1", "--iterations", "2", "--json"],
         dir.path(),
     );
-    for c in ["standard", "ilqr"] {
-        let v = j[c]["velocity"].as_f64().unwrap();
-        assert!((v - 0.88).abs() < 0.01, "{c}: {v}");
-        let f = j[c]["limits"]["hip_force_n"].as_array().unwrap();
-        assert!(f[0].as_f64().unwrap() <= 0.0 && f[1].as_f64().unwrap() >= 0.0);
+    let pairs = j["pairs"].as_array().unwrap();
+    assert_eq!(pairs.len(), 2);
+    for (pair, speed) in pairs.iter().zip([0.88, 0.632]) {
+        for c in ["standard", "ilqr"] {
+            let v = pair[c]["velocity"].as_f64().unwrap();
+            assert!((v - speed).abs() < 0.01, "{c}: {v}");
+            let f = pair[c]["limits"]["hip_force_n"].as_array().unwrap();
+            assert!(f[0].as_f64().unwrap() <= 0.0 && f[1].as_f64().unwrap() >= 0.0);
+        }
+        assert!(pair["cot_change_ilqr_vs_standard"].as_f64().unwrap().is_finite());
     }
-    assert!(j["cot_change_ilqr_vs_standard"].as_f64().unwrap().is_finite());
 }
 
 #[test]
@@ -94,4 +98,5 @@ fn bad_input_is_named() {
     std::fs::write(&p, "q0 = [0, 0]\n").unwrap();
     fails_with(&["ilqr-walk", "--params", p.to_str().unwrap()], &["bad.toml", "q0"]);
     fails_with(&["robustness", "--ilqr", "missing.toml"], &["missing.toml"]);
+    fails_with(&["robustness", "--standard", "walk-fast"], &["--standard", "walk-fast", "matched-0.88"]);
 }

@@ -1,4 +1,5 @@
-//! Internal perturbation of report §3.5.1: noise on the joint state the controller measures.
+//! Internal perturbation of report §3.5.1: noise on the joint state the controller measures,
+//! or on the true state after each impact.
 //!
 //! [`NoisyController`] wraps any [`Controller`] and hands it `x + n(t)` instead of `x`, with
 //! `n` Gaussian per component (`σ_q` on the angles, `σ_q̇` on the velocities), clipped at
@@ -7,6 +8,9 @@
 //! time within a step, as the [`Controller`] contract and the adaptive integrator require.
 //! The samples of step `k` come from their own ChaCha8 stream `(seed, k)`: a run is
 //! reproducible and does not depend on how often the integrator evaluates the controller.
+//!
+//! [`StateNoise::impact_sample`] is one draw per step, which the walker adds to the true
+//! post-impact state when [`WalkConfig::impact_noise`](crate::WalkConfig::impact_noise) is set.
 
 use nalgebra::Vector2;
 use rand::SeedableRng;
@@ -50,6 +54,22 @@ impl StateNoise {
             sigma_dq: self.sigma_dq.map(|v| v * s),
             ..*self
         }
+    }
+
+    /// The perturbation of the post-impact state ending step `step` (its own stream, apart
+    /// from the measurement noise's).
+    pub fn impact_sample(&self, step: usize) -> State {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.noise_seed_for_impacts());
+        rng.set_stream(step as u64);
+        let (c, sigma) = (self.clip, self.sigma());
+        State::from_fn(|j, _| {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            z.clamp(-c, c) * sigma[j]
+        })
+    }
+
+    fn noise_seed_for_impacts(&self) -> u64 {
+        self.seed ^ 0x9E37_79B9_7F4A_7C15
     }
 
     fn sigma(&self) -> [f64; 6] {

@@ -48,6 +48,7 @@ use nalgebra::{SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{saturate, Controller, State, U_MAX};
+use crate::disturbance::StateNoise;
 use crate::integrate::{
     event, AbortCheck, Direction, Dopri5, EventSet, FixedMethod, FixedStep, Hooks, IntegrateError,
     Observer, Outcome as IntOutcome, Rhs, Solution, Stats,
@@ -218,6 +219,9 @@ pub struct WalkConfig {
     /// A constant horizontal force on the hip (N, + forwards), the external perturbation of
     /// report §3.5.1; it enters the swing dynamics as `τ_ext = J_hip,xᵀ F`.
     pub hip_force: f64,
+    /// Noise added to the true post-impact state of every step (an impact that lands
+    /// differently each time; `None`: none). The step records hold the perturbed state.
+    pub impact_noise: Option<StateNoise>,
 }
 
 impl Default for WalkConfig {
@@ -231,6 +235,7 @@ impl Default for WalkConfig {
             fall: FallCriteria::default(),
             output_period: None,
             hip_force: 0.0,
+            impact_noise: None,
         }
     }
 }
@@ -256,6 +261,15 @@ impl WalkConfig {
         }
         if !self.hip_force.is_finite() {
             return Err(WalkError::invalid("hip_force", self.hip_force, "must be finite"));
+        }
+        if let Some(n) = &self.impact_noise {
+            if n.check().is_err() {
+                return Err(WalkError::invalid(
+                    "impact_noise",
+                    f64::NAN,
+                    "needs finite σ >= 0 and a finite clip > 0",
+                ));
+            }
         }
         if let Some(h) = self.fall.min_hip_height {
             if !h.is_finite() {
@@ -795,7 +809,7 @@ impl<M: Model> Walker<M> {
             let Some(imp) = impact::<M>(&q_minus, &dq_minus) else {
                 return Outcome::ImpactSingular { step, t: t_end };
             };
-            let x_plus = State::new(
+            let mut x_plus = State::new(
                 imp.q_plus[0],
                 imp.q_plus[1],
                 imp.q_plus[2],
@@ -803,6 +817,9 @@ impl<M: Model> Walker<M> {
                 imp.dq_plus[1],
                 imp.dq_plus[2],
             );
+            if let Some(n) = &cfg.impact_noise {
+                x_plus += n.impact_sample(step);
+            }
             let work = sol.x[6];
             walk.steps.push(StepRecord {
                 step,

@@ -5,7 +5,10 @@
 //! Objective of a stage with `n` steps (eq 45 for `n = 1`):
 //! `f(Φ) = (1/n) Σₖ ‖x0 − x⁺ₖ‖₂ + penalty · (n − completed)` over the completed steps `k`,
 //! with `x⁺ₖ` the post-impact state after step `k`; optionally
-//! `+ w_v · ((v − v*)/v*)²` to hold a walking speed `v*` (steady velocity). A walk that fails
+//! `+ w_v · ((v − v*)/v*)²` to hold a walking speed `v*` (steady velocity),
+//! `+ w_ρ · ρ(∂P/∂x0)` to prefer stable cycles (`ρ` the spectral radius of the step map `P`
+//! of the fixed plan, by finite differences — the report's suggestion of minimising the
+//! largest eigenvalue of the Poincaré map, §3.5.1), and `+ w_c · CoT`. A walk that fails
 //! at step `j` keeps the residuals of its `j − 1` steps and pays the penalty for each missing
 //! one, so the search sees progress in the number of steps. The stages lengthen the walk,
 //! each starting from the previous optimum ("one step first, then longer", §3.4).
@@ -40,6 +43,10 @@ pub struct CycleSpec {
     pub steps: usize,
     /// Target steady velocity `v*` (m/s) and its weight `w_v`; `None`: eq 45 alone.
     pub velocity: Option<(f64, f64)>,
+    /// Weight `w_ρ` of the step map's spectral radius (0: not computed).
+    pub stability: f64,
+    /// Weight `w_c` of the cost of transport (J/m).
+    pub cot: f64,
     /// The walk (integrator, ground, …); `steps` is overridden.
     #[serde(skip)]
     pub walk: WalkConfig,
@@ -51,6 +58,8 @@ impl CycleSpec {
         CycleSpec {
             steps,
             velocity: None,
+            stability: 0.0,
+            cot: 0.0,
             walk: WalkConfig::default(),
         }
     }
@@ -79,12 +88,16 @@ pub struct CycleEval {
     pub plan_converged: bool,
     /// The post-impact state after the first step (NaN if it failed).
     pub first_x_plus: [f64; 6],
+    /// Spectral radius of the step map at `x0` (NaN unless `w_ρ > 0` and the first step
+    /// completed).
+    pub spectral_radius: f64,
 }
 
 /// The objective of one stage; evaluations reuse the solver and the walk buffers.
 pub struct CycleObjective<M: Model> {
     spec: CycleSpec,
     walker: Walker<M>,
+    one_step: Walker<M>,
     controller: RefCell<Option<IlqrController<M>>>,
     walk: RefCell<Walk>,
 }
@@ -100,6 +113,7 @@ impl<M: Model> CycleObjective<M> {
         Ok(CycleObjective {
             spec,
             walker: Walker::new(cfg)?,
+            one_step: Walker::new(WalkConfig { steps: 1, ..cfg })?,
             controller: RefCell::new(None),
             walk: RefCell::new(Walk::with_capacity(&cfg)),
         })
@@ -125,6 +139,7 @@ impl<M: Model> CycleObjective<M> {
             plan_cost: f64::NAN,
             plan_converged: false,
             first_x_plus: [f64::NAN; 6],
+            spectral_radius: f64::NAN,
         };
         if p.check().is_err() {
             return failed;
@@ -149,7 +164,43 @@ impl<M: Model> CycleObjective<M> {
         let x0 = p.x0();
         let mut walk = self.walk.borrow_mut();
         self.walker.run_into(&x0, ctrl, &mut walk);
-        score(&self.spec, &x0, &walk, plan.summary.cost, plan.summary.converged)
+        let mut e = score(&self.spec, &x0, &walk, plan.summary.cost, plan.summary.converged);
+        if self.spec.stability > 0.0 && e.completed > 0 {
+            let x1 = Vector6::from(e.first_x_plus);
+            e.spectral_radius = self.spectral_radius(ctrl, &x0, &x1, &mut walk);
+            e.value += self.spec.stability * e.spectral_radius;
+            if !e.value.is_finite() {
+                e.value = failed.value;
+            }
+        }
+        e
+    }
+
+    /// `ρ(∂P/∂x)` at `x0` of the one-step map `P` of the controller's fixed plan (forward
+    /// differences of 1e-4, relative to max(1, |x|): the walks' integration and event-location
+    /// errors make smaller steps noisy; a perturbed step that fails gives `∞`).
+    fn spectral_radius(
+        &self,
+        ctrl: &mut IlqrController<M>,
+        x0: &Vector6<f64>,
+        x1: &Vector6<f64>,
+        walk: &mut Walk,
+    ) -> f64 {
+        let mut jac = Matrix6::<f64>::zeros();
+        for j in 0..6 {
+            let h = 1e-4 * x0[j].abs().max(1.0);
+            let mut y = *x0;
+            y[j] += h;
+            self.one_step.run_into(&y, &mut *ctrl, walk);
+            let Some(s) = walk.steps.first() else {
+                return f64::INFINITY;
+            };
+            jac.set_column(j, &((Vector6::from(s.x_plus) - x1) / h));
+        }
+        jac.complex_eigenvalues()
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max)
     }
 }
 
@@ -168,6 +219,9 @@ fn score(spec: &CycleSpec, x0: &biped_sim::control::State, walk: &Walk, cost: f6
     if let (Some((target, weight)), true) = (spec.velocity, completed > 0) {
         value += weight * ((velocity - target) / target).powi(2);
     }
+    if spec.cot > 0.0 && completed > 0 {
+        value += spec.cot * m.cot;
+    }
     if !value.is_finite() {
         value = MISSING_STEP_PENALTY * n as f64 + 1.0;
     }
@@ -182,6 +236,7 @@ fn score(spec: &CycleSpec, x0: &biped_sim::control::State, walk: &Walk, cost: f6
         plan_cost: cost,
         plan_converged: conv,
         first_x_plus: walk.steps.first().map_or([f64::NAN; 6], |s| s.x_plus),
+        spectral_radius: f64::NAN,
     }
 }
 
@@ -201,6 +256,10 @@ pub struct SearchSettings {
     pub sd_tolerance: f64,
     /// Target velocity and weight (see [`CycleSpec::velocity`]).
     pub velocity: Option<(f64, f64)>,
+    /// Weight of the spectral radius (see [`CycleSpec::stability`]).
+    pub stability: f64,
+    /// Weight of the cost of transport.
+    pub cot: f64,
 }
 
 impl Default for SearchSettings {
@@ -212,6 +271,8 @@ impl Default for SearchSettings {
             newton: 8,
             sd_tolerance: 1e-8,
             velocity: None,
+            stability: 0.0,
+            cot: 0.0,
         }
     }
 }
@@ -388,9 +449,8 @@ pub fn search_stage<M: Model, P: SearchProgress>(
         best: RefCell::new((phi0, e0)),
     };
     let one_step = CycleObjective::<M>::new(CycleSpec {
-        steps: 1,
-        velocity: None,
         walk: objective.spec().walk,
+        ..CycleSpec::new(1)
     })
     .ok();
     let (mut iterations, mut rounds, mut polished) = (0, 0, 0);
@@ -452,6 +512,8 @@ pub fn search<M: Model, P: SearchProgress>(
         let spec = CycleSpec {
             steps,
             velocity: settings.velocity,
+            stability: settings.stability,
+            cot: settings.cot,
             walk,
         };
         let objective = CycleObjective::<M>::new(spec)?;

@@ -5,7 +5,9 @@
 //! * **Noise** ([`NoisyController`]): `σ = s·σ_ref` with the report's `σ_ref`
 //!   (`σ_q = [0.1, 0.15, 0.1]` rad, `σ_q̇ = [3, 2, 1.2]` rad/s, clipped at ±3σ) on the angles
 //!   only, the velocities only, and both; a scale `s` passes when the walk completes for every
-//!   seed. The largest passing `s` is found by bisection on `[0, s_max]`.
+//!   seed. The largest passing `s` is found by bisection on `[0, s_max]`. The same levels
+//!   are also tried as a perturbation of the true post-impact state of every step
+//!   ([`WalkConfig::impact_noise`]).
 //! * **Hip force** ([`WalkConfig::hip_force`]): bisection on `[0, F_max]` forwards and
 //!   `[−F_max, 0]` backwards.
 //!
@@ -68,6 +70,9 @@ pub struct Limits {
     pub velocity_scale: f64,
     /// Largest scale of `σ_ref` on both.
     pub both_scale: f64,
+    /// Largest scale of `σ_ref` added to the true post-impact state of every step (angles
+    /// and velocities).
+    pub impact_scale: f64,
     /// Largest backward force (N, ≤ 0).
     pub force_backward: f64,
     /// Largest forward force (N, ≥ 0).
@@ -119,11 +124,23 @@ struct Tester<'a, M: Model, C, P> {
 impl<M: Model, C: Controller, P: FnMut(usize)> Tester<'_, M, C, P> {
     /// Whether the walk with `noise` and hip force `force` completes.
     fn completes(&mut self, noise: Option<StateNoise>, force: f64) -> bool {
-        // The configuration was validated and a finite force keeps it valid.
-        let Ok(walker) = Walker::<M>::new(WalkConfig {
-            hip_force: force,
-            ..self.cfg
-        }) else {
+        self.completes_with(noise, WalkConfig { hip_force: force, ..self.cfg })
+    }
+
+    /// Largest scale of `σ_ref` on the post-impact state passing every seed.
+    fn impact_limit(&mut self, s: &RobustnessSettings) -> f64 {
+        largest(s.max_scale, s.iterations, |scale| {
+            s.seeds.iter().all(|&seed| {
+                let noise = StateNoise::new(Limits::sigma_q(scale), Limits::sigma_dq(scale), seed);
+                let cfg = WalkConfig { impact_noise: Some(noise), ..self.cfg };
+                self.completes_with(None, cfg)
+            })
+        })
+    }
+
+    fn completes_with(&mut self, noise: Option<StateNoise>, cfg: WalkConfig) -> bool {
+        // The configuration was validated; finite forces and σ keep it valid.
+        let Ok(walker) = Walker::<M>::new(cfg) else {
             return false;
         };
         match noise {
@@ -191,6 +208,7 @@ pub fn limits<M: Model, C: Controller>(
         angle_scale: 0.0,
         velocity_scale: 0.0,
         both_scale: 0.0,
+        impact_scale: 0.0,
         force_backward: 0.0,
         force_forward: 0.0,
         walks: 0,
@@ -199,6 +217,7 @@ pub fn limits<M: Model, C: Controller>(
         l.angle_scale = t.noise_limit(settings, true, false);
         l.velocity_scale = t.noise_limit(settings, false, true);
         l.both_scale = t.noise_limit(settings, true, true);
+        l.impact_scale = t.impact_limit(settings);
         let (max, it) = (settings.max_force, settings.iterations);
         l.force_forward = largest(max, it, |f| t.completes(None, f));
         l.force_backward = -largest(max, it, |f| t.completes(None, -f));

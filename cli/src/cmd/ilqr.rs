@@ -18,28 +18,42 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// The iLQR limit cycle found by `biped ilqr-tune` from Table 2's vel-0.877 row.
-pub const CYCLE_PRESET: &str = include_str!("../../presets/ilqr-vel-0.877-cycle.toml");
-/// Its `--row` name.
+/// Limit cycles found by `biped ilqr-tune` (`--row` name, file under cli/presets/, text):
+/// from Table 2's vel-0.877 row with a velocity target (0.880 m/s, step-map spectral radius
+/// 1.07: walks from its own state, not robust), and from freq-1.7 with the stability term
+/// (0.632 m/s, spectral radius 0.09).
+pub const CYCLE_PRESETS: [(&str, &str, &str); 2] = [
+    (
+        "vel-0.877-cycle",
+        "cli/presets/ilqr-vel-0.877-cycle.toml",
+        include_str!("../../presets/ilqr-vel-0.877-cycle.toml"),
+    ),
+    (
+        "freq-1.7-cycle",
+        "cli/presets/ilqr-freq-1.7-cycle.toml",
+        include_str!("../../presets/ilqr-freq-1.7-cycle.toml"),
+    ),
+];
+/// The default of `ilqr-walk`.
 pub const CYCLE_ROW: &str = "vel-0.877-cycle";
 
-/// A Table 2 row, or the limit-cycle preset.
+/// A Table 2 row, or a limit-cycle preset.
 pub fn row_params(name: &str) -> Result<IlqrParams> {
-    if name == CYCLE_ROW {
-        return Ok(IlqrParams::from_toml(
-            CYCLE_PRESET,
-            std::path::Path::new("cli/presets/ilqr-vel-0.877-cycle.toml"),
-        )?);
+    if let Some((_, file, text)) = CYCLE_PRESETS.iter().find(|p| p.0 == name) {
+        return Ok(IlqrParams::from_toml(text, std::path::Path::new(file))?);
     }
-    IlqrParams::row(name).map_err(|e| anyhow::anyhow!("--row: {e}, or {CYCLE_ROW}"))
+    IlqrParams::row(name).map_err(|e| {
+        anyhow::anyhow!("--row: {e}, or a limit-cycle preset: {}", CYCLE_PRESETS.map(|p| p.0).join(", "))
+    })
 }
 
 /// Where Φ comes from and how the walk is shown (shared by both commands).
 #[derive(clap::Args)]
 pub struct Common {
     /// A row of the report's Table 2 (vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117,
-    /// step-0.372), or vel-0.877-cycle: the limit cycle `ilqr-tune` finds from vel-0.877
-    /// [default: ilqr-walk vel-0.877-cycle, ilqr-tune vel-0.877].
+    /// step-0.372), or a limit cycle `ilqr-tune` found: vel-0.877-cycle (0.88 m/s),
+    /// freq-1.7-cycle (0.63 m/s, stable) [default: ilqr-walk vel-0.877-cycle, ilqr-tune
+    /// vel-0.877].
     #[arg(long, value_name = "NAME", conflicts_with = "params")]
     row: Option<String>,
     /// An iLQR parameters file (TOML: q0, dq0, alpha, step, horizon; optional steps, impact),
@@ -110,6 +124,13 @@ pub struct TuneArgs {
     /// Weight of the velocity term w_v·((v − v*)/v*)².
     #[arg(long, value_name = "W", default_value_t = 1.0, allow_hyphen_values = true)]
     velocity_weight: f64,
+    /// Weight w_ρ of the spectral radius of the step map (prefers stable cycles; 6 extra
+    /// one-step walks per evaluation).
+    #[arg(long, value_name = "W", default_value_t = 0.0, allow_hyphen_values = true)]
+    stability_weight: f64,
+    /// Weight w_c of the cost of transport (J/m).
+    #[arg(long, value_name = "W", default_value_t = 0.0, allow_hyphen_values = true)]
+    cot_weight: f64,
     /// Where to write the tuned parameters [default: <out>/ilqr_params.toml; with --no-files
     /// none].
     #[arg(long, value_name = "FILE")]
@@ -233,7 +254,7 @@ fn walk_and_report(r: &Resolved, policy: ImpactPolicy, extra: serde_json::Value,
             "{} {} (iLQR controller, impacts: {policy}, plan read: {})",
             if !r.is_row {
                 "parameters file"
-            } else if r.label == CYCLE_ROW {
+            } else if CYCLE_PRESETS.iter().any(|p| p.0 == r.label) {
                 "preset"
             } else {
                 "Table 2 row"
@@ -372,14 +393,22 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
     if let Some(v) = a.velocity {
         walk::positive("--velocity", v)?;
     }
-    if !(a.velocity_weight.is_finite() && a.velocity_weight >= 0.0) {
-        bail!("--velocity-weight: must be a finite number >= 0, got {}", a.velocity_weight);
+    for (flag, w) in [
+        ("--velocity-weight", a.velocity_weight),
+        ("--stability-weight", a.stability_weight),
+        ("--cot-weight", a.cot_weight),
+    ] {
+        if !(w.is_finite() && w >= 0.0) {
+            bail!("{flag}: must be a finite number >= 0, got {w}");
+        }
     }
     let settings = SearchSettings {
         schedule: stages.clone(),
         iterations: a.iterations,
         rounds: a.rounds as usize,
         velocity: a.velocity.map(|v| (v, a.velocity_weight)),
+        stability: a.stability_weight,
+        cot: a.cot_weight,
         ..SearchSettings::default()
     };
     let hidden = a.quiet || a.common.json || !std::io::stderr().is_terminal();
@@ -448,19 +477,21 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
 fn print_stages(results: &[StageResult], seconds: f64) {
     println!("limit-cycle search (report §3.4, eq 45), {seconds:.1} s:");
     println!(
-        "{:>6} {:>6} {:>12} {:>12} {:>9} {:>10} {:>10}",
-        "steps", "evals", "f start", "f best", "walked", "||x0-x1+||", "v (m/s)"
+        "{:>6} {:>6} {:>12} {:>12} {:>9} {:>10} {:>10} {:>8} {:>7}",
+        "steps", "evals", "f start", "f best", "walked", "||x0-x1+||", "v (m/s)", "CoT", "rho"
     );
     for s in results {
         println!(
-            "{:>6} {:>6} {:>12.4e} {:>12.4e} {:>9} {:>10.3e} {:>10.4}",
+            "{:>6} {:>6} {:>12.4e} {:>12.4e} {:>9} {:>10.3e} {:>10.4} {:>8.2} {:>7.3}",
             s.steps,
             s.evaluations,
             s.start.value,
             s.best.value,
             format!("{}/{}", s.best.completed, s.steps),
             s.best.first_residual,
-            s.best.velocity
+            s.best.velocity,
+            s.best.cot,
+            s.best.spectral_radius
         );
     }
 }

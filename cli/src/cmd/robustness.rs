@@ -11,20 +11,37 @@ use biped_solver::walking::{IlqrController, IlqrParams, ImpactPolicy};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// The standard controller tuned by `biped tune` to the iLQR cycle's steady velocity.
-pub const STANDARD_PRESET: &str = include_str!("../../presets/standard-matched.toml");
+/// Standard controllers tuned by `biped tune` to the steady velocity of an iLQR preset:
+/// (`--standard` name, file, text).
+pub const STANDARD_PRESETS: [(&str, &str, &str); 2] = [
+    (
+        "matched-0.88",
+        "cli/presets/standard-matched-0.88.toml",
+        include_str!("../../presets/standard-matched-0.88.toml"),
+    ),
+    (
+        "matched-0.63",
+        "cli/presets/standard-matched-0.63.toml",
+        include_str!("../../presets/standard-matched-0.63.toml"),
+    ),
+];
+
+/// The default pairs at matched speed: (iLQR preset, standard preset).
+const PAIRS: [(&str, &str); 2] = [("vel-0.877-cycle", "matched-0.88"), ("freq-1.7-cycle", "matched-0.63")];
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// iLQR parameters [default: the limit cycle found from Table 2's vel-0.877 row,
-    /// cli/presets/ilqr-vel-0.877-cycle.toml].
-    #[arg(long, value_name = "FILE")]
-    ilqr: Option<PathBuf>,
-    /// Standard-controller parameters at the same speed [default: cli/presets/standard-matched.toml].
-    #[arg(long, value_name = "FILE")]
-    standard: Option<PathBuf>,
+    /// iLQR parameters: a file, a Table 2 row or a limit-cycle preset (vel-0.877-cycle,
+    /// freq-1.7-cycle) [default: both presets, each against its matched standard controller].
+    #[arg(long, value_name = "FILE|NAME")]
+    ilqr: Option<String>,
+    /// Standard-controller parameters at the iLQR gait's speed: a file, a Table 1 row or a
+    /// preset (matched-0.88, matched-0.63) [default: the preset matching --ilqr's preset, else
+    /// matched-0.88].
+    #[arg(long, value_name = "FILE|NAME")]
+    standard: Option<String>,
     /// Steps each walk must complete.
     #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..=10000))]
     steps: u64,
@@ -45,23 +62,47 @@ pub struct Args {
     json: bool,
 }
 
-fn ilqr_params(path: Option<&Path>) -> Result<IlqrParams> {
-    Ok(match path {
-        Some(p) => IlqrParams::read(p)?,
-        None => crate::cmd::ilqr::row_params(crate::cmd::ilqr::CYCLE_ROW)?,
-    })
+fn ilqr_params(arg: &str) -> Result<IlqrParams> {
+    let path = Path::new(arg);
+    if path.exists() || arg.ends_with(".toml") {
+        return Ok(IlqrParams::read(path)?);
+    }
+    crate::cmd::ilqr::row_params(arg).map_err(|e| anyhow::anyhow!("--ilqr: {e:#}"))
 }
 
-fn standard_params(path: Option<&Path>) -> Result<WalkParams> {
-    Ok(match path {
-        Some(p) => WalkParams::read(p)?,
-        None => WalkParams::from_toml(STANDARD_PRESET, Path::new("cli/presets/standard-matched.toml"))?,
-    })
+fn standard_params(arg: &str) -> Result<WalkParams> {
+    if let Some((_, file, text)) = STANDARD_PRESETS.iter().find(|p| p.0 == arg) {
+        return Ok(WalkParams::from_toml(text, Path::new(file))?);
+    }
+    if let Some(r) = biped_sim::row(arg) {
+        return Ok(r.params());
+    }
+    let path = Path::new(arg);
+    if path.exists() || arg.ends_with(".toml") {
+        return Ok(WalkParams::read(path)?);
+    }
+    bail!(
+        "--standard: `{arg}` is not a file, a Table 1 row ({}) or a preset ({})",
+        biped_sim::params::row_names().join(", "),
+        STANDARD_PRESETS.map(|p| p.0).join(", ")
+    )
+}
+
+/// The (iLQR, standard) pairs to compare.
+fn pairs(a: &Args) -> Vec<(String, String)> {
+    match (&a.ilqr, &a.standard) {
+        (None, None) => PAIRS.iter().map(|(i, s)| (i.to_string(), s.to_string())).collect(),
+        (i, s) => {
+            let i = i.clone().unwrap_or_else(|| PAIRS[0].0.to_string());
+            let s = s.clone().unwrap_or_else(|| {
+                PAIRS.iter().find(|p| p.0 == i).map_or(PAIRS[0].1, |p| p.1).to_string()
+            });
+            vec![(i, s)]
+        }
+    }
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let ilqr = ilqr_params(a.ilqr.as_deref())?;
-    let standard = standard_params(a.standard.as_deref())?;
     let policy: ImpactPolicy = a.impact.parse().map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?;
     let settings = RobustnessSettings {
         steps: a.steps as usize,
@@ -69,90 +110,123 @@ pub fn run(a: Args) -> Result<()> {
         iterations: a.iterations as usize,
         ..RobustnessSettings::default()
     };
-    let cfg = WalkConfig {
-        steps: settings.steps,
-        ..WalkConfig::default()
-    };
-    let walker = Walker::<M>::new(cfg)?;
-
-    // Matched speed: both walks, their steady velocity and cost of transport.
-    let mut std_ctrl = standard.controller.build();
-    let std_walk = walker.run(&standard.x0(), &mut std_ctrl);
-    let mut ilqr_ctrl = IlqrController::<M>::new(&ilqr, policy)
-        .map_err(|e| anyhow::anyhow!("iLQR parameters: {e}"))?;
-    let ilqr_walk = walker.run(&ilqr.x0(), &mut ilqr_ctrl);
-    let (ms, mi) = (Metrics::of(&std_walk), Metrics::of(&ilqr_walk));
-    for (name, w) in [("standard", &std_walk), ("iLQR", &ilqr_walk)] {
-        if !w.outcome.is_completed() {
-            bail!("the {name} controller does not complete {} steps unperturbed: {}", settings.steps, w.outcome);
-        }
+    let mut inputs = Vec::new();
+    for (i, s) in pairs(&a) {
+        inputs.push((i.clone(), s.clone(), ilqr_params(&i)?, standard_params(&s)?));
     }
-    let cot_change = (mi.cot - ms.cot) / ms.cot;
-
     let hidden = a.quiet || a.json || !std::io::stderr().is_terminal();
     let bar = ProgressBar::with_draw_target(
         None,
         if hidden { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
     );
     bar.set_style(ProgressStyle::with_template("{spinner} {prefix} [{elapsed_precise}] {pos} walks").context("template")?);
-    bar.set_prefix("standard controller");
-    let l_std = limits::<M, _>(&mut std_ctrl, &standard.x0(), &settings, |n| bar.set_position(n as u64))?;
-    bar.set_prefix("iLQR controller");
-    let l_ilqr = limits::<M, _>(&mut ilqr_ctrl, &ilqr.x0(), &settings, |n| bar.set_position(n as u64))?;
+    let mut results = Vec::new();
+    for (iname, sname, ilqr, standard) in &inputs {
+        results.push(compare(iname, sname, ilqr, standard, policy, &settings, &bar)?);
+    }
     bar.finish_and_clear();
-
-    let row = |l: &Limits| {
-        json!({
-            "sigma_q_angles_only": Limits::sigma_q(l.angle_scale), "angle_scale": l.angle_scale,
-            "sigma_dq_velocities_only": Limits::sigma_dq(l.velocity_scale), "velocity_scale": l.velocity_scale,
-            "both_scale": l.both_scale, "sigma_q_both": Limits::sigma_q(l.both_scale),
-            "sigma_dq_both": Limits::sigma_dq(l.both_scale),
-            "hip_force_n": [l.force_backward, l.force_forward], "walks": l.walks,
-        })
-    };
     if a.json {
         let j = json!({
             "steps": settings.steps, "seeds": settings.seeds, "bisection_iterations": settings.iterations,
             "max_scale": settings.max_scale, "max_force": settings.max_force,
             "reference_sigma_q": REPORT_SIGMA_Q, "reference_sigma_dq": REPORT_SIGMA_DQ,
             "impact_policy": policy,
-            "standard": { "params": standard, "velocity": ms.steady.velocity, "cot": ms.cot, "limits": row(&l_std) },
-            "ilqr": { "params": ilqr, "velocity": mi.steady.velocity, "cot": mi.cot, "limits": row(&l_ilqr) },
-            "cot_change_ilqr_vs_standard": cot_change,
+            "pairs": results,
             "report_ilqr": { "sigma_q": REPORT_SIGMA_Q, "sigma_dq": REPORT_SIGMA_DQ, "hip_force_n": REPORT_FORCE, "cot_change": [-0.4, -0.3] },
         });
         println!("{}", serde_json::to_string_pretty(&j)?);
         return Ok(());
     }
-    println!("{} steps on model {}, dopri (rtol 1e-8, atol 1e-10)", settings.steps, walk_model());
-    println!("{:<10} {:>10} {:>10} {:>10}", "controller", "v (m/s)", "CoT (J/m)", "step (m)");
-    println!("{:<10} {:>10.4} {:>10.2} {:>10.4}", "standard", ms.steady.velocity, ms.cot, ms.steady.step_length);
-    println!("{:<10} {:>10.4} {:>10.2} {:>10.4}", "iLQR", mi.steady.velocity, mi.cot, mi.steady.step_length);
     println!(
-        "iLQR cost of transport {:+.1} % against the standard controller (report: 30–40 % lower)",
-        100.0 * cot_change
+        "{} steps on model {}, dopri (rtol 1e-8, atol 1e-10); noise σ = s·σ_ref with σ_ref = σ_q {:?} rad, σ_q̇ {:?} rad/s, clipped at ±3σ, all of {} seeds; bisection {} iterations",
+        settings.steps, walk_model(), REPORT_SIGMA_Q, REPORT_SIGMA_DQ, settings.seeds.len(), settings.iterations
     );
+    for r in &results {
+        print_pair(r);
+    }
+    println!(
+        "\nreport's iLQR: s = 1 (σ_q {:?}, σ_q̇ {:?}), hip force [{}, {}] N, CoT 30–40 % lower",
+        REPORT_SIGMA_Q, REPORT_SIGMA_DQ, REPORT_FORCE[0], REPORT_FORCE[1]
+    );
+    println!("(measured: noise on the state the controller sees, 1 kHz samples interpolated; x+: the same σ added to the true state after every impact)");
+    Ok(())
+}
+
+/// Both controllers at matched speed: their walks and perturbation limits.
+fn compare(
+    iname: &str,
+    sname: &str,
+    ilqr: &IlqrParams,
+    standard: &WalkParams,
+    policy: ImpactPolicy,
+    settings: &RobustnessSettings,
+    bar: &ProgressBar,
+) -> Result<serde_json::Value> {
+    let cfg = WalkConfig {
+        steps: settings.steps,
+        ..WalkConfig::default()
+    };
+    let walker = Walker::<M>::new(cfg)?;
+    let mut std_ctrl = standard.controller.build();
+    let std_walk = walker.run(&standard.x0(), &mut std_ctrl);
+    let mut ilqr_ctrl = IlqrController::<M>::new(ilqr, policy)
+        .map_err(|e| anyhow::anyhow!("iLQR parameters {iname}: {e}"))?;
+    let ilqr_walk = walker.run(&ilqr.x0(), &mut ilqr_ctrl);
+    for (name, w) in [(sname, &std_walk), (iname, &ilqr_walk)] {
+        if !w.outcome.is_completed() {
+            bail!("{name} does not complete {} steps unperturbed: {}", settings.steps, w.outcome);
+        }
+    }
+    let (ms, mi) = (Metrics::of(&std_walk), Metrics::of(&ilqr_walk));
+    bar.set_prefix(format!("standard {sname}"));
+    let l_std = limits::<M, _>(&mut std_ctrl, &standard.x0(), settings, |n| bar.set_position(n as u64))?;
+    bar.set_prefix(format!("iLQR {iname}"));
+    let l_ilqr = limits::<M, _>(&mut ilqr_ctrl, &ilqr.x0(), settings, |n| bar.set_position(n as u64))?;
+    let side = |name: &str, m: &Metrics, l: &Limits| {
+        json!({
+            "name": name, "velocity": m.steady.velocity, "cot": m.cot, "step_length": m.steady.step_length,
+            "limits": {
+                "angle_scale": l.angle_scale, "sigma_q_angles_only": Limits::sigma_q(l.angle_scale),
+                "velocity_scale": l.velocity_scale, "sigma_dq_velocities_only": Limits::sigma_dq(l.velocity_scale),
+                "both_scale": l.both_scale, "impact_scale": l.impact_scale,
+                "hip_force_n": [l.force_backward, l.force_forward], "walks": l.walks,
+            },
+        })
+    };
+    Ok(json!({
+        "standard": side(sname, &ms, &l_std),
+        "ilqr": side(iname, &mi, &l_ilqr),
+        "cot_change_ilqr_vs_standard": (mi.cot - ms.cot) / ms.cot,
+    }))
+}
+
+fn print_pair(r: &serde_json::Value) {
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
     println!();
     println!(
-        "largest perturbation survived for {} steps (noise: σ = s·σ_ref, σ_ref = σ_q {:?} rad, σ_q̇ {:?} rad/s, ±3σ, all of {} seeds; bisection {} iterations):",
-        settings.steps, REPORT_SIGMA_Q, REPORT_SIGMA_DQ, settings.seeds.len(), settings.iterations
+        "{:<22} {:>8} {:>9} {:>7} | {:>6} {:>10} {:>6} {:>6} {:>16}",
+        "controller", "v (m/s)", "CoT (J/m)", "step", "angles", "velocities", "both", "x+", "hip force (N)"
     );
-    println!("{:<12} {:>10} {:>12} {:>8} {:>22}", "controller", "s angles", "s velocities", "s both", "hip force (N)");
-    for (name, l) in [("standard", &l_std), ("iLQR", &l_ilqr)] {
+    for (kind, label) in [("standard", "standard"), ("ilqr", "iLQR")] {
+        let c = &r[kind];
+        let l = &c["limits"];
         println!(
-            "{:<12} {:>10.3} {:>12.3} {:>8.3} {:>22}",
-            name,
-            l.angle_scale,
-            l.velocity_scale,
-            l.both_scale,
-            format!("[{:.1}, {:.1}]", l.force_backward, l.force_forward)
+            "{:<22} {:>8.4} {:>9.2} {:>7.4} | {:>6.3} {:>10.3} {:>6.3} {:>6.3} {:>16}",
+            format!("{label} {}", c["name"].as_str().unwrap_or("")),
+            f(&c["velocity"]),
+            f(&c["cot"]),
+            f(&c["step_length"]),
+            f(&l["angle_scale"]),
+            f(&l["velocity_scale"]),
+            f(&l["both_scale"]),
+            f(&l["impact_scale"]),
+            format!("[{:.1}, {:.1}]", f(&l["hip_force_n"][0]), f(&l["hip_force_n"][1]))
         );
     }
     println!(
-        "{:<12} {:>10.3} {:>12.3} {:>8.3} {:>22}",
-        "report iLQR", 1.0, 1.0, 1.0, format!("[{:.1}, {:.1}]", REPORT_FORCE[0], REPORT_FORCE[1])
+        "iLQR cost of transport {:+.1} % against the standard controller",
+        100.0 * f(&r["cot_change_ilqr_vs_standard"])
     );
-    Ok(())
 }
 
 fn walk_model() -> &'static str {
