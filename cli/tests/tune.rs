@@ -3,7 +3,6 @@
 
 mod common;
 use common::{fails_with, run};
-use std::path::Path;
 
 #[test]
 fn a_small_tune_writes_a_file_that_walk_replays() {

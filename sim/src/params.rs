@@ -214,21 +214,13 @@ impl WalkParams {
                 message: e.to_string().trim_end().to_string(),
             },
         })?;
-        p.check().map_err(|(key, message)| ParamsError::Invalid {
-            path: origin.to_path_buf(),
-            key,
-            message,
-        })?;
-        Ok(p)
+        let check = p.check();
+        checked(p, origin, check)
     }
 
     /// Read and check a parameters file.
     pub fn read(path: &Path) -> Result<Self, ParamsError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&read_file(path)?, path)
     }
 
     /// The TOML text of the set (with a comment header).
@@ -242,17 +234,39 @@ impl WalkParams {
 
     /// Write the set to `path` (checked first).
     pub fn write(&self, path: &Path) -> Result<(), ParamsError> {
-        self.check()
-            .map_err(|(key, message)| ParamsError::Invalid {
-                path: path.to_path_buf(),
-                key,
-                message,
-            })?;
-        std::fs::write(path, self.to_toml()).map_err(|source| ParamsError::Write {
-            path: path.to_path_buf(),
-            source,
-        })
+        checked((), path, self.check())?;
+        write_file(path, &self.to_toml())
     }
+}
+
+/// The text of a parameters file.
+pub fn read_file(path: &Path) -> Result<String, ParamsError> {
+    std::fs::read_to_string(path).map_err(|source| ParamsError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Writes a parameters file.
+pub fn write_file(path: &Path, text: &str) -> Result<(), ParamsError> {
+    std::fs::write(path, text).map_err(|source| ParamsError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// `value` when `check` passed, else the error naming `origin` and the offending key.
+pub fn checked<T>(
+    value: T,
+    origin: &Path,
+    check: Result<(), (String, String)>,
+) -> Result<T, ParamsError> {
+    check.map_err(|(key, message)| ParamsError::Invalid {
+        path: origin.to_path_buf(),
+        key,
+        message,
+    })?;
+    Ok(value)
 }
 
 /// The numeric keys of the tagged tables (`[controller]`, `[integrator]`).

@@ -24,7 +24,7 @@ use std::str::FromStr;
 
 use biped_dynamics::{DefaultModel, Model};
 use biped_sim::control::{Controller, State as SimState};
-use biped_sim::params::ParamsError;
+use biped_sim::params::{self, ParamsError};
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -261,21 +261,13 @@ impl IlqrParams {
             path: origin.to_path_buf(),
             message: e.to_string().trim_end().to_string(),
         })?;
-        p.check().map_err(|(key, message)| ParamsError::Invalid {
-            path: origin.to_path_buf(),
-            key,
-            message,
-        })?;
-        Ok(p)
+        let check = p.check();
+        params::checked(p, origin, check)
     }
 
     /// Read and check a parameters file.
     pub fn read(path: &Path) -> Result<Self, ParamsError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml(&text, path)
+        Self::from_toml(&params::read_file(path)?, path)
     }
 
     /// The TOML text (with a comment header).
@@ -289,16 +281,8 @@ impl IlqrParams {
 
     /// Write to `path` (checked first).
     pub fn write(&self, path: &Path) -> Result<(), ParamsError> {
-        self.check()
-            .map_err(|(key, message)| ParamsError::Invalid {
-                path: path.to_path_buf(),
-                key,
-                message,
-            })?;
-        std::fs::write(path, self.to_toml()).map_err(|source| ParamsError::Write {
-            path: path.to_path_buf(),
-            source,
-        })
+        params::checked((), path, self.check())?;
+        params::write_file(path, &self.to_toml())
     }
 }
 

@@ -1,11 +1,10 @@
 //! `biped ilqr-walk` and `biped ilqr-tune`: the report's iLQR walking controller (§3.2–3.4)
 //! on the hybrid simulator, and its limit-cycle search, with the outputs of `biped walk`.
 
-use crate::cmd::walk::{self, Described, IntegratorArgs, Output};
+use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
 use anyhow::{bail, Context, Result};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::output::AnimationOptions;
-use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
 use biped_sim::{Metrics, Walk, WalkConfig, Walker};
 use biped_solver::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
 use biped_solver::ocp::REPORT_ROW;
@@ -70,27 +69,8 @@ pub struct Common {
     interpolation: Option<String>,
     #[command(flatten)]
     int: IntegratorArgs,
-    /// A constant horizontal force on the hip, N (+ forwards; report §3.5.1).
-    #[arg(long, value_name = "N", default_value_t = 0.0, allow_hyphen_values = true)]
-    hip_force: f64,
-    /// Output folder [default: out/ilqr-walk-<row or file stem> (ilqr-tune: out/ilqr-tune-…)].
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// Write no files.
-    #[arg(long, conflicts_with = "out")]
-    no_files: bool,
-    /// Trajectory output period, s.
-    #[arg(long, value_name = "S", default_value_t = DEFAULT_OUTPUT_PERIOD, allow_hyphen_values = true)]
-    sample_dt: f64,
-    /// Animation speed: simulated seconds per second shown.
-    #[arg(long, value_name = "X", default_value_t = 1.0, allow_hyphen_values = true)]
-    realtime_factor: f64,
-    /// Animation key frame every SKIP trajectory samples.
-    #[arg(long, value_name = "N", default_value_t = 10, allow_hyphen_values = true)]
-    skip: i64,
-    /// Print JSON instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    output: OutputArgs,
 }
 
 #[derive(clap::Args)]
@@ -172,33 +152,16 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
     }
     let steps = walk::steps(&c.steps, params.steps)?;
     let integrator = walk::integrator(&c.int, None)?;
-    walk::positive("--sample-dt", c.sample_dt)?;
-    walk::positive("--realtime-factor", c.realtime_factor)?;
-    if c.skip < 1 {
-        bail!("--skip: must be at least 1, got {}", c.skip);
-    }
-    let out_dir = (!c.no_files).then(|| {
-        c.out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("out/{command}-{label}")))
-    });
-    if !c.hip_force.is_finite() {
-        bail!("--hip-force: must be a finite number, got {}", c.hip_force);
-    }
     let mut cfg = WalkConfig {
         steps,
         integrator,
-        hip_force: c.hip_force,
         ..WalkConfig::default()
     };
-    if out_dir.is_some() {
-        cfg.output_period = Some(cfg.snap_output_period(c.sample_dt));
-    }
-    let anim = AnimationOptions {
-        title: format!("{label} (iLQR, {})", M::NAME),
-        realtime_factor: c.realtime_factor,
-        skip: c.skip as usize,
-    };
+    let (out_dir, anim) = c.output.resolve(
+        format!("out/{command}-{label}"),
+        format!("{label} (iLQR, {})", M::NAME),
+        &mut cfg,
+    )?;
     Ok(Resolved {
         params,
         label,
@@ -351,7 +314,7 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
         Some(s) => s.parse().map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?,
         None => r.params.impact.unwrap_or_default(),
     };
-    walk_and_report(&r, policy, serde_json::Value::Null, a.common.json)
+    walk_and_report(&r, policy, serde_json::Value::Null, a.common.output.json)
 }
 
 /// Steps of `--schedule`.
@@ -411,7 +374,7 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         cot: a.cot_weight,
         ..SearchSettings::default()
     };
-    let hidden = a.quiet || a.common.json || !std::io::stderr().is_terminal();
+    let hidden = a.quiet || a.common.output.json || !std::io::stderr().is_terminal();
     let bar = ProgressBar::with_draw_target(
         None,
         if hidden { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
@@ -448,7 +411,7 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         "limit-cycle search (report §3.4) from {}: stages {:?}, f = {:.4e} with {} of {} steps",
         r.label, stages, last.best.value, last.best.completed, last.steps
     ));
-    if !a.common.json {
+    if !a.common.output.json {
         print_stages(&results, seconds);
     }
     let save = match (&a.save, &r.out_dir) {
@@ -462,7 +425,7 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
                 .with_context(|| format!("cannot create {}", parent.display()))?;
         }
         tuned.write(p)?;
-        if !a.common.json {
+        if !a.common.output.json {
             println!("wrote the tuned parameters to {} (replay: biped ilqr-walk --params {})", p.display(), p.display());
         }
     }
@@ -471,7 +434,7 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         "start": r.params, "saved": save,
     });
     r.params = tuned;
-    walk_and_report(&r, ImpactPolicy::Hold, extra, a.common.json)
+    walk_and_report(&r, ImpactPolicy::Hold, extra, a.common.output.json)
 }
 
 fn print_stages(results: &[StageResult], seconds: f64) {

@@ -37,10 +37,18 @@ pub struct Args {
     /// A generated model's name or model file [default: the file's `model`, else three_link].
     #[arg(long, value_name = "FILE")]
     model: Option<String>,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+/// What a walking command writes and prints: `--out`, `--no-files`, `--sample-dt`,
+/// `--realtime-factor`, `--skip`, `--json`, and the hip force `--hip-force`.
+#[derive(clap::Args)]
+pub(crate) struct OutputArgs {
     /// A constant horizontal force on the hip, N (+ forwards; report §3.5.1).
     #[arg(long, value_name = "N", default_value_t = 0.0, allow_hyphen_values = true)]
-    hip_force: f64,
-    /// Output folder [default: out/walk-<row or file stem>].
+    pub hip_force: f64,
+    /// Output folder [default: out/<command>-<row or file stem>].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Write no files (table and metrics only).
@@ -68,7 +76,39 @@ pub struct Args {
     skip: i64,
     /// Print JSON instead of text.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
+}
+
+impl OutputArgs {
+    /// Checks the flags; sets the walk's output period and hip force; returns the output
+    /// folder (`default_dir` unless `--out`; none with `--no-files`) and the animation options.
+    pub fn resolve(
+        &self,
+        default_dir: String,
+        title: String,
+        cfg: &mut WalkConfig,
+    ) -> Result<(Option<PathBuf>, AnimationOptions)> {
+        positive("--sample-dt", self.sample_dt)?;
+        positive("--realtime-factor", self.realtime_factor)?;
+        if self.skip < 1 {
+            bail!("--skip: must be at least 1, got {}", self.skip);
+        }
+        if !self.hip_force.is_finite() {
+            bail!("--hip-force: must be a finite number, got {}", self.hip_force);
+        }
+        cfg.hip_force = self.hip_force;
+        let out_dir = (!self.no_files)
+            .then(|| self.out.clone().unwrap_or_else(|| PathBuf::from(default_dir)));
+        if out_dir.is_some() {
+            cfg.output_period = Some(cfg.snap_output_period(self.sample_dt));
+        }
+        let anim = AnimationOptions {
+            title,
+            realtime_factor: self.realtime_factor,
+            skip: self.skip as usize,
+        };
+        Ok((out_dir, anim))
+    }
 }
 
 /// `--integrator`, `--dt`, `--rtol`, `--atol`.
@@ -225,32 +265,16 @@ pub fn run(a: Args) -> Result<()> {
     };
     let steps = steps(&a.steps, params.steps)?;
     let integrator = integrator(&a.int, params.integrator)?;
-    positive("--sample-dt", a.sample_dt)?;
-    positive("--realtime-factor", a.realtime_factor)?;
-    if a.skip < 1 {
-        bail!("--skip: must be at least 1, got {}", a.skip);
-    }
-    let out_dir = if a.no_files {
-        None
-    } else {
-        Some(
-            a.out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(format!("out/walk-{label}"))),
-        )
-    };
-    if !a.hip_force.is_finite() {
-        bail!("--hip-force: must be a finite number, got {}", a.hip_force);
-    }
     let mut cfg = WalkConfig {
         steps,
         integrator,
-        hip_force: a.hip_force,
         ..WalkConfig::default()
     };
-    if out_dir.is_some() {
-        cfg.output_period = Some(cfg.snap_output_period(a.sample_dt));
-    }
+    let (out_dir, anim) = a.output.resolve(
+        format!("out/walk-{label}"),
+        format!("{label} ({model})"),
+        &mut cfg,
+    )?;
     params.steps = Some(steps);
     params.integrator = Some(integrator);
     params.model = Some(model.to_string());
@@ -260,12 +284,8 @@ pub fn run(a: Args) -> Result<()> {
         label: &label,
         cfg,
         out_dir: out_dir.as_deref(),
-        anim: AnimationOptions {
-            title: format!("{label} ({model})"),
-            realtime_factor: a.realtime_factor,
-            skip: a.skip as usize,
-        },
-        json: a.json,
+        anim,
+        json: a.output.json,
     };
     with_model!(model, M => run_model::<M>(&opts)).expect("resolved model")
 }
