@@ -10,6 +10,8 @@
 //! The solver guarantees that [`RunningModel::calc_diff`] is always called right after
 //! [`RunningModel::calc`] at the same `(x, u)` on the same data, so a model may cache
 //! intermediate results of `calc` in [`RunningData::extra`] and reuse them in `calc_diff`.
+//! (The solver keeps a second data set for its line search, created with `create_data`, and
+//! exchanges the two sets: a node's data are not always the same instance.)
 //! As in Crocoddyl, `calc` fills `xnext` and `cost` only and must leave the derivative
 //! fields untouched (after a rejected line search the solver reuses the derivatives of the
 //! current trajectory while the data hold `calc` results of trial points), and `calc_diff`
@@ -130,6 +132,14 @@ pub trait RunningModel<const NX: usize, const NU: usize> {
     fn has_control_limits(&self) -> bool {
         self.u_lb().iter().any(|v| v.is_finite()) || self.u_ub().iter().any(|v| v.is_finite())
     }
+
+    /// Whether `calc` only ever returns costs `≥ 0` (or NaN) with the model's current
+    /// parameters (default: false). When every node says so, the line search stops a trial
+    /// rollout as soon as its partial cost rules out acceptance.
+    #[inline]
+    fn cost_is_nonnegative(&self) -> bool {
+        false
+    }
 }
 
 /// The terminal node of the shooting problem: a cost on the final state.
@@ -150,4 +160,11 @@ pub trait TerminalModel<const NX: usize> {
 
     /// Fills `data.lx`, `data.lxx` at `x`; called right after [`calc`](Self::calc).
     fn calc_diff(&self, data: &mut TerminalData<NX, Self::Extra>, x: &Vector<NX>);
+
+    /// Whether `calc` only ever returns costs `≥ 0` (or NaN) with the model's current
+    /// parameters (default: false); see [`RunningModel::cost_is_nonnegative`].
+    #[inline]
+    fn cost_is_nonnegative(&self) -> bool {
+        false
+    }
 }

@@ -22,7 +22,8 @@
 //! test passes at an iteration `k > 0` whose free set differs from the one of the last Newton
 //! step, Crocoddyl returns the stale inverse; this solver recomputes it for the current set.
 //! The free Hessian is inverted in closed form for one or two free variables (Eigen's LLT in
-//! Crocoddyl) and the Newton step uses that inverse.
+//! Crocoddyl) and the Newton step uses that inverse. The usual exits of the first two
+//! iterations are straight-line code, inlined into the caller, with the loop's operations.
 //!
 //! Crocoddyl's tolerance `th_grad = 1e-5` is absolute: on a problem whose `H` is small (e.g.
 //! `Quu ≈ 10⁻⁵` for controls weighted `10⁻²·dt`) the test passes at points far from the
@@ -43,7 +44,8 @@ use crate::{Matrix, Vector};
 /// (`BoxQP(nu, 100, 0.1, 1e-5, 0.)`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BoxQpSettings {
-    /// Maximum number of projected-Newton iterations (100).
+    /// Maximum number of projected-Newton iterations (100); at least 2 (the straight-line
+    /// code for the usual exits of the first two iterations does not check it).
     pub max_iter: usize,
     /// Armijo acceptance ratio of the line search (0.1).
     pub th_acceptstep: f64,
@@ -119,11 +121,7 @@ impl<const N: usize> BoxQpSolution<N> {
     /// Mask of clamped indices.
     #[inline]
     pub fn clamped_mask(&self) -> [bool; N] {
-        let mut m = [false; N];
-        for &i in self.clamped_indices() {
-            m[i] = true;
-        }
-        m
+        core::array::from_fn(|j| self.clamped_indices().contains(&j))
     }
 
     /// `N × N` matrix equal to `H_ff⁻¹` on the free rows/columns and zero elsewhere
@@ -178,6 +176,7 @@ impl<const N: usize> BoxQp<N> {
     /// Solves `min ½ xᵀHx + qᵀx, lb ≤ x ≤ ub` from the warm start `xinit` (projected onto
     /// the box first). `H` must be symmetric; only its free principal sub-blocks need to be
     /// positive definite.
+    #[inline(always)]
     pub fn solve(
         &self,
         h: &Matrix<N, N>,
@@ -186,7 +185,6 @@ impl<const N: usize> BoxQp<N> {
         ub: &Vector<N>,
         xinit: &Vector<N>,
     ) -> Result<BoxQpSolution<N>, BoxQpError> {
-        let s = &self.settings;
         let mut x = Vector::<N>::zeros();
         for i in 0..N {
             x[i] = xinit[i].min(ub[i]).max(lb[i]);
@@ -201,14 +199,28 @@ impl<const N: usize> BoxQp<N> {
             iterations: 0,
             stalled: false,
         };
-        // Fast path, identical to the first two iterations of the loop below when they end
-        // this way: one Newton step on the free subspace of the warm start lands strictly
-        // inside the box on the free variables, passes the Armijo test, and leaves the
-        // partition unchanged (so the loop would return at its next iteration). Straight-line
-        // code, so that the backward pass does not wait on the general loop's bookkeeping.
-        if let Some(done) = self.fast_path(h, q, lb, ub, &x, &mut sol) {
-            return done;
+        // The usual exits of the loop's first two iterations as straight-line code inlined
+        // into the caller (the loop is not), so that the backward pass does not wait on the
+        // loop's bookkeeping.
+        match self.fast_path(h, q, lb, ub, &x, &mut sol) {
+            Some(Ok(())) => Ok(sol),
+            Some(Err(e)) => Err(e),
+            None => self.solve_loop(h, q, lb, ub, x, &mut sol).map(|()| sol),
         }
+    }
+
+    /// The projected-Newton loop from the warm start `x`; writes the solution into `sol`.
+    #[inline(never)]
+    fn solve_loop(
+        &self,
+        h: &Matrix<N, N>,
+        q: &Vector<N>,
+        lb: &Vector<N>,
+        ub: &Vector<N>,
+        mut x: Vector<N>,
+        sol: &mut BoxQpSolution<N>,
+    ) -> Result<(), BoxQpError> {
+        let s = &self.settings;
 
         // Free set for which `sol.hff_inv` was computed (None: not yet computed).
         let mut inv_set: Option<([usize; N], usize)> = None;
@@ -240,22 +252,20 @@ impl<const N: usize> BoxQp<N> {
             // Convergence.
             if g.amax() <= s.th_grad || nf == 0 {
                 if !same_set {
-                    let hff = gather(h, &sol.free_idx, nf, s.reg);
-                    sol.hff_inv = spd_inverse(&hff, nf).ok_or(BoxQpError)?;
+                    sol.hff_inv = free_inverse(h, &sol.free_idx, nf, s.reg).ok_or(BoxQpError)?;
                 }
                 sol.x = x;
-                return Ok(sol);
+                return Ok(());
             }
             // Crocoddyl's test above looks at the whole gradient, so with a clamped variable it
             // only ends at `maxiter`, repeating null steps: stop as soon as they are null.
             if exact_step && same_set {
                 sol.x = x;
-                return Ok(sol);
+                return Ok(());
             }
 
             // Newton step on the free subspace.
-            let hff = gather(h, &sol.free_idx, nf, s.reg);
-            sol.hff_inv = spd_inverse(&hff, nf).ok_or(BoxQpError)?;
+            sol.hff_inv = free_inverse(h, &sol.free_idx, nf, s.reg).ok_or(BoxQpError)?;
             inv_set = Some((sol.free_idx, nf));
             // x_f* = H_ff⁻¹ (−q_f − H_fc x_c)
             let mut rhs = Vector::<N>::zeros();
@@ -303,18 +313,22 @@ impl<const N: usize> BoxQp<N> {
                 if gfree > s.th_grad {
                     sol.stalled = true;
                     if s.recover_from_stall {
-                        return self.recover(h, q, lb, ub, x, sol);
+                        *sol = self.recover(h, q, lb, ub, x, *sol)?;
+                        return Ok(());
                     }
                 }
                 break;
             }
         }
         sol.x = x;
-        Ok(sol)
+        Ok(())
     }
 
-    /// See the call in [`solve`](Self::solve): `Some` when the fast path applies (the
-    /// solution, or the Cholesky failure the loop would report), `None` otherwise.
+    /// The loop's first iteration from `x` with its full step (α = 1) and the tests of the
+    /// second, when they end the loop: nothing is free at `x`, or the step passes the Armijo
+    /// test and then nothing is free or the step was exact and left the partition unchanged.
+    /// `Some` with the loop's result (`Ok`: in `sol`, or its Cholesky failure), `None` when
+    /// the loop must run. Same operations as the loop.
     #[inline(always)]
     fn fast_path(
         &self,
@@ -324,7 +338,7 @@ impl<const N: usize> BoxQp<N> {
         ub: &Vector<N>,
         x: &Vector<N>,
         sol: &mut BoxQpSolution<N>,
-    ) -> Option<Result<BoxQpSolution<N>, BoxQpError>> {
+    ) -> Option<Result<(), BoxQpError>> {
         let s = &self.settings;
         let x = *x;
         let g = q + h * x;
@@ -338,23 +352,22 @@ impl<const N: usize> BoxQp<N> {
                 nf += 1;
             }
         }
-        if nf == 0 || g.amax() <= s.th_grad {
+        if nf == 0 {
+            // Nothing free: the first iteration converges.
+            sol.clamped_idx = clamped;
+            sol.nc = nc;
+            sol.iterations = 1;
+            return Some(Ok(()));
+        }
+        if g.amax() <= s.th_grad {
             return None;
         }
-        let (inv, xf) = if nc == 0 {
-            // Everything free (the common case): no gathering.
-            let mut hr = *h;
-            for i in 0..N {
-                hr[(i, i)] += s.reg;
-            }
-            let Some(inv) = spd_inverse(&hr, N) else {
-                return Some(Err(BoxQpError));
-            };
-            (inv, inv * (-q))
+        let Some(inv) = free_inverse(h, &free, nf, s.reg) else {
+            return Some(Err(BoxQpError));
+        };
+        let xf = if nc == 0 {
+            inv * (-q)
         } else {
-            let Some(inv) = spd_inverse(&gather(h, &free, nf, s.reg), nf) else {
-                return Some(Err(BoxQpError));
-            };
             let mut rhs = Vector::<N>::zeros();
             for i in 0..nf {
                 let fi = free[i];
@@ -364,16 +377,25 @@ impl<const N: usize> BoxQp<N> {
                 }
                 rhs[i] = r;
             }
-            (inv, inv * rhs)
+            inv * rhs
         };
-        let mut x1 = x;
-        for i in 0..nf {
-            let fi = free[i];
-            let v = x[fi] + (xf[i] - x[fi]);
-            if !(v < ub[fi] && v > lb[fi]) {
-                return None;
+        // The loop's first trial step, α = 1 (`dx` is zero on the clamped variables; selected
+        // by entry rather than stored at the free indices, which the vector loads below
+        // would wait for).
+        let mut dx = Vector::<N>::zeros();
+        for j in 0..N {
+            for i in 0..N {
+                if i < nf && free[i] == j {
+                    dx[j] = xf[i] - x[j];
+                }
             }
-            x1[fi] = v;
+        }
+        let mut x1 = Vector::<N>::zeros();
+        let mut projected = false;
+        for i in 0..N {
+            let v = x[i] + dx[i];
+            x1[i] = v.min(ub[i]).max(lb[i]);
+            projected |= x1[i] != v;
         }
         let fold = 0.5 * x.dot(&(h * x)) + q.dot(&x);
         let fnew = 0.5 * x1.dot(&(h * x1)) + q.dot(&x1);
@@ -382,20 +404,36 @@ impl<const N: usize> BoxQp<N> {
         if !armijo {
             return None;
         }
+        // The second iteration ends at once if nothing is free any more, or if the step was
+        // exact and the partition is unchanged.
         let g1 = q + h * x1;
-        for &c in &clamped[..nc] {
-            if !((x1[c] == lb[c] && g1[c] > 0.0) || (x1[c] == ub[c] && g1[c] < 0.0)) {
-                return None;
-            }
+        let mut all_clamped = true;
+        let mut unchanged = !projected;
+        let mut c = 0;
+        for j in 0..N {
+            let clamped1 = (x1[j] == lb[j] && g1[j] > 0.0) || (x1[j] == ub[j] && g1[j] < 0.0);
+            let clamped0 = c < nc && clamped[c] == j;
+            c += usize::from(clamped0);
+            all_clamped &= clamped1;
+            unchanged &= clamped1 == clamped0;
         }
-        sol.free_idx = free;
-        sol.nf = nf;
-        sol.clamped_idx = clamped;
-        sol.nc = nc;
-        sol.hff_inv = inv;
+        if all_clamped {
+            for (j, i) in sol.clamped_idx.iter_mut().enumerate() {
+                *i = j;
+            }
+            sol.nc = N;
+        } else if unchanged {
+            sol.free_idx = free;
+            sol.nf = nf;
+            sol.clamped_idx = clamped;
+            sol.nc = nc;
+            sol.hff_inv = inv;
+        } else {
+            return None;
+        }
         sol.iterations = 2;
         sol.x = x1;
-        Some(Ok(*sol))
+        Some(Ok(()))
     }
 
     /// Bertsekas' projected Newton method with an ε-active set, from `x`; then the
@@ -491,11 +529,79 @@ impl<const N: usize> BoxQp<N> {
         }
         sol.nf = nf;
         sol.nc = nc;
-        let hff = gather(h, &sol.free_idx, nf, s.reg);
-        sol.hff_inv = spd_inverse(&hff, nf).ok_or(BoxQpError)?;
+        sol.hff_inv = free_inverse(h, &sol.free_idx, nf, s.reg).ok_or(BoxQpError)?;
         sol.x = x;
         Ok(sol)
     }
+}
+
+/// `(H_ff + reg·I)⁻¹` for the free set of the clamped mask `clamped`, expanded to `N × N`
+/// (zero on the clamped rows and columns): the same bits as
+/// [`BoxQpSolution::expanded_inverse`] of a QP solution with that set; `None` when `H_ff` is
+/// not positive definite. For one or two variables the set is examined by branches with
+/// fixed indices, so that the result depends on `clamped` through control flow only: a
+/// caller's computation (the Riccati recursion) then runs ahead of the QP's iterations
+/// whenever the CPU predicts the set.
+#[inline(always)]
+pub(crate) fn masked_inverse<const N: usize>(
+    h: &Matrix<N, N>,
+    clamped: &[bool; N],
+    reg: f64,
+) -> Option<Matrix<N, N>> {
+    let mut inv = Matrix::<N, N>::zeros();
+    let inv1 = |d: f64| spd_inverse(&Matrix::<1, 1>::new(d), 1).map(|m| m[(0, 0)]);
+    if N == 1 {
+        if !clamped[0] {
+            inv[(0, 0)] = inv1(h[(0, 0)] + reg)?;
+        }
+    } else if N == 2 {
+        match (clamped[0], clamped[1]) {
+            (false, false) => inv = regularized_inverse(h, reg)?,
+            (true, false) => inv[(1, 1)] = inv1(h[(1, 1)] + reg)?,
+            (false, true) => inv[(0, 0)] = inv1(h[(0, 0)] + reg)?,
+            (true, true) => {}
+        }
+    } else {
+        let (mut free, mut nf) = ([0; N], 0);
+        for (i, _) in clamped.iter().enumerate().filter(|(_, &c)| !c) {
+            free[nf] = i;
+            nf += 1;
+        }
+        let hff_inv = free_inverse(h, &free, nf, reg)?;
+        for i in 0..nf {
+            for j in 0..nf {
+                inv[(free[i], free[j])] = hff_inv[(i, j)];
+            }
+        }
+    }
+    Some(inv)
+}
+
+/// `(H_ff + reg·I)⁻¹` of the free set `free[..nf]` (in the top-left block), or `None` when it
+/// is not positive definite.
+#[inline(always)]
+fn free_inverse<const N: usize>(
+    h: &Matrix<N, N>,
+    free: &[usize; N],
+    nf: usize,
+    reg: f64,
+) -> Option<Matrix<N, N>> {
+    if nf == N {
+        // Everything free: no gathering.
+        regularized_inverse(h, reg)
+    } else {
+        spd_inverse(&gather(h, free, nf, reg), nf)
+    }
+}
+
+/// `(H + reg·I)⁻¹`, or `None` when it is not positive definite.
+#[inline(always)]
+fn regularized_inverse<const N: usize>(h: &Matrix<N, N>, reg: f64) -> Option<Matrix<N, N>> {
+    let mut hr = *h;
+    for i in 0..N {
+        hr[(i, i)] += reg;
+    }
+    spd_inverse(&hr, N)
 }
 
 /// Copies the free principal sub-block of `h` (plus `reg` on its diagonal) into the

@@ -50,6 +50,19 @@
 //! warm start), like a freshly constructed Crocoddyl solver, so that repeated solves of one
 //! solver do not depend on their history.
 //!
+//! Implementation choices that do not change results:
+//! * the line search rolls out two step lengths at once (two independent dependency chains
+//!   from node to node, which the CPU overlaps) and takes the first accepted in order; the
+//!   second lane's model data are a spare set, swapped with the problem's when its step is
+//!   accepted;
+//! * from a feasible guess the expected improvement does not depend on the trial, so when
+//!   every model declares its cost non-negative ([`RunningModel::cost_is_nonnegative`]) a
+//!   trial stops as soon as its partial cost rules out acceptance (but for the last step
+//!   length, whose figures the record reports when every trial fails);
+//! * the value function depends on the box QP only through its clamped set (the free
+//!   inverse is recomputed from `Quu` for that set, see `boxqp::masked_inverse`), so that
+//!   the Riccati recursion need not wait for the QP's iterations.
+//!
 //! A caveat inherited from Crocoddyl: the box QP's `th_grad` (1e-5) is absolute and the QP
 //! is warm-started with the previous `k` (`= −δu`, the opposite sign of its variable). On
 //! problems whose `Quu` is small (≈ 10⁻⁵ for controls weighted 10⁻² and integrated with
@@ -59,11 +72,14 @@
 
 use std::time::{Duration, Instant};
 
-use crate::action::{RunningModel, TerminalModel};
-use crate::boxqp::{spd_inverse, BoxQp, BoxQpSettings};
+use crate::action::{RunningData, RunningModel, TerminalData, TerminalModel};
+use crate::boxqp::{masked_inverse, spd_inverse, BoxQp, BoxQpSettings};
 use crate::problem::ShootingProblem;
 use crate::riccati::{self, LqNode, Value};
 use crate::{Matrix, Vector};
+
+/// Number of step lengths tried per rollout of the line search.
+const LANES: usize = 2;
 
 /// Solver settings; defaults are Crocoddyl 3.x's for `SolverBoxFDDP`.
 #[derive(Clone, Debug, PartialEq)]
@@ -148,7 +164,10 @@ pub struct IterationRecord {
     pub d2: f64,
     /// Expected improvement `α (d₁ + ½ α d₂)` of the last tried step.
     pub expected_improvement: f64,
-    /// Actual improvement `cost − cost_try` of the last tried step.
+    /// Actual improvement `cost − cost_try` of the last tried step. (When that step's
+    /// rollout is not finite, this and the expected improvement are the previous step's, as
+    /// in Crocoddyl; should that one have stopped early, see
+    /// [`RunningModel::cost_is_nonnegative`], its partial cost stands for `cost_try`.)
     pub actual_improvement: f64,
     /// Last tried (accepted, if `accepted`) step length.
     pub steplength: f64,
@@ -217,8 +236,12 @@ where
     qp: BoxQp<NU>,
     xs: Vec<Vector<NX>>,
     us: Vec<Vector<NU>>,
-    xs_try: Vec<Vector<NX>>,
-    us_try: Vec<Vector<NU>>,
+    /// Trial trajectories of the line search's lanes.
+    xs_try: [Vec<Vector<NX>>; LANES],
+    us_try: [Vec<Vector<NU>>; LANES],
+    /// Data of lane 1's trials (lane 0 uses the problem's; an accepted lane-1 trial swaps).
+    spare_datas: Vec<RunningData<NX, NU, R::Extra>>,
+    spare_terminal: TerminalData<NX, T::Extra>,
     fs: Vec<Vector<NX>>,
     vx: Vec<Vector<NX>>,
     vxx: Vec<Matrix<NX, NX>>,
@@ -232,7 +255,7 @@ where
     lq: Vec<LqNode<NX, NU>>,
     records: Vec<IterationRecord>,
     cost: f64,
-    cost_try: f64,
+    cost_try: [f64; LANES],
     preg: f64,
     dg: f64,
     dq: f64,
@@ -302,6 +325,71 @@ fn all_finite_sum<const N: usize>(v: &Vector<N>, m: &Matrix<N, N>) -> bool {
     acc.sum().is_finite()
 }
 
+/// One lane of [`BoxFddp::forward_pass`]: a trial rollout in progress.
+struct Trial<const NX: usize> {
+    alpha: f64,
+    threshold: Option<f64>,
+    /// Plain rollout (feasible guess or full step) rather than gap-closing.
+    rollout: bool,
+    /// Next state `f(x̂_t, û_t)` of the last node done.
+    x: Vector<NX>,
+    cost: f64,
+    running: bool,
+    finite: bool,
+}
+
+/// The current trajectory and policy a trial rollout departs from.
+struct Current<'a, const NX: usize, const NU: usize> {
+    xs: &'a [Vector<NX>],
+    us: &'a [Vector<NU>],
+    k: &'a [Vector<NU>],
+    kk: &'a [Matrix<NU, NX>],
+    fs: &'a [Vector<NX>],
+    cost: f64,
+}
+
+impl<const NX: usize> Trial<NX> {
+    /// The trial state at a node whose gap is `f`: `x̂ = f(x̂⁻, û⁻) + (α − 1) f`.
+    #[inline(always)]
+    fn state(&self, f: &Vector<NX>) -> Vector<NX> {
+        if self.rollout {
+            self.x
+        } else {
+            self.x + f * (self.alpha - 1.0)
+        }
+    }
+
+    /// Node `t`: state, clamped control (written to `x_out`, `u_out`), the model's `calc`;
+    /// stops the lane on a non-finite value or once its partial cost exceeds the threshold.
+    #[inline(always)]
+    fn node<const NU: usize, R: RunningModel<NX, NU>>(
+        &mut self,
+        t: usize,
+        m: &R,
+        d: &mut RunningData<NX, NU, R::Extra>,
+        cur: &Current<'_, NX, NU>,
+        x_out: &mut Vector<NX>,
+        u_out: &mut Vector<NU>,
+    ) {
+        let x = self.state(&cur.fs[t]);
+        let dx = x - cur.xs[t];
+        let mut u = cur.us[t] - cur.k[t] * self.alpha - cur.kk[t] * dx;
+        if m.has_control_limits() {
+            u = u.sup(&m.u_lb()).inf(&m.u_ub());
+        }
+        *x_out = x;
+        *u_out = u;
+        m.calc(d, &x, &u);
+        self.x = d.xnext;
+        self.cost += d.cost;
+        if !self.cost.is_finite() || !all_finite(&self.x) {
+            (self.running, self.finite) = (false, false);
+        } else if let Some(threshold) = self.threshold {
+            self.running = cur.cost - self.cost > threshold;
+        }
+    }
+}
+
 impl<const NX: usize, const NU: usize, R, T> BoxFddp<NX, NU, R, T>
 where
     R: RunningModel<NX, NU>,
@@ -320,8 +408,10 @@ where
             qp: BoxQp::new(settings.qp),
             xs: vec![x0; n + 1],
             us: vec![Vector::zeros(); n],
-            xs_try: vec![x0; n + 1],
-            us_try: vec![Vector::zeros(); n],
+            xs_try: [vec![x0; n + 1], vec![x0; n + 1]],
+            us_try: [vec![Vector::zeros(); n], vec![Vector::zeros(); n]],
+            spare_datas: problem.running_models.iter().map(|m| m.create_data()).collect(),
+            spare_terminal: problem.terminal_model.create_data(),
             fs: vec![Vector::zeros(); n + 1],
             vx: vec![Vector::zeros(); n + 1],
             vxx: vec![Matrix::zeros(); n + 1],
@@ -337,7 +427,7 @@ where
             },
             records: Vec::with_capacity(settings.max_iter),
             cost: 0.0,
-            cost_try: 0.0,
+            cost_try: [0.0; LANES],
             preg: settings.reg_init,
             dg: 0.0,
             dq: 0.0,
@@ -402,6 +492,12 @@ where
         self.stop = 0.0;
         self.steplength = 1.0;
 
+        let nonnegative_cost = self.problem.terminal_model.cost_is_nonnegative()
+            && self
+                .problem
+                .running_models
+                .iter()
+                .all(|m| m.cost_is_nonnegative());
         let mut recalc = true;
         for iter in 0..self.settings.max_iter {
             self.iter = iter;
@@ -433,34 +529,55 @@ where
             let gap_norm = self.ffeas;
             self.update_expected_improvement();
 
-            // Line search.
+            // Line search, two step lengths per rollout (see `forward_pass`). From a feasible
+            // guess the expected improvement does not depend on the trial, so when every cost
+            // is non-negative a trial can stop as soon as its partial cost rules out
+            // acceptance; the last trial, whose figures the record reports when every trial
+            // fails, always runs to the end.
             recalc = false;
             let mut accepted = false;
+            let early_exit = nonnegative_cost && self.is_feasible;
+            let n_alphas = self.settings.alphas.len();
             let t0 = Instant::now();
-            for ia in 0..self.settings.alphas.len() {
-                let alpha = self.settings.alphas[ia];
-                self.steplength = alpha;
-                if !self.forward_pass(alpha) {
-                    continue;
+            let mut ia = 0;
+            while ia < n_alphas && !accepted {
+                let lanes = (n_alphas - ia).min(LANES);
+                let mut alphas = [0.0; LANES];
+                let mut thresholds = [None; LANES];
+                for l in 0..lanes {
+                    let alpha = self.settings.alphas[ia + l];
+                    alphas[l] = alpha;
+                    if early_exit && ia + l + 1 < n_alphas {
+                        self.expected_improvement(l);
+                        thresholds[l] = self
+                            .acceptance_threshold(alpha * (self.d[0] + 0.5 * alpha * self.d[1]));
+                    }
                 }
-                self.dv = self.cost - self.cost_try;
-                self.expected_improvement();
-                self.dvexp = alpha * (self.d[0] + 0.5 * alpha * self.d[1]);
-                let accept = if self.dvexp >= 0.0 {
-                    self.d[0].abs() < self.settings.th_grad
-                        || self.dv > self.settings.th_acceptstep * self.dvexp
-                } else {
-                    self.dv > self.settings.th_acceptnegstep * self.dvexp
-                };
-                if accept {
-                    self.was_feasible = self.is_feasible;
-                    let feasible = self.was_feasible || alpha == 1.0;
-                    self.set_candidate_from_try(feasible);
-                    self.cost = self.cost_try;
-                    recalc = true;
-                    accepted = true;
-                    break;
+                let finite = self.forward_pass(alphas, thresholds, lanes);
+                for l in 0..lanes {
+                    let alpha = alphas[l];
+                    self.steplength = alpha;
+                    if !finite[l] {
+                        continue;
+                    }
+                    self.dv = self.cost - self.cost_try[l];
+                    self.expected_improvement(l);
+                    self.dvexp = alpha * (self.d[0] + 0.5 * alpha * self.d[1]);
+                    let accept = match self.acceptance_threshold(self.dvexp) {
+                        None => true,
+                        Some(threshold) => self.dv > threshold,
+                    };
+                    if accept {
+                        self.was_feasible = self.is_feasible;
+                        let feasible = self.was_feasible || alpha == 1.0;
+                        self.set_candidate_from_try(l, feasible);
+                        self.cost = self.cost_try[l];
+                        recalc = true;
+                        accepted = true;
+                        break;
+                    }
                 }
+                ia += lanes;
             }
             let t_forward = t0.elapsed();
 
@@ -523,17 +640,25 @@ where
         if self.iter == 0 {
             self.problem.calc(&self.xs, &self.us);
         }
-        self.cost = self.problem.calc_diff(&self.xs, &self.us);
-        for (lq, d) in self.lq.iter_mut().zip(&self.problem.running_datas) {
-            lq.load(d);
-        }
-        self.fs[0] = self.problem.x0 - self.xs[0];
+        // `ShootingProblem::calc_diff`, the SIMD copies and the gaps in one sweep.
+        let pb = &mut self.problem;
+        let simd = !self.lq.is_empty();
+        self.fs[0] = pb.x0 - self.xs[0];
         let mut feas = self.fs[0].amax();
-        for (t, d) in self.problem.running_datas.iter().enumerate() {
+        let mut cost = 0.0;
+        for (t, (m, d)) in pb.running_models.iter().zip(&mut pb.running_datas).enumerate() {
+            m.calc_diff(d, &self.xs[t], &self.us[t]);
+            cost += d.cost;
+            if simd {
+                self.lq[t].load(d);
+            }
             let f = d.xnext - self.xs[t + 1];
             feas = feas.max(f.amax());
             self.fs[t + 1] = f;
         }
+        let n = pb.horizon();
+        pb.terminal_model.calc_diff(&mut pb.terminal_data, &self.xs[n]);
+        self.cost = cost + pb.terminal_data.cost;
         self.ffeas = feas;
     }
 
@@ -647,22 +772,27 @@ where
                 let u = self.us[t];
                 let lb = m.u_lb() - u;
                 let ub = m.u_ub() - u;
-                let sol = match self.qp.solve(&q.quu, &qu, &lb, &ub, &self.k[t]) {
-                    Ok(s) => s,
-                    Err(_) => return false,
+                let Ok(sol) = self.qp.solve(&q.quu, &qu, &lb, &ub, &self.k[t]) else {
+                    return false;
+                };
+                // The value function depends on the QP through its clamped set only: the
+                // free inverse is recomputed from that set, and the clamped entries of `Qu`
+                // (zeroed as in Crocoddyl) meet zero rows of `K` in `Vx = Qx − Kᵀ Qu`.
+                mask = sol.clamped_mask();
+                let Some(h) = masked_inverse(&q.quu, &mask, self.qp.settings().reg) else {
+                    return false;
                 };
                 for &i in sol.clamped_indices() {
                     qu[i] = 0.0;
-                    mask[i] = true;
                 }
-                (sol.expanded_inverse(), -sol.x)
+                (h, -sol.x)
             } else {
                 let Some(inv) = spd_inverse(&q.quu, NU) else {
                     return false;
                 };
                 (inv, inv * qu)
             };
-            let mut vn = riccati::value(&q, &h, &qu, preg, &mut self.kk[t]);
+            let mut vn = riccati::value(&q, &h, &q.qu, preg, &mut self.kk[t]);
             if !feasible {
                 vn.vx += vn.vxx_times(&self.fs[t]);
             }
@@ -701,71 +831,117 @@ where
         self.dq = dq;
     }
 
-    /// Crocoddyl's `expectedImprovement` (gap terms depending on the trial trajectory).
+    /// Crocoddyl's `expectedImprovement` (gap terms depending on the trial trajectory, that
+    /// of lane `lane`).
     #[inline(never)]
-    fn expected_improvement(&mut self) {
+    fn expected_improvement(&mut self, lane: usize) {
         let mut dv = 0.0;
         if !self.is_feasible {
             let n = self.problem.horizon();
-            let dx = self.xs[n] - self.xs_try[n];
+            let xs_try = &self.xs_try[lane];
+            let dx = self.xs[n] - xs_try[n];
             dv -= self.fs[n].dot(&(self.vxx[n] * dx));
-            for t in 0..n {
-                let dx = self.xs[t] - self.xs_try[t];
+            for (t, x_try) in xs_try[..n].iter().enumerate() {
+                let dx = self.xs[t] - x_try;
                 dv -= self.fs[t].dot(&(self.vxx[t] * dx));
             }
         }
         self.d = [self.dg + dv, self.dq - 2.0 * dv];
     }
 
-    /// Feasibility-driven nonlinear rollout with clamped controls; `false` on a non-finite
-    /// cost or state.
-    #[inline(never)]
-    fn forward_pass(&mut self, alpha: f64) -> bool {
-        let n = self.problem.horizon();
-        let rollout = self.is_feasible || alpha == 1.0;
-        let mut xnext = self.problem.x0;
-        let mut cost = 0.0;
-        for t in 0..n {
-            let x = if rollout {
-                xnext
+    /// The improvement `ΔV` a trial with expected improvement `dvexp` must exceed to be
+    /// accepted (`ΔV > th_acceptstep · ΔV_exp` if `ΔV_exp ≥ 0`, `ΔV > th_acceptnegstep ·
+    /// ΔV_exp` otherwise), or `None` when any finite trial is (`|d₁| < th_grad`, `ΔV_exp ≥ 0`).
+    #[inline]
+    fn acceptance_threshold(&self, dvexp: f64) -> Option<f64> {
+        let s = &self.settings;
+        if dvexp >= 0.0 {
+            if self.d[0].abs() < s.th_grad {
+                None
             } else {
-                xnext + self.fs[t] * (alpha - 1.0)
-            };
-            let dx = x - self.xs[t];
-            let m = &self.problem.running_models[t];
-            let mut u = self.us[t] - self.k[t] * alpha - self.kk[t] * dx;
-            if m.has_control_limits() {
-                u = u.sup(&m.u_lb()).inf(&m.u_ub());
+                Some(s.th_acceptstep * dvexp)
             }
-            self.xs_try[t] = x;
-            self.us_try[t] = u;
-            let d = &mut self.problem.running_datas[t];
-            m.calc(d, &x, &u);
-            xnext = d.xnext;
-            cost += d.cost;
-            if !cost.is_finite() || !all_finite(&xnext) {
-                self.cost_try = cost;
-                return false;
-            }
-        }
-        let x = if rollout {
-            xnext
         } else {
-            xnext + self.fs[n] * (alpha - 1.0)
-        };
-        self.xs_try[n] = x;
-        self.problem
-            .terminal_model
-            .calc(&mut self.problem.terminal_data, &x);
-        cost += self.problem.terminal_data.cost;
-        self.cost_try = cost;
-        cost.is_finite()
+            Some(s.th_acceptnegstep * dvexp)
+        }
     }
 
+    /// Feasibility-driven nonlinear rollouts with clamped controls for the step lengths
+    /// `alphas[..lanes]`, lane `l` into `xs_try[l]`, `us_try[l]`, its costs into `cost_try[l]`
+    /// and its model data (the problem's for lane 0, the spare set for lane 1); per lane,
+    /// `false` on a non-finite cost or state. The lanes are independent chains from node to
+    /// node, which the CPU overlaps. With a `threshold` (non-negative costs only), a lane
+    /// stops, leaving its partial cost, once `cost − partial cost ≤ threshold`: the partial
+    /// costs only grow, so the trial would be rejected.
+    #[inline(never)]
+    fn forward_pass(
+        &mut self,
+        alphas: [f64; LANES],
+        thresholds: [Option<f64>; LANES],
+        lanes: usize,
+    ) -> [bool; LANES] {
+        let n = self.problem.horizon();
+        let pb = &mut self.problem;
+        let mut trials: [Trial<NX>; LANES] = core::array::from_fn(|l| Trial {
+            alpha: alphas[l],
+            threshold: thresholds[l],
+            rollout: self.is_feasible || alphas[l] == 1.0,
+            x: pb.x0,
+            cost: 0.0,
+            running: l < lanes,
+            finite: l < lanes,
+        });
+        let cur = Current {
+            xs: &self.xs,
+            us: &self.us,
+            k: &self.k,
+            kk: &self.kk,
+            fs: &self.fs,
+            cost: self.cost,
+        };
+        let [xs0, xs1] = &mut self.xs_try;
+        let [us0, us1] = &mut self.us_try;
+        let [tr0, tr1] = &mut trials;
+        let models = &pb.running_models;
+        let (d0, d1) = (&mut pb.running_datas, &mut self.spare_datas);
+        // Both lanes while both run, then the remaining one.
+        let mut t = 0;
+        while t < n && tr0.running && tr1.running {
+            tr0.node(t, &models[t], &mut d0[t], &cur, &mut xs0[t], &mut us0[t]);
+            tr1.node(t, &models[t], &mut d1[t], &cur, &mut xs1[t], &mut us1[t]);
+            t += 1;
+        }
+        while t < n && tr0.running {
+            tr0.node(t, &models[t], &mut d0[t], &cur, &mut xs0[t], &mut us0[t]);
+            t += 1;
+        }
+        while t < n && tr1.running {
+            tr1.node(t, &models[t], &mut d1[t], &cur, &mut xs1[t], &mut us1[t]);
+            t += 1;
+        }
+        let terminals = [&mut pb.terminal_data, &mut self.spare_terminal];
+        for (l, (tr, td)) in trials.iter_mut().zip(terminals).enumerate() {
+            if tr.running {
+                let x = tr.state(&self.fs[n]);
+                self.xs_try[l][n] = x;
+                pb.terminal_model.calc(td, &x);
+                tr.cost += td.cost;
+                tr.finite = tr.cost.is_finite();
+            }
+            self.cost_try[l] = tr.cost;
+        }
+        trials.map(|tr| tr.finite)
+    }
+
+    /// Makes lane `lane`'s trial the current trajectory (with its model data).
     #[inline]
-    fn set_candidate_from_try(&mut self, feasible: bool) {
-        std::mem::swap(&mut self.xs, &mut self.xs_try);
-        std::mem::swap(&mut self.us, &mut self.us_try);
+    fn set_candidate_from_try(&mut self, lane: usize, feasible: bool) {
+        std::mem::swap(&mut self.xs, &mut self.xs_try[lane]);
+        std::mem::swap(&mut self.us, &mut self.us_try[lane]);
+        if lane == 1 {
+            std::mem::swap(&mut self.problem.running_datas, &mut self.spare_datas);
+            std::mem::swap(&mut self.problem.terminal_data, &mut self.spare_terminal);
+        }
         self.is_feasible = feasible;
     }
 
@@ -798,12 +974,14 @@ where
     /// Runs one forward pass with step `alpha` from the current trajectory, for benchmarks.
     #[doc(hidden)]
     pub fn bench_forward_pass(&mut self, alpha: f64) -> bool {
-        self.forward_pass(alpha)
+        self.forward_pass([alpha; LANES], [None; LANES], 1)[0]
     }
 
     // ----- accessors -----
 
-    /// The shooting problem (its data reflect the last `calc`).
+    /// The shooting problem. After a solve whose last step was accepted (e.g. a converged
+    /// one) its data hold the `calc` results of the returned trajectory, and derivatives of
+    /// an earlier one.
     #[inline]
     pub fn problem(&self) -> &ShootingProblem<NX, NU, R, T> {
         &self.problem

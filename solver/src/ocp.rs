@@ -32,8 +32,8 @@
 //! the tolerance 1e-9 every run converges, in 21–31 iterations, to 3.12988.
 //!
 //! Everything is generic over the generated [`Model`]; per node, `calc` evaluates the
-//! trigonometry, `M(q)`, the bias and its LDLᵀ once and caches them in the node's data so
-//! that `calc_diff` at the same point only adds the inverse-dynamics partials.
+//! trigonometry, `M(q)`, the bias and the adjugate of `M` once and caches them in the node's
+//! data so that `calc_diff` at the same point only adds the inverse-dynamics partials.
 
 use core::marker::PhantomData;
 use std::fmt;
@@ -469,47 +469,54 @@ fn split(x: &State) -> (Vector3<f64>, Vector3<f64>) {
     )
 }
 
-/// `M = U D Uᵀ` of a symmetric positive definite 3×3 matrix with unit upper-triangular `U`,
-/// eliminated from the *last* index. For the biped `M = [[a, b, c], [b, m₁₁, 0], [c, 0, m₂₂]]`
-/// with constant `m₁₁`, `m₂₂`: once the generated `M` is inlined, the first two pivots and
-/// their reciprocals fold to constants and one division remains (the LDLᵀ from the first
-/// index needs three, on the rollout's critical path).
+/// Inverse of a symmetric 3×3 matrix `M` through its adjugate, `M⁻¹ = adj(M) / det M`
+/// (lower triangle read). `M⁻¹ b` is then one division, in parallel with the products
+/// `adj(M) b`, and one multiplication per entry: the shortest dependency chain for the
+/// rollout, where every node waits for the previous one (a factorisation chains its pivots
+/// into the substitutions).
 #[derive(Clone, Copy, Debug)]
-struct Udu3 {
-    u01: f64,
-    u02: f64,
-    u12: f64,
-    dinv: [f64; 3],
+struct SymInverse3 {
+    /// Cofactors `[c00, c10, c20, c11, c21, c22]` (the adjugate's lower triangle).
+    cof: [f64; 6],
+    inv_det: f64,
 }
 
-impl Udu3 {
+impl SymInverse3 {
     #[inline(always)]
     fn new(m: &Matrix3<f64>) -> Self {
-        let i2 = 1.0 / m[(2, 2)];
-        let u02 = m[(0, 2)] * i2;
-        let u12 = m[(1, 2)] * i2;
-        let d1 = m[(1, 1)] - u12 * m[(1, 2)];
-        let i1 = 1.0 / d1;
-        let u01 = (m[(0, 1)] - u02 * m[(1, 2)]) * i1;
-        let d0 = m[(0, 0)] - u02 * m[(0, 2)] - u01 * u01 * d1;
+        let (a, b, c) = (m[(0, 0)], m[(1, 0)], m[(2, 0)]);
+        let (d, e, f) = (m[(1, 1)], m[(2, 1)], m[(2, 2)]);
+        let cof = [
+            d * f - e * e,
+            c * e - b * f,
+            b * e - c * d,
+            a * f - c * c,
+            b * c - a * e,
+            a * d - b * b,
+        ];
+        let det = a * cof[0] + b * cof[1] + c * cof[2];
         Self {
-            u01,
-            u02,
-            u12,
-            dinv: [1.0 / d0, i1, i2],
+            cof,
+            inv_det: 1.0 / det,
         }
     }
 
-    /// Solves `M x = b`.
+    /// `M⁻¹`.
     #[inline(always)]
-    fn solve(&self, b: &Vector3<f64>) -> Vector3<f64> {
-        let z2 = b[2];
-        let z1 = b[1] - self.u12 * z2;
-        let z0 = b[0] - self.u01 * z1 - self.u02 * z2;
-        let x0 = z0 * self.dinv[0];
-        let x1 = z1 * self.dinv[1] - self.u01 * x0;
-        let x2 = z2 * self.dinv[2] - self.u02 * x0 - self.u12 * x1;
-        Vector3::new(x0, x1, x2)
+    fn matrix(&self) -> Matrix3<f64> {
+        let [c00, c10, c20, c11, c21, c22] = self.cof.map(|c| c * self.inv_det);
+        Matrix3::new(c00, c10, c20, c10, c11, c21, c20, c21, c22)
+    }
+
+    /// `adj(M) b`.
+    #[inline(always)]
+    fn adj_times(&self, b: &Vector3<f64>) -> Vector3<f64> {
+        let [c00, c10, c20, c11, c21, c22] = self.cof;
+        Vector3::new(
+            c00 * b[0] + c10 * b[1] + c20 * b[2],
+            c10 * b[0] + c11 * b[1] + c21 * b[2],
+            c20 * b[0] + c21 * b[1] + c22 * b[2],
+        )
     }
 }
 
@@ -520,7 +527,7 @@ pub struct DynamicsCache {
     u: Control,
     valid: bool,
     tr: Trig,
-    ldlt: Udu3,
+    minv: SymInverse3,
     ddq: Vector3<f64>,
 }
 
@@ -531,26 +538,33 @@ impl DynamicsCache {
             u: Control::zeros(),
             valid: false,
             tr: Trig::new(&Vector3::zeros()),
-            ldlt: Udu3::new(&Matrix3::identity()),
+            minv: SymInverse3::new(&Matrix3::identity()),
             ddq: Vector3::zeros(),
         }
     }
 
     #[inline(always)]
     fn compute<M: Model>(x: &State, u: &Control) -> Self {
+        Self::with_numerator::<M>(x, u).0
+    }
+
+    /// The cache at `(x, u)` and `n = adj(M) (B u − h)`, the numerator of `q̈ = n / det M`.
+    #[inline(always)]
+    fn with_numerator<M: Model>(x: &State, u: &Control) -> (Self, Vector3<f64>) {
         let (q, dq) = split(x);
         let tr = trig(&q);
         let (mm, h) = M::mass_and_bias(&tr, &dq);
-        let ldlt = Udu3::new(&mm);
-        let ddq = ldlt.solve(&(torque(u) - h));
-        Self {
+        let minv = SymInverse3::new(&mm);
+        let n = minv.adj_times(&(torque(u) - h));
+        let cache = Self {
             x: *x,
             u: *u,
             valid: true,
             tr,
-            ldlt,
-            ddq,
-        }
+            minv,
+            ddq: n * minv.inv_det,
+        };
+        (cache, n)
     }
 
     /// Joint accelerations `q̈` at the cached point.
@@ -615,18 +629,18 @@ impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
         DynamicsCache::empty()
     }
 
-    #[inline]
+    #[inline(always)]
     fn calc(&self, d: &mut RunningData<NX, NU, DynamicsCache>, x: &State, u: &Control) {
-        let c = DynamicsCache::compute::<M>(x, u);
         let dt = self.dt;
-        let v = Vector3::new(x[3], x[4], x[5]) + c.ddq * dt;
-        d.xnext = State::new(
-            x[0] + dt * v[0],
-            x[1] + dt * v[1],
-            x[2] + dt * v[2],
-            v[0],
-            v[1],
-            v[2],
+        let (c, n) = DynamicsCache::with_numerator::<M>(x, u);
+        // The semi-implicit Euler step arranged for a short dependency chain from `x` to `x⁺`
+        // (one multiplication and one addition after the division):
+        // `q̇⁺ = q̇ + (dt n) / det M`, `q⁺ = (q + dt q̇) + (dt² n) / det M`.
+        let (q, dq) = split(x);
+        let r = c.minv.inv_det;
+        d.xnext = join(
+            &((q + dq * dt) + (n * (dt * dt)) * r),
+            &(dq + (n * dt) * r),
         );
         let z = M::swing_foot(&c.tr)[1];
         let (rz, rt) = (z - self.z_ref, x[2] - self.alpha);
@@ -637,7 +651,7 @@ impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
         d.extra = c;
     }
 
-    #[inline]
+    #[inline(always)]
     fn calc_diff(&self, d: &mut RunningData<NX, NU, DynamicsCache>, x: &State, u: &Control) {
         if !(d.extra.valid && d.extra.x == *x && d.extra.u == *u) {
             d.extra = DynamicsCache::compute::<M>(x, u);
@@ -646,17 +660,19 @@ impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
         let dt = self.dt;
         let dt2 = dt * dt;
         let dq = Vector3::new(x[3], x[4], x[5]);
-        // ∂q̈/∂q = −M⁻¹ ∂ID/∂q, ∂q̈/∂q̇ = −M⁻¹ ∂ID/∂q̇, ∂q̈/∂u = M⁻¹ B.
+        // ∂q̈/∂q = −M⁻¹ ∂ID/∂q, ∂q̈/∂q̇ = −M⁻¹ ∂ID/∂q̇, ∂q̈/∂u = M⁻¹ B; with q⁺ = q + dt q̇ + dt² q̈
+        // and q̇⁺ = q̇ + dt q̈, Fx = [[I + dt² ∂q̈/∂q, dt I + dt² ∂q̈/∂q̇], [dt ∂q̈/∂q, I + dt ∂q̈/∂q̇]].
         let (id_q, id_dq) = M::inverse_dynamics_partials(&c.tr, &dq, &c.ddq);
+        let minv = c.minv.matrix();
+        let aq = minv * id_q;
+        let av = minv * id_dq;
         let mut fx = Matrix::<NX, NX>::zeros();
         for j in 0..3 {
-            let aq = c.ldlt.solve(&(-id_q.column(j)));
-            let av = c.ldlt.solve(&(-id_dq.column(j)));
             for i in 0..3 {
-                fx[(i, j)] = dt2 * aq[i];
-                fx[(i, j + 3)] = dt2 * av[i];
-                fx[(i + 3, j)] = dt * aq[i];
-                fx[(i + 3, j + 3)] = dt * av[i];
+                fx[(i, j)] = -dt2 * aq[(i, j)];
+                fx[(i, j + 3)] = -dt2 * av[(i, j)];
+                fx[(i + 3, j)] = -dt * aq[(i, j)];
+                fx[(i + 3, j + 3)] = -dt * av[(i, j)];
             }
         }
         for i in 0..3 {
@@ -665,13 +681,13 @@ impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
             fx[(i + 3, i + 3)] += 1.0;
         }
         d.fx = fx;
-        let b0 = c.ldlt.solve(&Vector3::new(1.0, 0.0, -1.0));
-        let b1 = c.ldlt.solve(&Vector3::new(0.0, 1.0, -1.0));
         for i in 0..3 {
-            d.fu[(i, 0)] = dt2 * b0[i];
-            d.fu[(i, 1)] = dt2 * b1[i];
-            d.fu[(i + 3, 0)] = dt * b0[i];
-            d.fu[(i + 3, 1)] = dt * b1[i];
+            let b0 = minv[(i, 0)] - minv[(i, 2)];
+            let b1 = minv[(i, 1)] - minv[(i, 2)];
+            d.fu[(i, 0)] = dt2 * b0;
+            d.fu[(i, 1)] = dt2 * b1;
+            d.fu[(i + 3, 0)] = dt * b0;
+            d.fu[(i + 3, 1)] = dt * b1;
         }
 
         // Gauss–Newton cost derivatives (×dt).
@@ -718,6 +734,14 @@ impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
     #[inline(always)]
     fn has_control_limits(&self) -> bool {
         self.u_max.is_finite()
+    }
+
+    /// `dt·(w_z r_z² + λ r_θ² + w_u |u|²)` with non-negative `dt` and weights.
+    #[inline]
+    fn cost_is_nonnegative(&self) -> bool {
+        [self.dt, self.w_foot, self.w_torso, self.w_control]
+            .iter()
+            .all(|&w| w >= 0.0)
     }
 }
 
@@ -795,6 +819,14 @@ impl<M: Model> TerminalModel<NX> for BipedTerminal<M> {
         lxx[(2, 2)] += gt;
         d.lx = lx;
         d.lxx = lxx;
+    }
+
+    /// Weighted squares with non-negative weights.
+    #[inline]
+    fn cost_is_nonnegative(&self) -> bool {
+        [self.w_step, self.w_height, self.w_torso]
+            .iter()
+            .all(|&w| w >= 0.0)
     }
 }
 

@@ -235,8 +235,9 @@ pub(crate) fn action_value<const NX: usize, const NU: usize, E>(
 }
 
 /// The value function of the node from `Q`, the feedback `K = H Qux` (`H` the inverse of
-/// the free `Quu`, zero on clamped controls) and the `Qu` used by Crocoddyl (zeroed on
-/// clamped controls): `Vx = Qx − Kᵀ Qu`, `Vxx = Qxx − Qxu K + μI`; also writes `K`.
+/// the free `Quu`, zero on clamped controls) and `Qu`: `Vx = Qx − Kᵀ Qu`,
+/// `Vxx = Qxx − Qxu K + μI`; also writes `K`. The rows of `K` of clamped controls are zero,
+/// so the clamped entries of a finite `Qu` (which Crocoddyl zeroes) do not matter.
 #[inline(always)]
 pub(crate) fn value<const NX: usize, const NU: usize>(
     q: &Q<NX, NU>,
