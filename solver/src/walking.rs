@@ -426,7 +426,8 @@ impl<M: Model> IlqrController<M> {
 #[inline]
 fn phase_node(xs: &[State], q1: f64) -> f64 {
     let n = xs.len() - 1;
-    if !(q1 > xs[0][0]) {
+    // Before the plan's start, or a NaN angle: node 0.
+    if q1.is_nan() || q1 <= xs[0][0] {
         return 0.0;
     }
     if q1 >= xs[n][0] {
