@@ -401,6 +401,16 @@ pub fn table2_row(name: &str) -> Option<&'static Table2Row> {
     TABLE2.iter().find(|r| r.name == name)
 }
 
+/// [`table2_row`], with an error listing the rows.
+pub fn find_table2_row(name: &str) -> Result<&'static Table2Row, OcpError> {
+    table2_row(name).ok_or_else(|| {
+        OcpError(format!(
+            "unknown Table 2 row `{name}` (rows: {})",
+            TABLE2.map(|r| r.name).join(", ")
+        ))
+    })
+}
+
 /// `Trig::new(q)` (bit for bit) with a shorter critical path when every `|qᵢ| < 0.78`: for
 /// such angles the range reduction of `wide`'s `sin_cos` is the identity (`round(|q|·2/π) =
 /// 0`), so the same polynomials are evaluated directly on the signed angles (`sin` is odd, so
@@ -939,13 +949,7 @@ impl<M: Model> BipedOcp<M> {
 
     /// A Table 2 row by name.
     pub fn from_row(name: &str) -> Result<Self, OcpError> {
-        let row = table2_row(name).ok_or_else(|| {
-            OcpError(format!(
-                "unknown Table 2 row `{name}` (rows: {})",
-                TABLE2.map(|r| r.name).join(", ")
-            ))
-        })?;
-        Self::new(row.params())
+        Self::new(find_table2_row(name)?.params())
     }
 
     /// Replaces the problem's parameters; when `N` is unchanged the models are updated in

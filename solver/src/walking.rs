@@ -28,7 +28,7 @@ use biped_sim::params::{self, ParamsError};
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::ocp::{table2_row, BipedOcp, Control, OcpError, OcpParams, OcpReport, State, TABLE2};
+use crate::ocp::{find_table2_row, BipedOcp, Control, OcpError, OcpParams, OcpReport, State};
 
 /// What the controller does at an impact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -179,12 +179,7 @@ impl IlqrParams {
 
     /// A Table 2 row by name (`vel-0.877`, …).
     pub fn row(name: &str) -> Result<Self, OcpError> {
-        let row = table2_row(name).ok_or_else(|| {
-            OcpError(format!(
-                "unknown Table 2 row `{name}` (rows: {})",
-                TABLE2.map(|r| r.name).join(", ")
-            ))
-        })?;
+        let row = find_table2_row(name)?;
         let mut p = Self::from_ocp(&row.params());
         p.name = Some(row.name.to_string());
         Ok(p)
