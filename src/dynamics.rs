@@ -3,10 +3,32 @@
 
 use crate::ldlt::Ldlt3;
 use crate::model::Model;
+use crate::sym3::SymInverse3;
 use crate::trig::Trig;
-use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector2, Vector3};
+use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector2, Vector3, Vector6};
 
-/// Actuation matrix B of SPEC.md: τ = B u, u1 between torso and stance leg, u2 between
+/// The state `x = (q1, q2, q3, q̇1, q̇2, q̇3)` of the swing phase.
+pub type State = Vector6<f64>;
+
+/// The hip torques `u = (u1, u2)`.
+pub type Control = Vector2<f64>;
+
+/// `x = (q, q̇)`.
+#[inline(always)]
+pub fn state(q: &Vector3<f64>, dq: &Vector3<f64>) -> State {
+    State::new(q[0], q[1], q[2], dq[0], dq[1], dq[2])
+}
+
+/// `(q, q̇)` of `x`.
+#[inline(always)]
+pub fn split_state(x: &State) -> (Vector3<f64>, Vector3<f64>) {
+    (
+        Vector3::new(x[0], x[1], x[2]),
+        Vector3::new(x[3], x[4], x[5]),
+    )
+}
+
+/// Actuation matrix B of the two hip motors: τ = B u, u1 between torso and stance leg, u2 between
 /// torso and swing leg.
 pub fn actuation() -> Matrix3x2<f64> {
     Matrix3x2::new(1.0, 0.0, 0.0, 1.0, -1.0, -1.0)
@@ -21,7 +43,11 @@ pub fn torque(u: &Vector2<f64>) -> Vector3<f64> {
 /// Forward dynamics q̈ = M⁻¹(B u − C q̇ − G) (eq 18). A non-finite state gives a non-finite
 /// result, never a panic.
 #[inline]
-pub fn forward_dynamics<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>, u: &Vector2<f64>) -> Vector3<f64> {
+pub fn forward_dynamics<M: Model>(
+    q: &Vector3<f64>,
+    dq: &Vector3<f64>,
+    u: &Vector2<f64>,
+) -> Vector3<f64> {
     let tr = Trig::new(q);
     let (m, h) = M::mass_and_bias(&tr, dq);
     Ldlt3::new_unchecked(&m).solve(&(torque(u) - h))
@@ -44,21 +70,13 @@ pub fn forward_dynamics_low_latency<M: Model>(
 /// Solves M x = r for a symmetric 3×3 M (lower triangle read) through its adjugate.
 #[inline(always)]
 pub fn solve_symmetric_adjugate(m: &Matrix3<f64>, r: &Vector3<f64>) -> Vector3<f64> {
-    let (a, b, c) = (m[(0, 0)], m[(1, 0)], m[(2, 0)]);
-    let (d, e, f) = (m[(1, 1)], m[(2, 1)], m[(2, 2)]);
-    let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
-    let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
-    let inv_det = 1.0 / (a * c00 + b * c01 + c * c02);
-    Vector3::new(
-        (c00 * r[0] + c01 * r[1] + c02 * r[2]) * inv_det,
-        (c01 * r[0] + c11 * r[1] + c12 * r[2]) * inv_det,
-        (c02 * r[0] + c12 * r[1] + c22 * r[2]) * inv_det,
-    )
+    SymInverse3::new(m).solve(r)
 }
 
 /// q̈ and its Jacobians with respect to x = (q, q̇) and u.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForwardDynamicsJacobian {
+    /// q̈ = M⁻¹(B u − C q̇ − G) of eq 18, rad/s².
     pub ddq: Vector3<f64>,
     /// ∂q̈/∂x = −M⁻¹ [∂ID/∂q, ∂ID/∂q̇], a 3×6 matrix.
     pub ddq_dx: SMatrix<f64, 3, 6>,
@@ -100,7 +118,9 @@ pub fn relabel(q: &Vector3<f64>) -> Vector3<f64> {
 /// The impact map of eqs 19–28.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Impact {
+    /// q⁺ = relabel(q⁻) (eqs 19–21), rad.
     pub q_plus: Vector3<f64>,
+    /// q̇⁺ = A₊⁻¹ A₋ q̇⁻ (eq 28), rad/s.
     pub dq_plus: Vector3<f64>,
     /// A₋(q⁻): H⁻ = A₋ q̇⁻.
     pub a_minus: Matrix3<f64>,

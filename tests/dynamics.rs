@@ -173,7 +173,10 @@ fn impact_loses_the_reports_27_92_percent() {
     assert!((loss - 27.92).abs() < 0.005, "loss {loss}");
     assert_eq!(i.q_plus, Vector3::new(-PI / 6.0, PI / 6.0, PI / 10.0));
     // Both feet are on the ground, so the relabelling moves no mass vertically.
-    let (vb, va) = (potential_energy::<ThreeLink>(&q), potential_energy::<ThreeLink>(&i.q_plus));
+    let (vb, va) = (
+        potential_energy::<ThreeLink>(&q),
+        potential_energy::<ThreeLink>(&i.q_plus),
+    );
     assert!((vb - va).abs() < 1e-12, "{vb} vs {va}");
     // Angular momenta are conserved: A₊ q̇⁺ = A₋ q̇⁻.
     assert!((i.a_plus * i.dq_plus - i.a_minus * dq).abs().max() < 1e-12);
@@ -182,12 +185,18 @@ fn impact_loses_the_reports_27_92_percent() {
 #[test]
 fn energy_is_conserved_without_torque() {
     let rhs = |x: &SMatrix<f64, 6, 1>| {
-        let (q, dq) = (x.fixed_rows::<3>(0).into_owned(), x.fixed_rows::<3>(3).into_owned());
+        let (q, dq) = (
+            x.fixed_rows::<3>(0).into_owned(),
+            x.fixed_rows::<3>(3).into_owned(),
+        );
         let a = forward_dynamics::<ThreeLink>(&q, &dq, &Vector2::zeros());
         SMatrix::<f64, 6, 1>::from_iterator(dq.iter().chain(a.iter()).copied())
     };
     let energy = |x: &SMatrix<f64, 6, 1>| {
-        let (q, dq) = (x.fixed_rows::<3>(0).into_owned(), x.fixed_rows::<3>(3).into_owned());
+        let (q, dq) = (
+            x.fixed_rows::<3>(0).into_owned(),
+            x.fixed_rows::<3>(3).into_owned(),
+        );
         kinetic_energy::<ThreeLink>(&q, &dq) + potential_energy::<ThreeLink>(&q)
     };
     let mut x = SMatrix::<f64, 6, 1>::from_column_slice(&[0.3, -0.4, 0.2, 1.0, -0.5, 2.0]);

@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """The three-link biped derived independently in CasADi, emitted as C with CasADi's code generator.
 
-This is the peer of the project's speed goal (SPEC.md, "Figures"): "the same model through CasADi
+This is the peer of the project's speed goal (README, "Speed"): "the same model through CasADi
 3.8.2 code generation, C, gcc -O3 -march=native". It reads the same model file as our generator,
 but derives everything again from the report (§2.1–2.2) in CasADi SX symbolics:
 
 - points r1, r2, r3 of eqs 1–6 (the stance foot is the origin, angles absolute from the vertical);
 - T = Σ ½ mᵢ |ṙᵢ|² (eq 14, ṙᵢ = ∂rᵢ/∂q · q̇, eq 13), V = Σ mᵢ g zᵢ (eq 15), L = T − V (eq 16);
 - eq 17 in the form of eq 18: M = ∂²L/∂q̇², C q̇ + G = (∂/∂q ∂L/∂q̇) q̇ − ∂L/∂q (jacobian, jtimes);
-- q̈ = M⁻¹ (B u − C q̇ − G) with B of SPEC.md "Actuation", by ca.solve(M, rhs) (symbolic);
+- q̈ = M⁻¹ (B u − C q̇ − G) with the actuation matrix B, by ca.solve(M, rhs) (symbolic);
 - ∂q̈/∂x and ∂q̈/∂u by ca.jacobian, x = (q, q̇), u = (u1, u2).
 
 It writes target/casadi/biped_casadi.c and .h with two functions,

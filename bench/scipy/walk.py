@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The 30-step walk of Table 1's "Velocity 0.9" row, simulated as the report did it: scipy solve_ivp.
 
-This is the peer of the project's walking-speed goal (SPEC.md, "Figures"): "30 steps of Table 1's
+This is the peer of the project's walking-speed goal (README, "Speed"): "30 steps of Table 1's
 Velocity 0.9 row | scipy solve_ivp RK45, rtol 1e-8 | 2.45–3.05 s, 0.888 m/s". It is independent
 of the Rust code: it reads the same model file (model/three_link.toml) and derives everything
 again from the report's equations (§2.1–2.6), with one of two right-hand sides (`--rhs`):
@@ -13,7 +13,7 @@ again from the report's equations (§2.1–2.6), with one of two right-hand side
   C_kj = Σᵢ ½ (∂M_kj/∂qᵢ + ∂M_ki/∂q_j − ∂M_ij/∂q_k) q̇ᵢ, G = ∂V/∂q, A± as the Jacobians in q̇ of
   the angular momenta of eqs 22–27), nothing simplified, and `sympy.lambdify` turns M, C, G,
   T, x_swf, z_swf and A± into numpy functions; the right-hand side is the same as the numpy
-  one's, M, C, G called and `np.linalg.solve`d at every evaluation (SPEC.md: "symbolic
+  one's, M, C, G called and `np.linalg.solve`d at every evaluation ("symbolic
   derivation of M, C, G, A± | SymPy 1.14 (derivation + lambdify) | 0.34–0.38 s").
   `check_lambdify` verifies its M, C, G and impact map against the numpy ones (to 1e-12).
 
@@ -33,11 +33,11 @@ The numpy model:
   hip (eq 24); A₊ from the whole robot about the new stance foot (eq 25), of the new swing leg
   (the same physical leg, mass m1 as in eq 26) and of the torso about the hip (eq 27);
   q̇⁺ = A₊⁻¹ A₋ q̇⁻. It reproduces the report's 27.92 % kinetic-energy loss (§2.3.1);
-- the standard controller (eqs 29–34, SPEC.md): y1 = q3 − α, y2 = −q2 − q1,
+- the standard controller (eqs 29–34): y1 = q3 − α, y2 = −q2 − q1,
   u1 = k1P y1 + k1D ẏ1, u2 = k2P y2 + k2D ẏ2, saturated at ±30 N·m, τ = B u with
   B = [[1, 0], [0, 1], [−1, −1]];
 - each step `solve_ivp(rhs, (t0, t0 + 2), x, method="RK45", rtol=1e-8, atol=...)` with the
-  terminal event z_swf + 0.01 = 0, direction −1 (SPEC.md "Hybrid walking"), then the impact map,
+  terminal event z_swf + 0.01 = 0, direction −1 , then the impact map,
   30 times. The time runs on across steps; the stance foot advances by x_swf at each impact.
 
 Commands (the numbers go to stdout, progress to stderr):

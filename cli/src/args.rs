@@ -1,15 +1,18 @@
 //! Parsing of command-line values shared by the subcommands.
 
 use anyhow::{bail, Context, Result};
-use nalgebra::SVector;
 use biped_dynamics::Model;
+use nalgebra::SVector;
 use std::path::Path;
 
 /// Parses `a,b,c` into a vector of N finite numbers; `flag` names the option in errors.
 pub fn vector<const N: usize>(flag: &str, text: &str) -> Result<SVector<f64, N>> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != N {
-        bail!("{flag}: expected {N} comma-separated numbers, got {} in `{text}`", parts.len());
+        bail!(
+            "{flag}: expected {N} comma-separated numbers, got {} in `{text}`",
+            parts.len()
+        );
     }
     let mut v = SVector::<f64, N>::zeros();
     for (i, p) in parts.iter().enumerate() {
@@ -23,7 +26,6 @@ pub fn vector<const N: usize>(flag: &str, text: &str) -> Result<SVector<f64, N>>
     }
     Ok(v)
 }
-
 
 /// Resolves `--model`: a generated model's name, or a model file whose parameters equal
 /// those of a generated model. Returns the model's name.

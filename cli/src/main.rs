@@ -3,12 +3,17 @@
 mod args;
 mod cmd;
 mod output;
+mod progress;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "biped", version, about = "Three-link planar biped: dynamics, walking, tuning and optimal control")]
+#[command(
+    name = "biped",
+    version,
+    about = "Three-link planar biped: dynamics, walking, tuning and optimal control"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -4,7 +4,9 @@ use nalgebra::SMatrix;
 use serde_json::{json, Value};
 
 pub fn rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Value {
-    json!((0..R).map(|i| (0..C).map(|j| m[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>())
+    json!((0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect::<Vec<_>>())
+        .collect::<Vec<_>>())
 }
 
 pub fn vec<const N: usize>(v: &SMatrix<f64, N, 1>) -> Value {

@@ -9,14 +9,23 @@ fn biped() -> Command {
 
 fn json(args: &[&str]) -> Value {
     let out = biped().args(args).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
 #[test]
 fn impact_reproduces_the_reports_answer() {
     let j = json(&[
-        "impact", "--q", "0.5235987755982988,-0.5235987755982988,0.3141592653589793", "--dq", "1,0.2,0", "--json",
+        "impact",
+        "--q",
+        "0.5235987755982988,-0.5235987755982988,0.3141592653589793",
+        "--dq",
+        "1,0.2,0",
+        "--json",
     ]);
     let loss = j["ke_loss_percent"].as_f64().unwrap();
     assert!((loss - 27.92).abs() < 0.005, "{loss}");
@@ -30,8 +39,27 @@ fn impact_reproduces_the_reports_answer() {
 
 #[test]
 fn eval_takes_negative_values_and_reports_every_key() {
-    let j = json(&["eval", "--q", "-0.3,0.2,0.1", "--dq", "-1,0.5,2", "--u", "-3,4", "--json"]);
-    for k in ["M", "C", "G", "B", "ddq", "kinetic", "potential", "r_swf", "r_hip"] {
+    let j = json(&[
+        "eval",
+        "--q",
+        "-0.3,0.2,0.1",
+        "--dq",
+        "-1,0.5,2",
+        "--u",
+        "-3,4",
+        "--json",
+    ]);
+    for k in [
+        "M",
+        "C",
+        "G",
+        "B",
+        "ddq",
+        "kinetic",
+        "potential",
+        "r_swf",
+        "r_hip",
+    ] {
         assert!(!j[k].is_null(), "missing {k}");
     }
     let m = &j["M"];
@@ -44,7 +72,16 @@ fn eval_takes_negative_values_and_reports_every_key() {
 fn the_heavy_torso_model_file_selects_its_dynamics() {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../model/heavy_torso.toml");
     let a = json(&["eval", "--q", "0.1,0.2,0.3", "--dq", "0,0,0", "--json"]);
-    let b = json(&["eval", "--q", "0.1,0.2,0.3", "--dq", "0,0,0", "--model", root, "--json"]);
+    let b = json(&[
+        "eval",
+        "--q",
+        "0.1,0.2,0.3",
+        "--dq",
+        "0,0,0",
+        "--model",
+        root,
+        "--json",
+    ]);
     assert_eq!(b["model"], "heavy_torso");
     assert_ne!(a["M"], b["M"]);
 }
@@ -53,9 +90,26 @@ fn the_heavy_torso_model_file_selects_its_dynamics() {
 fn bad_input_is_named() {
     let cases: &[(&[&str], &str)] = &[
         (&["eval", "--q", "1,2", "--dq", "0,0,0"], "--q: expected 3"),
-        (&["eval", "--q", "1,x,2", "--dq", "0,0,0"], "--q: `x` is not a number"),
-        (&["eval", "--q", "1,2,3", "--dq", "0,inf,0"], "--dq: value 2 is not finite"),
-        (&["eval", "--q", "1,2,3", "--dq", "0,0,0", "--model", "nowhere.toml"], "--model"),
+        (
+            &["eval", "--q", "1,x,2", "--dq", "0,0,0"],
+            "--q: `x` is not a number",
+        ),
+        (
+            &["eval", "--q", "1,2,3", "--dq", "0,inf,0"],
+            "--dq: value 2 is not finite",
+        ),
+        (
+            &[
+                "eval",
+                "--q",
+                "1,2,3",
+                "--dq",
+                "0,0,0",
+                "--model",
+                "nowhere.toml",
+            ],
+            "--model",
+        ),
         (&["impact", "--q", "0.1,0.2", "--dq", "0,0,0"], "--q"),
     ];
     for (args, needle) in cases {
@@ -82,18 +136,34 @@ fn a_model_file_with_a_bad_key_names_the_file_and_key() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
-    assert!(err.contains("bad.toml") && err.contains("masses.swing_leg"), "{err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("masses.swing_leg"),
+        "{err}"
+    );
 }
 
 #[test]
 fn the_sweep_writes_a_plot_and_a_table() {
     let dir = tempfile::tempdir().unwrap();
-    let j = json(&["impact", "--sweep", "--out", dir.path().to_str().unwrap(), "--json"]);
-    let loss: Vec<f64> = j["ke_loss_percent"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let j = json(&[
+        "impact",
+        "--sweep",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--json",
+    ]);
+    let loss: Vec<f64> = j["ke_loss_percent"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     // Longer steps lose more energy (§2.3 question 4), monotonically up to α ≈ 0.7.
     assert!(loss[0].abs() < 1e-9);
     assert!(loss.windows(2).take(150).all(|w| w[1] > w[0]));
-    assert!(std::fs::read_to_string(dir.path().join("impact_sweep.svg")).unwrap().contains("<svg"));
+    assert!(std::fs::read_to_string(dir.path().join("impact_sweep.svg"))
+        .unwrap()
+        .contains("<svg"));
     let csv = std::fs::read_to_string(dir.path().join("impact_sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 182);
 }

@@ -23,11 +23,20 @@ fn the_limit_cycle_preset_walks_30_steps_at_0_88() {
 #[test]
 fn table_2_plan_alone_is_not_a_limit_cycle_and_writes_the_walk_outputs() {
     let dir = tempfile::tempdir().unwrap();
-    let (ok, out, err) = run(&["ilqr-walk", "--row", "vel-0.877", "--steps", "5"], dir.path());
+    let (ok, out, err) = run(
+        &["ilqr-walk", "--row", "vel-0.877", "--steps", "5"],
+        dir.path(),
+    );
     assert!(ok, "{err}");
     assert!(out.contains("Table 2 row vel-0.877"), "{out}");
     let d = dir.path().join("out/ilqr-walk-vel-0.877");
-    for f in ["trajectory.csv", "animation.svg", "torques.svg", "summary.json", "ilqr_params.toml"] {
+    for f in [
+        "trajectory.csv",
+        "animation.svg",
+        "torques.svg",
+        "summary.json",
+        "ilqr_params.toml",
+    ] {
         assert!(d.join(f).is_file(), "missing {f}");
     }
     // The first step ends far from where it started: the plan alone is no limit cycle.
@@ -38,7 +47,15 @@ fn table_2_plan_alone_is_not_a_limit_cycle_and_writes_the_walk_outputs() {
     // The written parameters replay.
     let p = d.join("ilqr_params.toml");
     let j = json(
-        &["ilqr-walk", "--params", p.to_str().unwrap(), "--steps", "5", "--json", "--no-files"],
+        &[
+            "ilqr-walk",
+            "--params",
+            p.to_str().unwrap(),
+            "--steps",
+            "5",
+            "--json",
+            "--no-files",
+        ],
         dir.path(),
     );
     assert_eq!(j["params"]["alpha"], 0.34);
@@ -49,8 +66,20 @@ fn a_short_search_lowers_eq_45() {
     let dir = tempfile::tempdir().unwrap();
     let j = json(
         &[
-            "ilqr-tune", "--row", "vel-0.877", "--schedule", "1", "--iterations", "15",
-            "--rounds", "1", "--steps", "3", "--json", "--out", "t",
+            "ilqr-tune",
+            "--row",
+            "vel-0.877",
+            "--schedule",
+            "1",
+            "--iterations",
+            "15",
+            "--rounds",
+            "1",
+            "--steps",
+            "3",
+            "--json",
+            "--out",
+            "t",
         ],
         dir.path(),
     );
@@ -79,13 +108,19 @@ fn robustness_reports_both_controllers() {
             let f = pair[c]["limits"]["hip_force_n"].as_array().unwrap();
             assert!(f[0].as_f64().unwrap() <= 0.0 && f[1].as_f64().unwrap() >= 0.0);
         }
-        assert!(pair["cot_change_ilqr_vs_standard"].as_f64().unwrap().is_finite());
+        assert!(pair["cot_change_ilqr_vs_standard"]
+            .as_f64()
+            .unwrap()
+            .is_finite());
     }
 }
 
 #[test]
 fn bad_input_is_named() {
-    fails_with(&["ilqr-walk", "--row", "vel-9"], &["--row", "vel-9", "vel-0.877"]);
+    fails_with(
+        &["ilqr-walk", "--row", "vel-9"],
+        &["--row", "vel-9", "vel-0.877"],
+    );
     fails_with(&["ilqr-walk", "--steps", "0"], &["--steps"]);
     fails_with(&["ilqr-walk", "--impact", "sometimes"], &["--impact"]);
     fails_with(&["ilqr-walk", "--hip-force", "nan"], &["--hip-force"]);
@@ -93,10 +128,23 @@ fn bad_input_is_named() {
     fails_with(&["ilqr-tune", "--velocity", "-1"], &["--velocity"]);
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.toml");
-    std::fs::write(&p, "q0 = [0, 0, 0]\ndq0 = [0, 0, 0]\nalpha = 0.3\nstep = 0.3\nhorizon = -1\n").unwrap();
-    fails_with(&["ilqr-walk", "--params", p.to_str().unwrap()], &["bad.toml", "horizon"]);
+    std::fs::write(
+        &p,
+        "q0 = [0, 0, 0]\ndq0 = [0, 0, 0]\nalpha = 0.3\nstep = 0.3\nhorizon = -1\n",
+    )
+    .unwrap();
+    fails_with(
+        &["ilqr-walk", "--params", p.to_str().unwrap()],
+        &["bad.toml", "horizon"],
+    );
     std::fs::write(&p, "q0 = [0, 0]\n").unwrap();
-    fails_with(&["ilqr-walk", "--params", p.to_str().unwrap()], &["bad.toml", "q0"]);
+    fails_with(
+        &["ilqr-walk", "--params", p.to_str().unwrap()],
+        &["bad.toml", "q0"],
+    );
     fails_with(&["robustness", "--ilqr", "missing.toml"], &["missing.toml"]);
-    fails_with(&["robustness", "--standard", "walk-fast"], &["--standard", "walk-fast", "matched-0.88"]);
+    fails_with(
+        &["robustness", "--standard", "walk-fast"],
+        &["--standard", "walk-fast", "matched-0.88"],
+    );
 }

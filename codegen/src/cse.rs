@@ -8,23 +8,38 @@
 use crate::poly::{Poly, FIRST_RATE, NVARS};
 use std::collections::HashMap;
 
+/// Index of a node in [`Dag::nodes`].
 pub type Id = usize;
 
+/// The terms of one rate monomial: the monomial's exponents and the (coefficient,
+/// trigonometric exponents) of each term that has it.
+type RateGroup = ([u8; NVARS], Vec<(f64, [u8; NVARS])>);
+
+/// A node of the shared expression graph of one generated function.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Node {
     /// An input variable (see [`crate::poly::var_name`]).
     Var(usize),
+    /// The product of two earlier nodes.
     Mul(Id, Id),
     /// `constant + Σ coef·node`, with f64 bit patterns so that the node can be hashed.
-    Lin { constant: u64, terms: Vec<(u64, Id)> },
+    Lin {
+        /// Bit pattern of the constant term.
+        constant: u64,
+        /// `(coefficient bit pattern, node)` of each summand.
+        terms: Vec<(u64, Id)>,
+    },
 }
 
 /// The result of CSE: nodes in dependency order and, per output, `scale · node`
 /// (or a bare constant when `node` is `None`).
 #[derive(Debug, Default)]
 pub struct Dag {
+    /// The nodes, each after the nodes it refers to (the order of the emitted `let`s).
     pub nodes: Vec<Node>,
     index: HashMap<Node, Id>,
+    /// Per input polynomial, `(scale, node)`: its value is `scale · node`, or `scale` alone
+    /// when `node` is `None`.
     pub outputs: Vec<(f64, Option<Id>)>,
 }
 
@@ -55,7 +70,11 @@ impl Dag {
     }
 
     /// `scale · node` for a polynomial over the variables in `range` only.
-    fn poly(&mut self, terms: &[(f64, [u8; NVARS])], range: std::ops::Range<usize>) -> (f64, Option<Id>) {
+    fn poly(
+        &mut self,
+        terms: &[(f64, [u8; NVARS])],
+        range: std::ops::Range<usize>,
+    ) -> (f64, Option<Id>) {
         match terms {
             [] => (0.0, None),
             [(c, e)] => (*c, self.monomial(e, range)),
@@ -91,7 +110,7 @@ impl Dag {
         let mut dag = Dag::default();
         for p in polys {
             // Group by the rate monomial, in order of first appearance.
-            let mut groups: Vec<([u8; NVARS], Vec<(f64, [u8; NVARS])>)> = Vec::new();
+            let mut groups: Vec<RateGroup> = Vec::new();
             for t in &p.terms {
                 let mut rate = [0u8; NVARS];
                 rate[FIRST_RATE..].copy_from_slice(&t.exps[FIRST_RATE..]);
@@ -118,12 +137,15 @@ impl Dag {
             }
             let out = match (constant, lin.as_slice()) {
                 (c, []) => (c, None),
-                (c, [(s, a)]) if c == 0.0 => (*s, Some(*a)),
+                (0.0, [(s, a)]) => (*s, Some(*a)),
                 _ => {
                     let lead = lin[0].0;
                     let id = dag.intern(Node::Lin {
                         constant: (constant / lead).to_bits(),
-                        terms: lin.iter().map(|(s, a)| ((s / lead).to_bits(), *a)).collect(),
+                        terms: lin
+                            .iter()
+                            .map(|(s, a)| ((s / lead).to_bits(), *a))
+                            .collect(),
                     });
                     (lead, Some(id))
                 }
@@ -142,7 +164,10 @@ impl Dag {
                 Node::Var(_) => 0,
                 Node::Mul(..) => 1,
                 Node::Lin { constant, terms } => {
-                    let muls = terms.iter().filter(|(c, _)| f64::from_bits(*c).abs() != 1.0).count();
+                    let muls = terms
+                        .iter()
+                        .filter(|(c, _)| f64::from_bits(*c).abs() != 1.0)
+                        .count();
                     muls + terms.len() - 1 + usize::from(f64::from_bits(*constant) != 0.0)
                 }
             })
@@ -182,7 +207,11 @@ mod tests {
             ],
         };
         let dag = Dag::build(&[a, b]);
-        let lins = dag.nodes.iter().filter(|n| matches!(n, Node::Lin { .. })).count();
+        let lins = dag
+            .nodes
+            .iter()
+            .filter(|n| matches!(n, Node::Lin { .. }))
+            .count();
         assert_eq!(lins, 1, "{:?}", dag.nodes);
         assert_eq!(dag.outputs[0].0, 2.0);
         assert_eq!(dag.outputs[1].0, -3.0);

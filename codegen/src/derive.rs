@@ -8,18 +8,27 @@ use symbolica::prelude::*;
 
 /// Which symbols stand for what.
 pub struct Symbols {
+    /// Joint angles `q1..q3` (rad): stance leg, swing leg and torso, from the vertical.
     pub q: [Symbol; 3],
+    /// Joint rates `dq1..dq3` = q̇ (rad/s).
     pub dq: [Symbol; 3],
+    /// Joint accelerations `ddq1..ddq3` = q̈ (rad/s²).
     pub ddq: [Symbol; 3],
     /// `s_k = sin(q_k)`, `c_k = cos(q_k)`: the trigonometry is computed once per state.
     pub s: [Symbol; 3],
+    /// `c_k = cos(q_k)`; see [`Symbols::s`].
     pub c: [Symbol; 3],
+    /// Masses `m1..m3` of the stance leg, swing leg and torso (kg).
     pub m: [Symbol; 3],
+    /// Lengths `l1..l3` of the stance leg, swing leg and torso (m).
     pub l: [Symbol; 3],
+    /// Gravitational acceleration `g` (m/s²).
     pub g: Symbol,
 }
 
 impl Symbols {
+    /// Interns the symbols `q1..q3`, `dq1..dq3`, `ddq1..ddq3`, `s1..s3`, `c1..c3`,
+    /// `m1..m3`, `l1..l3` and `g`.
     pub fn new() -> Self {
         let three = |p: &str| [1, 2, 3].map(|k| symbol!(&format!("{p}{k}")));
         Self {
@@ -37,6 +46,7 @@ impl Symbols {
 
 /// A named group of scalar expressions that becomes one generated function.
 pub struct Output {
+    /// Name of the generated function, e.g. `mass_matrix`.
     pub name: &'static str,
     /// Row-major entries, each already normalised (see [`normalise`]).
     pub exprs: Vec<Atom>,
@@ -46,7 +56,9 @@ pub struct Output {
 
 /// The derived model: every output the generator emits.
 pub struct Derivation {
+    /// The symbols the expressions are written in.
     pub sym: Symbols,
+    /// One output per generated function; the fused `mass_and_bias` comes last.
     pub outputs: Vec<Output>,
 }
 
@@ -93,17 +105,19 @@ pub fn normalise(sym: &Symbols, e: &Atom) -> Atom {
         for k in 0..3 {
             let pat = parse!(&format!("c{}^n_", k + 1));
             let rhs = parse!(&format!("c{k1}^(n_-2)*(1-s{k1}^2)", k1 = k + 1));
-            let r = e.replace(pat).when(symbol!("n_").restrict(
-                WildcardRestriction::filter(|m: &Match| match m {
-                    Match::Single(AtomView::Num(n)) => match n.get_coeff_view() {
-                        CoefficientView::Natural(p, 1, 0, _) => p > 2,
+            let r = e
+                .replace(pat)
+                .when(
+                    symbol!("n_").restrict(WildcardRestriction::filter(|m: &Match| match m {
+                        Match::Single(AtomView::Num(n)) => match n.get_coeff_view() {
+                            CoefficientView::Natural(p, 1, 0, _) => p > 2,
+                            _ => false,
+                        },
                         _ => false,
-                    },
-                    _ => false,
-                }),
-            ))
-            .with(rhs)
-            .expand();
+                    })),
+                )
+                .with(rhs)
+                .expand();
             if r != e {
                 changed = true;
                 e = r;
@@ -147,9 +161,7 @@ impl Derivation {
         // Eq 13: ṙ = ∂r/∂q · q̇.
         let vel = |r: &V2| -> V2 {
             let j = jac(r);
-            [0, 1].map(|i| {
-                (0..3).fold(Atom::num(0), |acc, k| acc + &j[i][k] * var(sym.dq[k]))
-            })
+            [0, 1].map(|i| (0..3).fold(Atom::num(0), |acc, k| acc + &j[i][k] * var(sym.dq[k])))
         };
         let v1 = vel(&r1);
         let v2 = vel(&r2);
@@ -164,12 +176,7 @@ impl Derivation {
         let mass: Vec<Vec<Atom>> = (0..3)
             .map(|i| {
                 (0..3)
-                    .map(|j| {
-                        kinetic
-                            .derivative(sym.dq[i])
-                            .derivative(sym.dq[j])
-                            .expand()
-                    })
+                    .map(|j| kinetic.derivative(sym.dq[i]).derivative(sym.dq[j]).expand())
                     .collect()
             })
             .collect();
@@ -198,7 +205,9 @@ impl Derivation {
         // Inverse dynamics ID(q, q̇, q̈) = M q̈ + C q̇ + G and its partials.
         let inverse: Vec<Atom> = (0..3)
             .map(|k| {
-                (0..3).fold(bias[k].clone(), |acc, j| acc + &mass[k][j] * var(sym.ddq[j]))
+                (0..3).fold(bias[k].clone(), |acc, j| {
+                    acc + &mass[k][j] * var(sym.ddq[j])
+                })
             })
             .collect();
         let d_inverse = |s: &[Symbol; 3]| -> Vec<Atom> {
@@ -250,7 +259,11 @@ impl Derivation {
                 [d_inverse(&sym.q), d_inverse(&sym.dq)].concat(),
                 [labels_mat("dID_dq", 3, 3), labels_mat("dID_ddq", 3, 3)].concat(),
             ),
-            ("impact_minus", coeffs(&h_minus), labels_mat("A_minus", 3, 3)),
+            (
+                "impact_minus",
+                coeffs(&h_minus),
+                labels_mat("A_minus", 3, 3),
+            ),
             ("impact_plus", coeffs(&h_plus), labels_mat("A_plus", 3, 3)),
             (
                 "points",
@@ -271,7 +284,11 @@ impl Derivation {
                     .flat_map(|n| labels_mat(&format!("J_{n}"), 2, 3))
                     .collect(),
             ),
-            ("swing_foot", rswf.to_vec(), vec!["x_swf".into(), "z_swf".into()]),
+            (
+                "swing_foot",
+                rswf.to_vec(),
+                vec!["x_swf".into(), "z_swf".into()],
+            ),
             (
                 "swing_foot_jacobian",
                 swf_jac.iter().flatten().cloned().collect(),
@@ -286,13 +303,11 @@ impl Derivation {
             ("potential_energy", vec![potential], vec!["V".into()]),
         ];
         // Fused groups: computed together so that they share subexpressions.
-        let fused = vec![
-            (
-                "mass_and_bias",
-                [mat3(&mass), bias].concat(),
-                [labels_mat("M", 3, 3), labels_vec("h", 3)].concat(),
-            ),
-        ];
+        let fused = vec![(
+            "mass_and_bias",
+            [mat3(&mass), bias].concat(),
+            [labels_mat("M", 3, 3), labels_vec("h", 3)].concat(),
+        )];
         raw.extend(fused);
         let outputs = raw
             .into_iter()
@@ -305,6 +320,7 @@ impl Derivation {
         Self { sym, outputs }
     }
 
+    /// The output named `name`. Panics if there is none.
     pub fn output(&self, name: &str) -> &Output {
         self.outputs
             .iter()

@@ -1,9 +1,12 @@
 //! The generator of the biped's dynamics: model files in, formatted Rust out.
 //!
 //! * [`model`] reads and validates `model/*.toml` (always available, no symbolic code).
+//! * With the `emit` feature (the default): [`poly`] holds numeric polynomials in the state
+//!   variables, [`cse`] shares their subexpressions and [`emit`] writes allocation-free Rust
+//!   implementing `biped_dynamics::Model`, formatted by rustfmt.
 //! * With the `symbolic` feature: [`derive`] obtains every quantity from the Lagrangian with
-//!   Symbolica, [`poly`] substitutes a model's numbers, [`cse`] shares subexpressions and
-//!   [`emit`] writes allocation-free Rust implementing `biped_dynamics::Model`.
+//!   Symbolica and [`poly`] substitutes a model's numbers; [`generate_all`] runs it all and
+//!   [`write`] puts the files in place. The build script of `biped-dynamics` is its user.
 //!
 //! Symbolica runs in restricted mode here: one Symbolica thread per user at a time. All
 //! symbolic work of a call to [`generate_all`] runs on the calling thread; never call it
@@ -11,13 +14,13 @@
 
 pub mod model;
 
-#[cfg(feature = "symbolic")]
+#[cfg(feature = "emit")]
 pub mod cse;
 #[cfg(feature = "symbolic")]
 pub mod derive;
-#[cfg(feature = "symbolic")]
+#[cfg(feature = "emit")]
 pub mod emit;
-#[cfg(feature = "symbolic")]
+#[cfg(feature = "emit")]
 pub mod poly;
 
 pub use model::{ModelError, ModelParams};
@@ -57,22 +60,35 @@ mod generate {
         ]
     }
 
+    /// What went wrong generating the dynamics.
     #[derive(Debug, thiserror::Error)]
     pub enum CodegenError {
+        /// A model file could not be read or is invalid.
         #[error(transparent)]
         Model(#[from] ModelError),
+        /// A derived expression could not be turned into a numeric polynomial.
         #[error("{0}")]
         Poly(#[from] PolyError),
+        /// Reading or writing a file or directory failed.
         #[error("{path}: {source}")]
-        Io { path: PathBuf, source: std::io::Error },
+        Io {
+            /// The file or directory concerned.
+            path: PathBuf,
+            /// The underlying I/O error.
+            source: std::io::Error,
+        },
+        /// The model directory holds no `*.toml` file.
         #[error("{0}: no model files (*.toml) found")]
         NoModels(PathBuf),
+        /// The derived M, C and G do not reproduce the Euler–Lagrange equations (eq 17);
+        /// holds the first nonzero residual.
         #[error("the Euler–Lagrange equations differ from M q̈ + C q̇ + G by {0}")]
         Inconsistent(String),
     }
 
     /// One model's generated module.
     pub struct Generated {
+        /// The model's parameters, as read from its file.
         pub model: ModelParams,
         /// Path of the model file as written in the header, e.g. `model/three_link.toml`.
         pub source: String,
@@ -84,6 +100,7 @@ mod generate {
 
     /// Everything generated from a set of models.
     pub struct Generation {
+        /// One generated module per model, in the order of the input.
         pub models: Vec<Generated>,
         /// `generated/mod.rs`.
         pub index: String,
@@ -95,7 +112,10 @@ mod generate {
     pub fn generate_all(models: &[(ModelParams, String)]) -> Result<Generation, CodegenError> {
         let d = Derivation::new();
         let residual = d.euler_lagrange_residual();
-        if let Some(r) = residual.iter().find(|r| **r != symbolica::atom::Atom::num(0)) {
+        if let Some(r) = residual
+            .iter()
+            .find(|r| **r != symbolica::atom::Atom::num(0))
+        {
             return Err(CodegenError::Inconsistent(r.to_string()));
         }
         let mut expressions = String::new();
@@ -155,7 +175,10 @@ mod generate {
             .iter()
             .map(|f| {
                 let m = ModelParams::from_file(f)?;
-                let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let name = f
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
                 Ok((m, format!("model/{name}")))
             })
             .collect()

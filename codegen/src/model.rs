@@ -1,4 +1,4 @@
-//! Model files: the masses, lengths and gravity of a three-link biped (SPEC.md, "Model").
+//! Model files: the masses, lengths and gravity of a three-link biped (report §2.1; the README's "Model files").
 
 use serde::Deserialize;
 use std::fmt;
@@ -24,22 +24,41 @@ pub struct ModelParams {
 /// What went wrong reading a model file; every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
+    /// The model file could not be read.
     #[error("{path}: cannot read model file: {source}")]
     Io {
+        /// The model file.
         path: PathBuf,
+        /// The underlying I/O error.
         source: std::io::Error,
     },
+    /// The file is not valid TOML or does not match the schema (unknown or missing key,
+    /// wrong type).
     #[error("{path}: {message}")]
-    Parse { path: PathBuf, message: String },
+    Parse {
+        /// The model file.
+        path: PathBuf,
+        /// The TOML parser's message.
+        message: String,
+    },
+    /// A value breaks a rule, e.g. a mass or length that is not greater than zero.
     #[error("{path}: key `{key}`: {rule} (got {value})")]
     Invalid {
+        /// The model file.
         path: PathBuf,
+        /// Dotted key of the value, e.g. `masses.torso`.
         key: String,
+        /// The rule it breaks.
         rule: &'static str,
+        /// The offending value.
         value: String,
     },
+    /// The file stem is not a lowercase identifier usable as a module name.
     #[error("{path}: file name must be a valid identifier stem like `three_link` (lowercase letters, digits, `_`)")]
-    BadName { path: PathBuf },
+    BadName {
+        /// The model file.
+        path: PathBuf,
+    },
 }
 
 #[derive(Deserialize)]
@@ -208,7 +227,11 @@ torso = 0.35
     #[test]
     fn rejects_negative_gravity() {
         let e = parse(&GOOD.replace("gravity = 9.81", "gravity = -9.81")).unwrap_err();
-        assert!(e.to_string().contains("key `gravity`: must be a finite number, zero or greater"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("key `gravity`: must be a finite number, zero or greater"),
+            "{e}"
+        );
     }
 
     #[test]

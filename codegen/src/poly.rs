@@ -1,8 +1,12 @@
-//! From a normalised Symbolica expression to a numeric polynomial in the state variables,
-//! with one model's parameters substituted as exact rationals.
+//! Numeric polynomials in the state variables, the generator's intermediate form; with the
+//! `symbolic` feature, their construction from a normalised Symbolica expression, with one
+//! model's parameters substituted as exact rationals.
 
+#[cfg(feature = "symbolic")]
 use crate::derive::Symbols;
+#[cfg(feature = "symbolic")]
 use crate::model::ModelParams;
+#[cfg(feature = "symbolic")]
 use symbolica::prelude::*;
 
 /// Variables of the generated code: `s1..s3, c1..c3, dq1..dq3, ddq1..ddq3`.
@@ -10,6 +14,7 @@ pub const NVARS: usize = 12;
 /// Index of the first variable that is not trigonometric.
 pub const FIRST_RATE: usize = 6;
 
+/// Name of variable `v` in the generated code: `0` → `s1`, …, `11` → `ddq3`.
 pub fn var_name(v: usize) -> String {
     let (p, k) = match v {
         0..=2 => ("s", v),
@@ -23,23 +28,31 @@ pub fn var_name(v: usize) -> String {
 /// One term `coef · Π var^exp`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Term {
+    /// The coefficient.
     pub coef: f64,
+    /// Exponent of each variable, indexed as in [`var_name`].
     pub exps: [u8; NVARS],
 }
 
 /// A polynomial as a list of terms with distinct monomials, sorted by monomial.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Poly {
+    /// The terms, each with its own monomial.
     pub terms: Vec<Term>,
 }
 
+/// An expression that is not a polynomial with numeric coefficients in the variables of
+/// [`var_name`].
 #[derive(Debug, thiserror::Error)]
 #[error("cannot turn `{expr}` into a polynomial: {why}")]
 pub struct PolyError {
+    /// The expression, as printed by Symbolica.
     pub expr: String,
+    /// Which part of it could not be read.
     pub why: String,
 }
 
+#[cfg(feature = "symbolic")]
 /// A decimal model value as an exact rational atom: `0.35` → `35/100`.
 pub fn exact(v: f64) -> Atom {
     let s = format!("{v}");
@@ -48,6 +61,7 @@ pub fn exact(v: f64) -> Atom {
     parse!(&format!("({int}{frac})/{den}"))
 }
 
+#[cfg(feature = "symbolic")]
 /// Substitutes the model's numbers for `m1..m3, l1..l3, g` and expands.
 pub fn substitute(sym: &Symbols, model: &ModelParams, e: &Atom) -> Atom {
     let mut e = e.clone();
@@ -58,6 +72,7 @@ pub fn substitute(sym: &Symbols, model: &ModelParams, e: &Atom) -> Atom {
     e.replace(Atom::var(sym.g)).with(exact(model.g)).expand()
 }
 
+#[cfg(feature = "symbolic")]
 fn var_index(sym: &Symbols, s: Symbol) -> Option<usize> {
     let groups = [&sym.s, &sym.c, &sym.dq, &sym.ddq];
     groups
@@ -66,20 +81,27 @@ fn var_index(sym: &Symbols, s: Symbol) -> Option<usize> {
         .find_map(|(g, arr)| arr.iter().position(|x| *x == s).map(|k| 3 * g + k))
 }
 
+#[cfg(feature = "symbolic")]
 fn number(view: AtomView<'_>) -> Result<f64, String> {
     let text = view.to_string();
-    let parse = |t: &str| t.trim().parse::<f64>().map_err(|_| format!("number `{text}`"));
+    let parse = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("number `{text}`"))
+    };
     match text.split_once('/') {
         Some((n, d)) => Ok(parse(n)? / parse(d)?),
         None => parse(&text),
     }
 }
 
+#[cfg(feature = "symbolic")]
 fn factor(sym: &Symbols, f: AtomView<'_>, t: &mut Term) -> Result<(), String> {
     match f {
         AtomView::Num(_) => t.coef *= number(f)?,
         AtomView::Var(v) => {
-            let i = var_index(sym, v.get_symbol()).ok_or_else(|| format!("unknown symbol `{f}`"))?;
+            let i =
+                var_index(sym, v.get_symbol()).ok_or_else(|| format!("unknown symbol `{f}`"))?;
             t.exps[i] += 1;
         }
         AtomView::Pow(p) => {
@@ -87,7 +109,8 @@ fn factor(sym: &Symbols, f: AtomView<'_>, t: &mut Term) -> Result<(), String> {
             let AtomView::Var(v) = b else {
                 return Err(format!("power of a non-variable `{f}`"));
             };
-            let i = var_index(sym, v.get_symbol()).ok_or_else(|| format!("unknown symbol `{b}`"))?;
+            let i =
+                var_index(sym, v.get_symbol()).ok_or_else(|| format!("unknown symbol `{b}`"))?;
             let n = number(e)?;
             if n.fract() != 0.0 || !(1.0..=255.0).contains(&n) {
                 return Err(format!("exponent `{e}`"));
@@ -100,6 +123,7 @@ fn factor(sym: &Symbols, f: AtomView<'_>, t: &mut Term) -> Result<(), String> {
 }
 
 impl Poly {
+    #[cfg(feature = "symbolic")]
     /// Reads an expanded, fully numeric expression in the variables of [`var_name`].
     pub fn from_atom(sym: &Symbols, e: &Atom) -> Result<Self, PolyError> {
         let err = |why: String| PolyError {
@@ -131,7 +155,7 @@ impl Poly {
             v => terms.push(term(v).map_err(err)?),
         }
         terms.retain(|t| t.coef != 0.0);
-        terms.sort_by(|a, b| b.exps.cmp(&a.exps));
+        terms.sort_by_key(|t| std::cmp::Reverse(t.exps));
         for w in terms.windows(2) {
             if w[0].exps == w[1].exps {
                 return Err(err("repeated monomial: expression was not expanded".into()));
@@ -140,6 +164,7 @@ impl Poly {
         Ok(Self { terms })
     }
 
+    /// Whether the polynomial is identically zero (has no terms).
     pub fn is_zero(&self) -> bool {
         self.terms.is_empty()
     }

@@ -3,6 +3,8 @@
 //!
 //! `cargo bench -p biped-sim --bench walk`
 
+#![allow(missing_docs)] // criterion's macros generate undocumented items
+
 use biped_dynamics::DefaultModel as M;
 use biped_sim::{row, Integrator, Walk, WalkConfig, Walker};
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -1,6 +1,6 @@
 //! Controllers of the swing phase (report §2.6) behind one trait, [`Controller`].
 //!
-//! The walker asks the controller for the hip torques `u = (u1, u2)` (SPEC.md "Actuation": u1
+//! The walker asks the controller for the hip torques `u = (u1, u2)` (u1
 //! between torso and stance leg, u2 between torso and swing leg) as a function of the time
 //! since the start of the current step, the state `x = (q, q̇)` and the step index. The
 //! walker then applies the actuator limit `|uᵢ| ≤ u_max` (30 N·m) itself, so a controller
@@ -20,13 +20,12 @@
 //! re-evaluated from the controller at the sample states after each step. State that changes
 //! (a plan, a schedule) must change only in `reset` and `on_impact`.
 
-use nalgebra::{Vector2, Vector6};
+use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-/// The 6-state `x = (q1, q2, q3, q̇1, q̇2, q̇3)` of the swing phase.
-pub type State = Vector6<f64>;
+pub use biped_dynamics::State;
 
-/// The actuator limit of SPEC.md: |u1|, |u2| ≤ 30 N·m (eq 43 and the standard controller).
+/// The actuator limit: |u1|, |u2| ≤ 30 N·m (eq 43 and the standard controller).
 pub const U_MAX: f64 = 30.0;
 
 /// A feedback law of the swing phase.

@@ -86,7 +86,10 @@ impl StateNoise {
             return Err(format!("noise clip {} must be finite and > 0", self.clip));
         }
         if !(self.period.is_finite() && self.period > 0.0) {
-            return Err(format!("noise period {} must be finite and > 0", self.period));
+            return Err(format!(
+                "noise period {} must be finite and > 0",
+                self.period
+            ));
         }
         Ok(())
     }

@@ -1,4 +1,4 @@
-//! Gait metrics of SPEC.md ("Metrics"): step length (x_swf at impact), step time (duration of
+//! Gait metrics as the course defines them: step length (x_swf at impact), step time (duration of
 //! the swing phase), frequency = 1 / step time, velocity = step length / step time, their
 //! steady-state values and the cost of transport.
 //!
@@ -7,7 +7,7 @@
 //! its per-step values. A period-2 gait (alternating long and short steps) therefore averages
 //! both; 10 steps is even, so each leg counts equally.
 //!
-//! **Cost of transport** (not normalised by weight, SPEC.md): the positive motor work
+//! **Cost of transport** (not normalised by weight, as the course defines it): the positive motor work
 //! `Σ ∫ [max(0, u1(q̇1 − q̇3)) + max(0, u2(q̇2 − q̇3))] dt` over the completed steps divided
 //! by the distance walked (the sum of their lengths); the steady value uses the same window.
 

@@ -1,10 +1,10 @@
-//! Hybrid walking (report §2.4–2.6, SPEC.md "Hybrid walking"): swing phases integrated until the
+//! Hybrid walking (report §2.4–2.6): swing phases integrated until the
 //! swing foot reaches the ground, impact map and relabelling, stance-foot advance, repeated for
 //! N steps.
 //!
 //! * **Swing phase**: `ẋ = (q̇, q̈(q, q̇, u))` with `u = sat(controller(t, x, step))`, from the
 //!   step's start until the event `z_swf − ground = 0` crossed downwards (scipy direction −1;
-//!   `ground = −0.01` m by SPEC.md, so the event is `z_swf + 0.01 = 0`).
+//!   `ground = −0.01` m, where the course exercise places it, so the event is `z_swf + 0.01 = 0`).
 //! * **Impact**: `q⁺ = relabel(q⁻)`, `q̇⁺ = A₊⁻¹ A₋ q̇⁻` (eqs 19–28); the next step starts from
 //!   `x⁺` at the same time. The stance foot position `r0` advances by `x_swf` (report §2.4.1);
 //!   its height is not changed (as the report's animate.m does: every step is drawn on the same
@@ -203,9 +203,9 @@ pub struct WalkConfig {
     pub steps: usize,
     /// Integration method.
     pub integrator: Integrator,
-    /// A step without impact after this long (s) is a failure (SPEC.md: 2 s).
+    /// A step without impact after this long (s) is a failure (2 s, as the course defines a failure).
     pub step_timeout: f64,
-    /// Ground height in the stance-foot frame (SPEC.md: −0.01 m); the event is
+    /// Ground height in the stance-foot frame (−0.01 m, report §3.3); the event is
     /// `z_swf − ground = 0`, crossed downwards.
     pub ground: f64,
     /// Actuator saturation |uᵢ| ≤ u_max (N·m), applied to every controller's output.
@@ -260,7 +260,11 @@ impl WalkConfig {
             return Err(WalkError::invalid("ground", self.ground, "must be finite"));
         }
         if !self.hip_force.is_finite() {
-            return Err(WalkError::invalid("hip_force", self.hip_force, "must be finite"));
+            return Err(WalkError::invalid(
+                "hip_force",
+                self.hip_force,
+                "must be finite",
+            ));
         }
         if let Some(n) = &self.impact_noise {
             if n.check().is_err() {

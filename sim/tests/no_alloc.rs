@@ -1,47 +1,12 @@
 //! A walk performs no heap allocation once its `Walk` buffers exist (records and samples are
 //! pushed into reserved capacity).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use biped_dynamics::DefaultModel as M;
 use biped_sim::{row, Integrator, Walk, WalkConfig, Walker};
-
-struct Counting;
-
-thread_local! {
-    static ENABLED: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ENABLED.with(|e| e.get()) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ENABLED.with(|e| e.get()) {
-            COUNT.with(|c| c.set(c.get() + 1));
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use test_support::count_allocations;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn count_allocations<F: FnOnce()>(f: F) -> usize {
-    COUNT.with(|c| c.set(0));
-    ENABLED.with(|e| e.set(true));
-    f();
-    ENABLED.with(|e| e.set(false));
-    COUNT.with(|c| c.get())
-}
+static GLOBAL: test_support::CountingAllocator = test_support::CountingAllocator;
 
 #[test]
 fn walking_does_not_allocate() {

@@ -26,7 +26,10 @@ fn a_constant_hip_force_does_work_f_times_the_hip_displacement() {
         let cfg = WalkConfig {
             steps: 1,
             hip_force: force,
-            integrator: Integrator::Dopri { rtol: 1e-11, atol: 1e-12 },
+            integrator: Integrator::Dopri {
+                rtol: 1e-11,
+                atol: 1e-12,
+            },
             output_period: Some(0.002),
             ..WalkConfig::default()
         };
@@ -38,7 +41,10 @@ fn a_constant_hip_force_does_work_f_times_the_hip_displacement() {
         for smp in &s[1..] {
             let (e, h) = energy_and_hip(&smp.x);
             let (de, work) = (e - e0, force * (h - h0));
-            assert!((de - work).abs() < 1e-7, "F = {force}: ΔE {de} vs F·Δx {work}");
+            assert!(
+                (de - work).abs() < 1e-7,
+                "F = {force}: ΔE {de} vs F·Δx {work}"
+            );
             if force != 0.0 {
                 assert!(work.abs() > 1e-3, "the force must do work: {work}");
             }
@@ -49,11 +55,18 @@ fn a_constant_hip_force_does_work_f_times_the_hip_displacement() {
 #[test]
 fn noise_changes_the_walk_reproducibly_and_zero_noise_does_not() {
     let p = row("velocity-0.9").unwrap().params();
-    let walker = Walker::<M>::new(WalkConfig { steps: 5, ..WalkConfig::default() }).unwrap();
+    let walker = Walker::<M>::new(WalkConfig {
+        steps: 5,
+        ..WalkConfig::default()
+    })
+    .unwrap();
     let clean = walker.run(&p.x0(), &mut p.controller.build());
     let noisy = |scale: f64, seed: u64| {
         let noise = StateNoise::new([0.01, 0.01, 0.01], [0.1, 0.1, 0.1], seed).scaled(scale);
-        walker.run(&p.x0(), &mut NoisyController::new(p.controller.build(), noise))
+        walker.run(
+            &p.x0(),
+            &mut NoisyController::new(p.controller.build(), noise),
+        )
     };
     assert_eq!(noisy(0.0, 1).steps, clean.steps);
     let (a, b, c) = (noisy(1.0, 1), noisy(1.0, 1), noisy(1.0, 2));

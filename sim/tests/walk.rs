@@ -39,7 +39,7 @@ fn velocity_0_9_walks_30_steps_at_0_89() {
         "steady velocity {}",
         m.steady.velocity
     );
-    // SPEC.md: scipy's solve_ivp replay gives 0.888 m/s.
+    // scipy's solve_ivp replay of the same row gives 0.888 m/s.
     assert!(
         (m.steady.velocity - 0.888).abs() < 1e-3,
         "{}",

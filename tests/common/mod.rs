@@ -30,7 +30,9 @@ impl Reference {
 
     pub fn point(&self, i: usize, q: &Vector3<f64>) -> Vector2<f64> {
         let a = self.coeffs()[i];
-        (0..3).fold(Vector2::zeros(), |acc, k| acc + a[k] * Vector2::new(q[k].sin(), q[k].cos()))
+        (0..3).fold(Vector2::zeros(), |acc, k| {
+            acc + a[k] * Vector2::new(q[k].sin(), q[k].cos())
+        })
     }
 
     pub fn jacobian(&self, i: usize, q: &Vector3<f64>) -> Matrix2x3<f64> {
@@ -98,7 +100,9 @@ impl Reference {
     }
 
     pub fn potential(&self, q: &Vector3<f64>) -> f64 {
-        (0..3).map(|i| self.p.masses[i] * self.p.gravity * self.point(i, q)[1]).sum()
+        (0..3)
+            .map(|i| self.p.masses[i] * self.p.gravity * self.point(i, q)[1])
+            .sum()
     }
 
     fn momentum_row(&self, m: f64, r: Vector2<f64>, j: &Matrix2x3<f64>) -> [f64; 3] {

@@ -17,7 +17,12 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, value_name = "D1,D2,D3")]
     dq: String,
     /// Hip torques u1,u2 in N·m.
-    #[arg(long, allow_hyphen_values = true, value_name = "U1,U2", default_value = "0,0")]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "U1,U2",
+        default_value = "0,0"
+    )]
     u: String,
     /// A generated model's name or model file (default: three_link).
     #[arg(long, value_name = "FILE")]
@@ -35,7 +40,12 @@ pub fn run(a: Args) -> Result<()> {
     with_model!(name, M => report::<M>(&q, &dq, &u, a.json)).expect("resolved model")
 }
 
-fn report<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>, u: &Vector2<f64>, as_json: bool) -> Result<()> {
+fn report<M: Model>(
+    q: &Vector3<f64>,
+    dq: &Vector3<f64>,
+    u: &Vector2<f64>,
+    as_json: bool,
+) -> Result<()> {
     let tr = Trig::new(q);
     let m = M::mass_matrix(&tr);
     let c = M::coriolis(&tr, dq);
@@ -61,9 +71,15 @@ fn report<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>, u: &Vector2<f64>, as_js
         println!("C(q, q̇) =\n{}", output::text(&c));
         println!("G(q) =\n{}", output::text(&g.transpose()));
         println!("B =\n{}", output::text(&b));
-        println!("q̈ = M⁻¹(B u − C q̇ − G) =\n{}", output::text(&ddq.transpose()));
+        println!(
+            "q̈ = M⁻¹(B u − C q̇ − G) =\n{}",
+            output::text(&ddq.transpose())
+        );
         println!("kinetic energy T = {t:.6} J, potential energy V = {v:.6} J");
-        println!("swing foot (x, z) = ({:.6}, {:.6}) m, hip (x, z) = ({:.6}, {:.6}) m", swf[0], swf[1], hip[0], hip[1]);
+        println!(
+            "swing foot (x, z) = ({:.6}, {:.6}) m, hip (x, z) = ({:.6}, {:.6}) m",
+            swf[0], swf[1], hip[0], hip[1]
+        );
     }
     Ok(())
 }

@@ -3,13 +3,15 @@
 
 use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
 use anyhow::{bail, Context, Result};
+use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
+use biped_control::ocp::REPORT_ROW;
+use biped_control::walking::{
+    IlqrController, IlqrParams, IlqrStats, ImpactPolicy, PlanInterpolation,
+};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::output::AnimationOptions;
 use biped_sim::{Metrics, Walk, WalkConfig, Walker};
-use biped_solver::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
-use biped_solver::ocp::REPORT_ROW;
-use biped_solver::walking::{IlqrController, IlqrParams, IlqrStats, ImpactPolicy, PlanInterpolation};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -42,7 +44,10 @@ pub fn row_params(name: &str) -> Result<IlqrParams> {
         return Ok(IlqrParams::from_toml(text, std::path::Path::new(file))?);
     }
     IlqrParams::row(name).map_err(|e| {
-        anyhow::anyhow!("--row: {e}, or a limit-cycle preset: {}", CYCLE_PRESETS.map(|p| p.0).join(", "))
+        anyhow::anyhow!(
+            "--row: {e}, or a limit-cycle preset: {}",
+            CYCLE_PRESETS.map(|p| p.0).join(", ")
+        )
     })
 }
 
@@ -102,14 +107,29 @@ pub struct TuneArgs {
     #[arg(long, value_name = "V", allow_hyphen_values = true)]
     velocity: Option<f64>,
     /// Weight of the velocity term w_v·((v − v*)/v*)².
-    #[arg(long, value_name = "W", default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 1.0,
+        allow_hyphen_values = true
+    )]
     velocity_weight: f64,
     /// Weight w_ρ of the spectral radius of the step map (prefers stable cycles; 6 extra
     /// one-step walks per evaluation).
-    #[arg(long, value_name = "W", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     stability_weight: f64,
     /// Weight w_c of the cost of transport (J/m).
-    #[arg(long, value_name = "W", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     cot_weight: f64,
     /// Where to write the tuned parameters [default: <out>/ilqr_params.toml; with --no-files
     /// none].
@@ -140,15 +160,21 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
             (p, stem, false)
         }
         None => {
-            let default = if command == "ilqr-walk" { CYCLE_ROW } else { REPORT_ROW };
+            let default = if command == "ilqr-walk" {
+                CYCLE_ROW
+            } else {
+                REPORT_ROW
+            };
             let name = c.row.as_deref().unwrap_or(default);
             (row_params(name)?, name.to_string(), true)
         }
     };
     let mut params = params;
     if let Some(i) = &c.interpolation {
-        params.interpolation =
-            Some(i.parse().map_err(|e: String| anyhow::anyhow!("--interpolation: {e}"))?);
+        params.interpolation = Some(
+            i.parse()
+                .map_err(|e: String| anyhow::anyhow!("--interpolation: {e}"))?,
+        );
     }
     let steps = walk::steps(&c.steps, params.steps)?;
     let integrator = walk::integrator(&c.int, None)?;
@@ -174,7 +200,12 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
 
 /// Plans, walks, and reports the walk as `biped walk` does, plus the plan and the
 /// controller's counters.
-fn walk_and_report(r: &Resolved, policy: ImpactPolicy, extra: serde_json::Value, json: bool) -> Result<()> {
+fn walk_and_report(
+    r: &Resolved,
+    policy: ImpactPolicy,
+    extra: serde_json::Value,
+    json: bool,
+) -> Result<()> {
     let mut ctrl = IlqrController::<M>::new(&r.params, policy)
         .map_err(|e| anyhow::anyhow!("iLQR parameters: {e}"))?;
     let plan = *ctrl.plan_report();
@@ -274,11 +305,21 @@ fn residuals(p: &IlqrParams, walk: &Walk) -> Vec<f64> {
     let x0 = p.x0();
     walk.steps
         .iter()
-        .map(|s| (0..6).map(|i| (x0[i] - s.x_plus[i]).powi(2)).sum::<f64>().sqrt())
+        .map(|s| {
+            (0..6)
+                .map(|i| (x0[i] - s.x_plus[i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
         .collect()
 }
 
-fn footer(timing: &serde_json::Value, res: &[f64], stats: &IlqrStats, policy: ImpactPolicy) -> Vec<String> {
+fn footer(
+    timing: &serde_json::Value,
+    res: &[f64],
+    stats: &IlqrStats,
+    policy: ImpactPolicy,
+) -> Vec<String> {
     let mut lines = Vec::new();
     if let Some(mean) = timing["mean_s"].as_f64() {
         lines.push(format!(
@@ -311,7 +352,9 @@ fn footer(timing: &serde_json::Value, res: &[f64], stats: &IlqrStats, policy: Im
 pub fn run_walk(a: WalkArgs) -> Result<()> {
     let r = resolve(&a.common, "ilqr-walk")?;
     let policy = match &a.impact {
-        Some(s) => s.parse().map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?,
+        Some(s) => s
+            .parse()
+            .map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?,
         None => r.params.impact.unwrap_or_default(),
     };
     walk_and_report(&r, policy, serde_json::Value::Null, a.common.output.json)
@@ -341,7 +384,11 @@ struct Bar {
 
 impl SearchProgress for Bar {
     fn update(&self, stage: usize, steps: usize, evaluations: u64, best: f64) {
-        self.bar.set_prefix(format!("stage {}/{} ({steps} steps)", stage + 1, self.stages));
+        self.bar.set_prefix(format!(
+            "stage {}/{} ({steps} steps)",
+            stage + 1,
+            self.stages
+        ));
         self.bar.set_position(evaluations);
         self.bar.set_message(format!("best f {best:.4e}"));
     }
@@ -375,21 +422,13 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         ..SearchSettings::default()
     };
     let hidden = a.quiet || a.common.output.json || !std::io::stderr().is_terminal();
-    let bar = ProgressBar::with_draw_target(
-        None,
-        if hidden { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
-    );
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} {prefix} [{elapsed_precise}] {pos} evaluations, {msg}")
-            .expect("template"),
+    let bar = crate::progress::bar(
+        hidden,
+        "{spinner} {prefix} [{elapsed_precise}] {pos} evaluations, {msg}",
     );
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
-    let _ = ctrlc::set_handler(move || {
-        if s.swap(true, Ordering::Relaxed) {
-            std::process::exit(130);
-        }
-    });
+    crate::progress::on_interrupt(move || s.swap(true, Ordering::Relaxed));
     let progress = Bar {
         bar,
         stop,
@@ -407,10 +446,13 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         bail!("--schedule: no stages");
     };
     let mut tuned = r.params.with_phi(&last.phi);
-    tuned.description = Some(format!(
-        "limit-cycle search (report §3.4) from {}: stages {:?}, f = {:.4e} with {} of {} steps",
-        r.label, stages, last.best.value, last.best.completed, last.steps
-    ));
+    tuned.description = Some(
+        format!(
+            "limit-cycle search (report §3.4) from {}: stages {:?}, f = {:.4e} with {} of {} steps",
+            r.label, stages, last.best.value, last.best.completed, last.steps
+        )
+        .into(),
+    );
     if !a.common.output.json {
         print_stages(&results, seconds);
     }
@@ -426,7 +468,11 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         }
         tuned.write(p)?;
         if !a.common.output.json {
-            println!("wrote the tuned parameters to {} (replay: biped ilqr-walk --params {})", p.display(), p.display());
+            println!(
+                "wrote the tuned parameters to {} (replay: biped ilqr-walk --params {})",
+                p.display(),
+                p.display()
+            );
         }
     }
     let extra = json!({
@@ -458,4 +504,3 @@ fn print_stages(results: &[StageResult], seconds: f64) {
         );
     }
 }
-

@@ -21,7 +21,12 @@ pub struct Args {
     #[arg(long, conflicts_with_all = ["q", "dq"])]
     sweep: bool,
     /// Output folder of the sweep's SVG plot and CSV.
-    #[arg(long, value_name = "DIR", default_value = "out/impact", requires = "sweep")]
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "out/impact",
+        requires = "sweep"
+    )]
     out: PathBuf,
     /// A generated model's name or model file (default: three_link).
     #[arg(long, value_name = "FILE")]
@@ -94,7 +99,8 @@ fn sweep<M: Model>(out: &Path, as_json: bool) -> Result<()> {
         let pct = loss::<M>(&q, &dq).map(|l| l.2).unwrap_or(f64::NAN);
         rows.push((alpha, step, pct));
     }
-    std::fs::create_dir_all(out).with_context(|| format!("--out: cannot create {}", out.display()))?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("--out: cannot create {}", out.display()))?;
     let csv = out.join("impact_sweep.csv");
     let mut text = String::from("alpha_rad,step_length_m,ke_loss_percent\n");
     for (a, s, p) in &rows {
@@ -125,7 +131,10 @@ fn plot(path: &Path, rows: &[(f64, f64, f64)]) -> Result<()> {
     root.fill(&WHITE)?;
     let ymax = rows.iter().map(|r| r.2).fold(0.0, f64::max) * 1.1;
     let mut chart = ChartBuilder::on(&root)
-        .caption("Kinetic energy lost at impact, q⁻ = (α, −α, 0), q̇⁻ = (1, 0.2, 0)", ("sans-serif", 20))
+        .caption(
+            "Kinetic energy lost at impact, q⁻ = (α, −α, 0), q̇⁻ = (1, 0.2, 0)",
+            ("sans-serif", 20),
+        )
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
@@ -135,7 +144,10 @@ fn plot(path: &Path, rows: &[(f64, f64, f64)]) -> Result<()> {
         .x_desc("α (rad)")
         .y_desc("KE loss (%)")
         .draw()?;
-    chart.draw_series(LineSeries::new(rows.iter().map(|r| (r.0, r.2)), BLUE.stroke_width(2)))?;
+    chart.draw_series(LineSeries::new(
+        rows.iter().map(|r| (r.0, r.2)),
+        BLUE.stroke_width(2),
+    ))?;
     root.present()?;
     Ok(())
 }

@@ -1,19 +1,19 @@
-//! `biped ocp`: the report's optimal-control problem (§3.3, SPEC.md) solved with Box-FDDP
+//! `biped ocp`: the report's optimal-control problem (§3.3) solved with Box-FDDP
 //! from the stated infeasible guess (all x = x0, all u = 0).
 
 use crate::args;
 use anyhow::{bail, Context, Result};
-use biped_dynamics::DefaultModel as M;
-use biped_solver::ocp::{
+use biped_control::ocp::{
     ocp_settings, table2_row, BipedOcp, CostConvention, OcpParams, OcpReport,
-    ReferenceInterpolation, REPORT_ROW, TABLE2,
+    ReferenceInterpolation, REPORT_ROW, TABLE2_NAMES,
 };
-use biped_solver::{FddpSettings, IterationRecord};
+use biped_dynamics::DefaultModel as M;
+use box_fddp::{FddpSettings, IterationRecord};
 use plotters::prelude::*;
 use serde_json::{json, Value};
 use std::path::Path;
 
-/// Crocoddyl 3.2.1 on the "Vel 0.877" row (SPEC.md).
+/// Crocoddyl 3.2.1 on the "Vel 0.877" row, measured on this project's machines.
 pub const CROCODDYL: (usize, f64) = (26, 3.1299);
 
 #[derive(clap::Args)]
@@ -70,10 +70,10 @@ pub fn problem(
     let Some(r) = table2_row(row) else {
         bail!(
             "--row: unknown Table 2 row `{row}` (rows: {})",
-            TABLE2.map(|r| r.name).join(", ")
+            TABLE2_NAMES.join(", ")
         );
     };
-    let mut p = r.params();
+    let mut p = r.ocp();
     p.convention = match convention {
         "half" => CostConvention::CrocoddylHalf,
         _ => CostConvention::Spec,
@@ -260,7 +260,7 @@ fn print_text(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) {
     );
     if row == REPORT_ROW {
         println!(
-            "Crocoddyl 3.2.1 (SPEC.md): {} iterations, cost {}, foot ≈ (0.363, −0.011) m",
+            "Crocoddyl 3.2.1: {} iterations, cost {}, foot ≈ (0.363, −0.011) m",
             CROCODDYL.0, CROCODDYL.1
         );
     }

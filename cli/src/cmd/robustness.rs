@@ -1,14 +1,14 @@
 //! `biped robustness`: the standard and the iLQR controller at matched speed — cost of
 //! transport, and the perturbation tests of report §3.5.1 (joint-state noise, hip force).
 
-use anyhow::{bail, Context, Result};
-use biped_dynamics::DefaultModel as M;
-use biped_sim::{Metrics, WalkConfig, WalkParams, Walker};
-use biped_solver::robustness::{
+use anyhow::{bail, Result};
+use biped_control::robustness::{
     limits, Limits, RobustnessSettings, REPORT_FORCE, REPORT_SIGMA_DQ, REPORT_SIGMA_Q,
 };
-use biped_solver::walking::{IlqrController, IlqrParams, ImpactPolicy};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
+use biped_dynamics::DefaultModel as M;
+use biped_sim::{Metrics, WalkConfig, WalkParams, Walker};
+use indicatif::ProgressBar;
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::Path;
@@ -29,7 +29,10 @@ pub const STANDARD_PRESETS: [(&str, &str, &str); 2] = [
 ];
 
 /// The default pairs at matched speed: (iLQR preset, standard preset).
-const PAIRS: [(&str, &str); 2] = [("vel-0.877-cycle", "matched-0.88"), ("freq-1.7-cycle", "matched-0.63")];
+const PAIRS: [(&str, &str); 2] = [
+    ("vel-0.877-cycle", "matched-0.88"),
+    ("freq-1.7-cycle", "matched-0.63"),
+];
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -91,11 +94,18 @@ fn standard_params(arg: &str) -> Result<WalkParams> {
 /// The (iLQR, standard) pairs to compare.
 fn pairs(a: &Args) -> Vec<(String, String)> {
     match (&a.ilqr, &a.standard) {
-        (None, None) => PAIRS.iter().map(|(i, s)| (i.to_string(), s.to_string())).collect(),
+        (None, None) => PAIRS
+            .iter()
+            .map(|(i, s)| (i.to_string(), s.to_string()))
+            .collect(),
         (i, s) => {
             let i = i.clone().unwrap_or_else(|| PAIRS[0].0.to_string());
             let s = s.clone().unwrap_or_else(|| {
-                PAIRS.iter().find(|p| p.0 == i).map_or(PAIRS[0].1, |p| p.1).to_string()
+                PAIRS
+                    .iter()
+                    .find(|p| p.0 == i)
+                    .map_or(PAIRS[0].1, |p| p.1)
+                    .to_string()
             });
             vec![(i, s)]
         }
@@ -103,7 +113,10 @@ fn pairs(a: &Args) -> Vec<(String, String)> {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let policy: ImpactPolicy = a.impact.parse().map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?;
+    let policy: ImpactPolicy = a
+        .impact
+        .parse()
+        .map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?;
     let settings = RobustnessSettings {
         steps: a.steps as usize,
         seeds: (1..=a.seeds).collect(),
@@ -115,14 +128,12 @@ pub fn run(a: Args) -> Result<()> {
         inputs.push((i.clone(), s.clone(), ilqr_params(&i)?, standard_params(&s)?));
     }
     let hidden = a.quiet || a.json || !std::io::stderr().is_terminal();
-    let bar = ProgressBar::with_draw_target(
-        None,
-        if hidden { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
-    );
-    bar.set_style(ProgressStyle::with_template("{spinner} {prefix} [{elapsed_precise}] {pos} walks").context("template")?);
+    let bar = crate::progress::bar(hidden, "{spinner} {prefix} [{elapsed_precise}] {pos} walks");
     let mut results = Vec::new();
     for (iname, sname, ilqr, standard) in &inputs {
-        results.push(compare(iname, sname, ilqr, standard, policy, &settings, &bar)?);
+        results.push(compare(
+            iname, sname, ilqr, standard, policy, &settings, &bar,
+        )?);
     }
     bar.finish_and_clear();
     if a.json {
@@ -174,14 +185,22 @@ fn compare(
     let ilqr_walk = walker.run(&ilqr.x0(), &mut ilqr_ctrl);
     for (name, w) in [(sname, &std_walk), (iname, &ilqr_walk)] {
         if !w.outcome.is_completed() {
-            bail!("{name} does not complete {} steps unperturbed: {}", settings.steps, w.outcome);
+            bail!(
+                "{name} does not complete {} steps unperturbed: {}",
+                settings.steps,
+                w.outcome
+            );
         }
     }
     let (ms, mi) = (Metrics::of(&std_walk), Metrics::of(&ilqr_walk));
     bar.set_prefix(format!("standard {sname}"));
-    let l_std = limits::<M, _>(&mut std_ctrl, &standard.x0(), settings, |n| bar.set_position(n as u64))?;
+    let l_std = limits::<M, _>(&mut std_ctrl, &standard.x0(), settings, |n| {
+        bar.set_position(n as u64)
+    })?;
     bar.set_prefix(format!("iLQR {iname}"));
-    let l_ilqr = limits::<M, _>(&mut ilqr_ctrl, &ilqr.x0(), settings, |n| bar.set_position(n as u64))?;
+    let l_ilqr = limits::<M, _>(&mut ilqr_ctrl, &ilqr.x0(), settings, |n| {
+        bar.set_position(n as u64)
+    })?;
     let side = |name: &str, m: &Metrics, l: &Limits| {
         json!({
             "name": name, "velocity": m.steady.velocity, "cot": m.cot, "step_length": m.steady.step_length,
@@ -205,7 +224,15 @@ fn print_pair(r: &serde_json::Value) {
     println!();
     println!(
         "{:<22} {:>8} {:>9} {:>7} | {:>6} {:>10} {:>6} {:>6} {:>16}",
-        "controller", "v (m/s)", "CoT (J/m)", "step", "angles", "velocities", "both", "x+", "hip force (N)"
+        "controller",
+        "v (m/s)",
+        "CoT (J/m)",
+        "step",
+        "angles",
+        "velocities",
+        "both",
+        "x+",
+        "hip force (N)"
     );
     for (kind, label) in [("standard", "standard"), ("ilqr", "iLQR")] {
         let c = &r[kind];
@@ -220,7 +247,11 @@ fn print_pair(r: &serde_json::Value) {
             f(&l["velocity_scale"]),
             f(&l["both_scale"]),
             f(&l["impact_scale"]),
-            format!("[{:.1}, {:.1}]", f(&l["hip_force_n"][0]), f(&l["hip_force_n"][1]))
+            format!(
+                "[{:.1}, {:.1}]",
+                f(&l["hip_force_n"][0]),
+                f(&l["hip_force_n"][1])
+            )
         );
     }
     println!(

@@ -46,7 +46,12 @@ pub struct Args {
 #[derive(clap::Args)]
 pub(crate) struct OutputArgs {
     /// A constant horizontal force on the hip, N (+ forwards; report §3.5.1).
-    #[arg(long, value_name = "N", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     pub hip_force: f64,
     /// Output folder [default: out/<command>-<row or file stem>].
     #[arg(long, value_name = "DIR")]
@@ -94,11 +99,17 @@ impl OutputArgs {
             bail!("--skip: must be at least 1, got {}", self.skip);
         }
         if !self.hip_force.is_finite() {
-            bail!("--hip-force: must be a finite number, got {}", self.hip_force);
+            bail!(
+                "--hip-force: must be a finite number, got {}",
+                self.hip_force
+            );
         }
         cfg.hip_force = self.hip_force;
-        let out_dir = (!self.no_files)
-            .then(|| self.out.clone().unwrap_or_else(|| PathBuf::from(default_dir)));
+        let out_dir = (!self.no_files).then(|| {
+            self.out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(default_dir))
+        });
         if out_dir.is_some() {
             cfg.output_period = Some(cfg.snap_output_period(self.sample_dt));
         }

@@ -7,7 +7,7 @@
 //!
 //! World coordinates: x forward, z up; the stance foot sits at `(r0, 0)` where `r0` is the sum
 //! of the previous step lengths (report §2.4.1), so every step is drawn on the same ground line
-//! (the event fires 1 cm below it, SPEC.md).
+//! (the event fires 1 cm below it: the course places the ground at −0.01 m).
 
 pub mod animate;
 pub mod csv;

@@ -63,13 +63,22 @@ fn side_by_side(path: PathBuf, xs: &[State], rounds: usize) -> Result<SideBySide
     let mut fd = lib.function("fd", &[(6, 1), (2, 1)], &[(3, 1)])?;
     let mut jac = lib.function("fd_jac", &[(6, 1), (2, 1)], &[(3, 1), (3, 6), (3, 2)])?;
     // CasADi's inputs, x = (q, q̇) then u, packed once outside the timed loops.
-    let cx: Vec<[f64; 8]> =
-        xs.iter().map(|(q, dq, u)| [q[0], q[1], q[2], dq[0], dq[1], dq[2], u[0], u[1]]).collect();
+    let cx: Vec<[f64; 8]> = xs
+        .iter()
+        .map(|(q, dq, u)| [q[0], q[1], q[2], dq[0], dq[1], dq[2], u[0], u[1]])
+        .collect();
 
     let mut worst: f64 = 0.0;
     let mut note = |what: &str, k: usize, ours: &[f64], theirs: &[f64]| -> Result<()> {
-        let scale = ours.iter().chain(theirs).fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
-        let d = ours.iter().zip(theirs).fold(0.0_f64, |a, (x, y)| a.max((x - y).abs())) / scale;
+        let scale = ours
+            .iter()
+            .chain(theirs)
+            .fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
+        let d = ours
+            .iter()
+            .zip(theirs)
+            .fold(0.0_f64, |a, (x, y)| a.max((x - y).abs()))
+            / scale;
         if !d.is_finite() || ours.iter().chain(theirs).any(|v| !v.is_finite()) {
             bail!("{what} of state {k} is not finite: ours {ours:?}, CasADi's {theirs:?}");
         }
@@ -79,9 +88,11 @@ fn side_by_side(path: PathBuf, xs: &[State], rounds: usize) -> Result<SideBySide
     for (k, ((q, dq, u), c)) in xs.iter().zip(&cx).enumerate() {
         let ours = forward_dynamics_jacobian::<M>(q, dq, u);
         let ddq = forward_dynamics::<M>(q, dq, u);
-        fd.call(c).with_context(|| format!("CasADi fd at state {k}"))?;
+        fd.call(c)
+            .with_context(|| format!("CasADi fd at state {k}"))?;
         note("q̈ (fd)", k, ddq.as_slice(), fd.output(0))?;
-        jac.call(c).with_context(|| format!("CasADi fd_jac at state {k}"))?;
+        jac.call(c)
+            .with_context(|| format!("CasADi fd_jac at state {k}"))?;
         note("q̈ (fd_jac)", k, ours.ddq.as_slice(), jac.output(0))?;
         // Both column-major: nalgebra's storage and CasADi's dense outputs.
         note("∂q̈/∂x", k, ours.ddq_dx.as_slice(), jac.output(1))?;
@@ -128,7 +139,14 @@ fn side_by_side(path: PathBuf, xs: &[State], rounds: usize) -> Result<SideBySide
     if fd.failures + jac.failures > 0 {
         bail!("CasADi's functions returned an error status during the timed loops");
     }
-    Ok(SideBySide { library: path, fd: ours_fd, jac: ours_jac, casadi_fd, casadi_jac, max_rel_diff: worst })
+    Ok(SideBySide {
+        library: path,
+        fd: ours_fd,
+        jac: ours_jac,
+        casadi_fd,
+        casadi_jac,
+        max_rel_diff: worst,
+    })
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -142,7 +160,9 @@ pub fn run(a: Args) -> Result<()> {
     // Load and check CasADi's library first: a bad path fails before any timing.
     let side = a.casadi.map(|p| side_by_side(p, &xs, r)).transpose()?;
     // Warm up caches and the CPU clock.
-    median_ns(r.min(5), &xs, |(q, dq, u)| forward_dynamics_jacobian::<M>(q, dq, u));
+    median_ns(r.min(5), &xs, |(q, dq, u)| {
+        forward_dynamics_jacobian::<M>(q, dq, u)
+    });
     let mass = median_ns(r, &xs, |(q, _, _)| M::mass_matrix(&Trig::new(q)));
     let coriolis = median_ns(r, &xs, |(q, dq, _)| M::coriolis(&Trig::new(q), dq));
     let gravity = median_ns(r, &xs, |(q, _, _)| M::gravity(&Trig::new(q)));
@@ -151,7 +171,9 @@ pub fn run(a: Args) -> Result<()> {
         Some(s) => (s.fd, s.jac),
         None => (
             median_ns(r, &xs, |(q, dq, u)| forward_dynamics::<M>(q, dq, u)),
-            median_ns(r, &xs, |(q, dq, u)| forward_dynamics_jacobian::<M>(q, dq, u)),
+            median_ns(r, &xs, |(q, dq, u)| {
+                forward_dynamics_jacobian::<M>(q, dq, u)
+            }),
         ),
     };
     let trig = median_ns(r, &xs, |(q, _, _)| Trig::new(q));
@@ -171,16 +193,29 @@ pub fn run(a: Args) -> Result<()> {
         });
         if let Some(s) = &side {
             let o = j.as_object_mut().expect("a JSON object");
-            o.insert("casadi_library".into(), json!(s.library.display().to_string()));
+            o.insert(
+                "casadi_library".into(),
+                json!(s.library.display().to_string()),
+            );
             o.insert("casadi_forward_dynamics_ns".into(), json!(s.casadi_fd));
-            o.insert("casadi_forward_dynamics_jacobian_ns".into(), json!(s.casadi_jac));
+            o.insert(
+                "casadi_forward_dynamics_jacobian_ns".into(),
+                json!(s.casadi_jac),
+            );
             o.insert("ratio_forward_dynamics".into(), json!(s.fd / s.casadi_fd));
-            o.insert("ratio_forward_dynamics_jacobian".into(), json!(s.jac / s.casadi_jac));
+            o.insert(
+                "ratio_forward_dynamics_jacobian".into(),
+                json!(s.jac / s.casadi_jac),
+            );
             o.insert("casadi_max_rel_diff".into(), json!(s.max_rel_diff));
         }
         println!("{}", serde_json::to_string_pretty(&j)?);
     } else {
-        println!("model {}: ns per call, median of {r} rounds over {} states", M::NAME, xs.len());
+        println!(
+            "model {}: ns per call, median of {r} rounds over {} states",
+            M::NAME,
+            xs.len()
+        );
         println!("  mass matrix M(q)                 {mass:8.2}");
         println!("  Coriolis C(q, q̇)                 {coriolis:8.2}");
         println!("  gravity G(q)                     {gravity:8.2}");
@@ -189,7 +224,10 @@ pub fn run(a: Args) -> Result<()> {
         println!("  3 sin/cos pairs, vectorised      {trig:8.2}");
         println!("  3 sin/cos pairs, libm            {libm:8.2}");
         if let Some(s) = &side {
-            println!("CasADi's generated C, {} (same states, alternating rounds):", s.library.display());
+            println!(
+                "CasADi's generated C, {} (same states, alternating rounds):",
+                s.library.display()
+            );
             println!(
                 "  forward dynamics q̈               {:8.2}   ours / CasADi {:.3}",
                 s.casadi_fd,
@@ -216,7 +254,13 @@ mod casadi {
     use std::path::{Path, PathBuf};
 
     type Int = i64;
-    type Eval = unsafe extern "C" fn(*const *const f64, *const *mut f64, *mut Int, *mut f64, c_int) -> c_int;
+    type Eval = unsafe extern "C" fn(
+        *const *const f64,
+        *const *mut f64,
+        *mut Int,
+        *mut f64,
+        c_int,
+    ) -> c_int;
     type Work = unsafe extern "C" fn(*mut Int, *mut Int, *mut Int, *mut Int) -> c_int;
     type Count = unsafe extern "C" fn() -> Int;
     type Sparsity = unsafe extern "C" fn(Int) -> *const Int;
@@ -237,17 +281,26 @@ mod casadi {
                 path.display()
             );
             // dlopen searches the library path for a name without a slash: pass it one.
-            let abs = path.canonicalize().with_context(|| format!("CasADi library {}", path.display()))?;
+            let abs = path
+                .canonicalize()
+                .with_context(|| format!("CasADi library {}", path.display()))?;
             // SAFETY: loading runs the library's initialisers; CasADi's generated C has none.
             let lib = unsafe { libloading::Library::new(&abs) }
                 .with_context(|| format!("cannot load CasADi library {}", path.display()))?;
-            Ok(Self { lib, path: path.to_owned() })
+            Ok(Self {
+                lib,
+                path: path.to_owned(),
+            })
         }
 
         fn symbol<T: Copy>(&self, name: &str) -> Result<T> {
             // SAFETY: the caller names a symbol of CasADi's generated API with its C type.
-            let s = unsafe { self.lib.get::<T>(name.as_bytes()) }
-                .with_context(|| format!("CasADi library {} has no symbol `{name}`", self.path.display()))?;
+            let s = unsafe { self.lib.get::<T>(name.as_bytes()) }.with_context(|| {
+                format!(
+                    "CasADi library {} has no symbol `{name}`",
+                    self.path.display()
+                )
+            })?;
             Ok(*s)
         }
 
@@ -289,7 +342,10 @@ mod casadi {
                     h[0],
                     h[1]
                 );
-                ensure!(h[2] == 1, "`{name}` in {p}: {kind} {i} is sparse; generate it dense (ca.densify)");
+                ensure!(
+                    h[2] == 1,
+                    "`{name}` in {p}: {kind} {i} is sparse; generate it dense (ca.densify)"
+                );
                 Ok(())
             };
             for (i, &d) in ins.iter().enumerate() {
@@ -308,7 +364,13 @@ mod casadi {
             }
             let mut out = vec![0.0; *offsets.last().unwrap()];
             let res: Vec<*mut f64> = (0..(sz_res as usize).max(outs.len()))
-                .map(|i| if i < outs.len() { out[offsets[i]..].as_mut_ptr() } else { std::ptr::null_mut() })
+                .map(|i| {
+                    if i < outs.len() {
+                        out[offsets[i]..].as_mut_ptr()
+                    } else {
+                        std::ptr::null_mut()
+                    }
+                })
                 .collect();
             unsafe { incref() };
             let mem = unsafe { checkout() };
@@ -406,7 +468,10 @@ mod tests {
         let p = Path::new("/nonexistent/libbiped_casadi.so");
         let e = Library::open(p).err().expect("no library there");
         let msg = format!("{e:#}");
-        assert!(msg.contains("/nonexistent/libbiped_casadi.so") && msg.contains("does not exist"), "{msg}");
+        assert!(
+            msg.contains("/nonexistent/libbiped_casadi.so") && msg.contains("does not exist"),
+            "{msg}"
+        );
     }
 
     #[test]
@@ -416,6 +481,9 @@ mod tests {
         let e = Library::open(&f).err().expect("not loadable");
         std::fs::remove_file(&f).unwrap();
         let msg = format!("{e:#}");
-        assert!(msg.contains("cannot load CasADi library") && msg.contains(&*f.to_string_lossy()), "{msg}");
+        assert!(
+            msg.contains("cannot load CasADi library") && msg.contains(&*f.to_string_lossy()),
+            "{msg}"
+        );
     }
 }

@@ -4,14 +4,14 @@
 
 use crate::cmd::ocp::{problem, CROCODDYL};
 use anyhow::{bail, Result};
+use biped_control::ocp::{BipedOcp, REPORT_ROW};
 use biped_dynamics::DefaultModel as M;
-use biped_solver::ocp::{BipedOcp, REPORT_ROW};
 use serde_json::json;
 use std::time::{Duration, Instant};
 
-/// Crocoddyl 3.2.1's cold solve on a quiet machine (SPEC.md), ms.
+/// Crocoddyl 3.2.1's cold solve on a quiet machine of this project (README, "Speed"), ms.
 const CROCODDYL_MS: (f64, f64) = (163.0, 250.0);
-/// Speed-up goal against Crocoddyl (SPEC.md).
+/// Speed-up goal against Crocoddyl.
 const GOAL: f64 = 48.0;
 
 #[derive(clap::Args)]

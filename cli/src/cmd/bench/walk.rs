@@ -1,5 +1,5 @@
 //! `biped bench walk`: wall time of the 30-step walk of Table 1's `velocity-0.9` row with the
-//! adaptive Dormand–Prince at rtol 1e-8, without trajectory output (SPEC.md: scipy's
+//! adaptive Dormand–Prince at rtol 1e-8, without trajectory output (scipy's
 //! solve_ivp RK45 at rtol 1e-8 takes 2.45–3.05 s for the same walk; the goal is ≥ 2000×
 //! faster at the same tolerance).
 //!
@@ -16,9 +16,9 @@ use serde_json::json;
 use std::hint::black_box;
 use std::time::Instant;
 
-/// solve_ivp's time for the same walk on this project's machines (SPEC.md, lower end).
+/// solve_ivp's time for the same walk on this project's machines (lower end).
 const SOLVE_IVP_S: f64 = 2.45;
-/// scipy's default absolute tolerance (the SPEC's solve_ivp figure gives only rtol).
+/// scipy's default absolute tolerance (the reference solve_ivp figure gives only rtol).
 const SCIPY_ATOL: f64 = 1e-6;
 
 #[derive(clap::Args)]
@@ -86,7 +86,7 @@ fn time_walk(atol: f64, rounds: usize) -> Result<Timing> {
     })
 }
 
-/// ns per forward-dynamics call in this run (a gauge of the machine's load: SPEC.md measures
+/// ns per forward-dynamics call in this run (a gauge of the machine's load: the reference measures
 /// these machines' speed only as ratios within one run).
 fn forward_dynamics_ns(rounds: usize) -> f64 {
     let xs = super::dynamics::states(1024);
@@ -97,7 +97,7 @@ fn forward_dynamics_ns(rounds: usize) -> f64 {
 
 pub fn run(a: Args) -> Result<()> {
     let rounds = a.rounds as usize;
-    // Like for like: the tolerances of the SPEC's solve_ivp figure (rtol 1e-8, scipy's
+    // Like for like: the tolerances of the reference solve_ivp figure (rtol 1e-8, scipy's
     // default atol); and `biped walk`'s default, the tighter atol 1e-10.
     let like = time_walk(SCIPY_ATOL, rounds)?;
     let tight = time_walk(DEFAULT_ATOL, rounds)?;

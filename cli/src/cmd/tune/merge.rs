@@ -1,0 +1,71 @@
+//! The merge of a sharded sweep's JSON lines.
+
+use super::*;
+
+pub(super) fn run_merge(a: &Args) -> Result<()> {
+    let mut files = Vec::new();
+    for p in &a.merge {
+        let records = read_jsonl(p).with_context(|| format!("--merge: {}", p.display()))?;
+        files.push((p.clone(), records));
+    }
+    let merged = merge(&files, a.partial).context("--merge")?;
+    let Some(first) = merged.records.first() else {
+        bail!("--merge: no records");
+    };
+    let crit = first.criterion;
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/tune-sweep-{}", crit.name())));
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("--out: cannot create folder {}", dir.display()))?;
+    let range = TargetRange::parse(&first.sweep.range).ok();
+    let stem = format!("sweep-{}", crit.name());
+    let files_out = write_sweep_files(
+        &dir,
+        &stem,
+        &merged.records,
+        &format!("{crit} sweep {} (merged)", first.sweep.range),
+    )?;
+    let seconds: f64 = merged.records.iter().map(|r| r.seconds).sum();
+    let mut summary = sweep_summary(
+        &merged.records,
+        crit,
+        range.as_ref(),
+        None,
+        &files_out,
+        seconds,
+        false,
+    );
+    summary["merged_files"] = json!(a.merge);
+    summary["shards"] = json!(first.sweep.shards);
+    summary["missing_shards"] = json!(merged.missing_shards);
+    summary["missing_targets"] = json!(merged.missing_targets);
+    summary["duplicates"] = json!(merged.duplicates);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        println!(
+            "merged {} files ({} shards of {}): {} targets{}{}",
+            a.merge.len(),
+            first.sweep.shards,
+            first.sweep.range,
+            merged.records.len(),
+            if merged.duplicates > 0 {
+                format!(
+                    ", {} duplicates resolved by the lower objective",
+                    merged.duplicates
+                )
+            } else {
+                String::new()
+            },
+            if merged.missing_targets.is_empty() {
+                String::new()
+            } else {
+                format!(", {} targets missing", merged.missing_targets.len())
+            }
+        );
+        print_sweep_summary(&summary, crit);
+    }
+    Ok(())
+}

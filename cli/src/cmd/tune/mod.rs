@@ -1,0 +1,203 @@
+//! `biped tune`: Nelder–Mead tuning of the standard controller (report §2.6, eq 35): one
+//! target, a sweep over a range of targets (optionally one shard of it), or the merge of a
+//! sharded sweep's JSON lines.
+//!
+//! Files: the arguments and the dispatch (here), [`validate`] (checks of the flags),
+//! [`progress`] (the bar fed by the search monitor), [`single`], [`sweep`] and [`merge`]
+//! (the three modes).
+
+mod merge;
+mod progress;
+mod single;
+mod sweep;
+mod validate;
+
+use merge::run_merge;
+use single::{resolve_start, run_single};
+use sweep::{print_sweep_summary, run_sweep, sweep_summary, write_sweep_files};
+use validate::{common, criterion, start_of, Common};
+
+use crate::args;
+use anyhow::{bail, Context, Result};
+use biped_control::tune::output::{
+    append_jsonl, merge, read_jsonl, write_csv, write_jsonl, write_svg,
+};
+use biped_control::tune::sweep::{achieved_span, reached_span};
+use biped_control::tune::{
+    best_row, criterion_from_name, report_span, sweep as run_targets, tune_target, Bounds, Monitor,
+    MultistartSettings, NmSettings, ObjectiveSpec, Shard, SweepPlan, SweepRecord, TargetRange,
+    Tuned, CRITERION_NAMES, PHI_NAMES,
+};
+use biped_dynamics::{with_model, Model};
+use biped_sim::params::{row, row_names, Criterion};
+use biped_sim::WalkParams;
+use indicatif::ProgressBar;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+#[derive(clap::Args)]
+#[command(after_help = "Examples:\n  \
+    biped tune --criterion velocity --target 0.6 --steps 30 --out v06.toml && biped walk --params v06.toml\n  \
+    biped tune --sweep frequency --range 0.5:4.5:0.25 --out sweep-f\n  \
+    biped tune --sweep velocity --shard 3/8 --out shards   (then: biped tune --merge shards/*.jsonl --out merged)")]
+pub struct Args {
+    /// Tune for one target of this criterion (with --target).
+    #[arg(long, value_name = "NAME", value_parser = CRITERION_NAMES, conflicts_with_all = ["sweep", "merge"], requires = "target")]
+    criterion: Option<String>,
+    /// The target value of --criterion: m/s, Hz or m.
+    #[arg(
+        long,
+        value_name = "X",
+        allow_hyphen_values = true,
+        requires = "criterion"
+    )]
+    target: Option<String>,
+    /// Map the achievable range of this criterion: tune every target of --range, each
+    /// warm-started from its neighbour's optimum.
+    #[arg(long, value_name = "NAME", value_parser = CRITERION_NAMES, conflicts_with = "merge")]
+    sweep: Option<String>,
+    /// Targets of the sweep, A:B:STEP [default: velocity 0.1:1.2:0.05, frequency
+    /// 0.5:4.5:0.25, step-length 0.1:0.55:0.025].
+    #[arg(long, value_name = "A:B:STEP", requires = "sweep")]
+    range: Option<String>,
+    /// Run only the K-th of N contiguous blocks of the sweep's targets (1 ≤ K ≤ N), e.g. a
+    /// Slurm array task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "K/N", requires = "sweep")]
+    shard: Option<String>,
+    /// Merge the JSON-lines files of a sharded sweep (writes JSON lines, CSV and SVG to --out).
+    #[arg(long, value_name = "FILES", num_args = 1..)]
+    merge: Vec<PathBuf>,
+    /// With --merge: accept missing shards or targets.
+    #[arg(long, requires = "merge")]
+    partial: bool,
+    /// Start point: a Table 1 row or a parameters file [default: the Table 1 row with the
+    /// lowest objective for the target].
+    #[arg(long, value_name = "ROW|FILE")]
+    from: Option<String>,
+    /// Nelder–Mead starts (start 1 is the start point, the others random perturbations of it).
+    #[arg(long, value_name = "K", default_value = "4")]
+    starts: String,
+    /// Steps of the objective's walk (30 makes `biped walk`'s default 30-step replay exact).
+    #[arg(long, value_name = "N", default_value = "10")]
+    steps: String,
+    /// Seed of the random starts (the result does not depend on the thread count).
+    #[arg(long, value_name = "S", default_value = "1")]
+    seed: String,
+    /// Walks allowed per start.
+    #[arg(long, value_name = "E", default_value = "2000")]
+    max_evals: String,
+    /// Weight w1 of |ε − ε_d| (eq 35).
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 3.0,
+        allow_hyphen_values = true
+    )]
+    w1: f64,
+    /// Weight w2 of the cost of transport (eq 35).
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 0.001,
+        allow_hyphen_values = true
+    )]
+    w2: f64,
+    /// Weight of the first-step limit-cycle residual ‖x0 − x⁺‖ (0: off).
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    cycle_weight: f64,
+    /// Approach a target farther than this (relative) from what the start walks at through
+    /// intermediate targets spaced by this ratio (0: straight at it).
+    #[arg(
+        long,
+        value_name = "X",
+        default_value_t = 0.15,
+        allow_hyphen_values = true
+    )]
+    continuation: f64,
+    /// Relative error within which a sweep's target counts as reached.
+    #[arg(
+        long,
+        value_name = "X",
+        default_value_t = 0.02,
+        allow_hyphen_values = true
+    )]
+    tolerance: f64,
+    /// Worker threads [default: rayon's, all cores or RAYON_NUM_THREADS].
+    #[arg(long, value_name = "N")]
+    threads: Option<String>,
+    /// A generated model's name or model file [default: the --from file's, else three_link].
+    #[arg(long, value_name = "FILE")]
+    model: Option<String>,
+    /// Output: the parameters file of a single tune [default: out/tune-<criterion>-<target>.toml],
+    /// or the folder of a sweep or merge [default: out/tune-sweep-<criterion>].
+    #[arg(long, value_name = "FILE|DIR")]
+    out: Option<PathBuf>,
+    /// Print JSON instead of text (and no progress bar).
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    if !a.merge.is_empty() {
+        return run_merge(&a);
+    }
+    let (crit, target) = match (&a.sweep, &a.criterion, &a.target) {
+        (Some(s), _, _) => (criterion(s), None),
+        (None, Some(c), Some(t)) => {
+            let v: f64 = t
+                .trim()
+                .parse()
+                .with_context(|| format!("--target: `{t}` is not a number"))?;
+            if !(v.is_finite() && v > 0.0) {
+                bail!("--target: must be a finite number > 0, got {v}");
+            }
+            (criterion(c), Some(v))
+        }
+        _ => bail!(
+            "give --criterion NAME --target X (one tune), --sweep NAME (a range of targets) or \
+             --merge FILES… (see biped tune --help)"
+        ),
+    };
+    let from = match &a.from {
+        Some(f) => Some(start_of(f)?),
+        None => None,
+    };
+    let model_arg = a
+        .model
+        .as_deref()
+        .or(from.as_ref().and_then(|(p, _)| p.model.as_deref()));
+    let model = args::model(model_arg).with_context(|| match (&a.model, &a.from) {
+        (None, Some(f)) => format!("key `model` of parameters file {f}"),
+        _ => "--model".to_string(),
+    })?;
+    let c = common(&a, crit, target.unwrap_or(1.0))?;
+    let pool = match c.threads {
+        Some(n) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .context("--threads: cannot start the worker threads")?,
+        ),
+        None => None,
+    };
+    let job = move || -> Result<()> {
+        match target {
+            Some(t) => {
+                with_model!(model, M => run_single::<M>(&a, &c, t, from)).expect("resolved model")
+            }
+            None => with_model!(model, M => run_sweep::<M>(&a, &c, from)).expect("resolved model"),
+        }
+    };
+    match pool {
+        Some(p) => p.install(job),
+        None => job(),
+    }
+}

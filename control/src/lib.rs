@@ -1,0 +1,20 @@
+//! Control of the three-link biped: the report's optimal-control problem (§3.3) on the
+//! model-agnostic [`box_fddp`] solver, the iLQR walking controller (eq 40), its limit-cycle
+//! search (§3.4), the perturbation tests (§3.5.1) and the tuning of the standard controller
+//! (eq 35).
+//!
+//! Modules:
+//! * [`ocp`] — the biped's optimal-control problem and its solver wrapper;
+//! * [`walking`] — the iLQR walking controller (eq 40) and its parameters `Φ`;
+//! * [`limit_cycle`] — the limit-cycle search of §3.4;
+//! * [`robustness`] — the perturbation tests of §3.5.1;
+//! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
+
+pub mod limit_cycle;
+pub mod nelder_mead;
+pub mod ocp;
+pub mod robustness;
+pub mod tune;
+pub mod walking;
+
+pub use box_fddp::{Matrix, Vector};

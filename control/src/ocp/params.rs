@@ -1,0 +1,248 @@
+//! Parameters of the report's problem (§3.3, eq 44) and the conventions of its cost.
+
+use std::fmt;
+
+use biped_dynamics::dynamics::state;
+use biped_dynamics::{Model, Trig};
+use nalgebra::Vector3;
+
+use super::State;
+
+/// How a squared residual `r` with weight `w` enters the cost.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CostConvention {
+    /// The report's eqs 41–42 read literally: `w r²`. Reproduces
+    /// Crocoddyl's cost 3.1299 on the report's problem, i.e. the Crocoddyl problem had
+    /// residual-cost weights `2w` (Crocoddyl's residual costs are `½ rᵀWr`).
+    #[default]
+    Spec,
+    /// The report's numbers used as Crocoddyl weights: `½ w r²` (Crocoddyl's
+    /// `ActivationModelWeightedQuad`). Exactly half the cost, same minimiser; gives 1.5649
+    /// on the report's problem, not 3.1299.
+    CrocoddylHalf,
+}
+
+impl CostConvention {
+    /// Factor `s` multiplying `w r²`.
+    #[inline]
+    pub fn factor(self) -> f64 {
+        match self {
+            Self::Spec => 1.0,
+            Self::CrocoddylHalf => 0.5,
+        }
+    }
+
+    /// Name used in the CLI's output.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Spec => "w*r^2",
+            Self::CrocoddylHalf => "0.5*w*r^2",
+        }
+    }
+}
+
+/// How the running swing-foot height reference `z*_t`, `t = 0 … N−1`, goes from the initial
+/// swing-foot height `z₀` to the ground height `z_g`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ReferenceInterpolation {
+    /// `z*_t = z₀ + (z_g − z₀)·t/N`: the reference reaches the ground at the terminal node
+    /// (time `T`). With [`CostConvention::Spec`] reproduces Crocoddyl's cost 3.1299.
+    #[default]
+    OverIntervals,
+    /// `z*_t = z₀ + (z_g − z₀)·t/(N−1)`: the last running node already targets the ground
+    /// (converged cost 3.1311 with [`CostConvention::Spec`]).
+    OverRunningNodes,
+}
+
+impl ReferenceInterpolation {
+    /// Name used in the CLI's output.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::OverIntervals => "t/N",
+            Self::OverRunningNodes => "t/(N-1)",
+        }
+    }
+}
+
+/// Weights of the report's eq 44 (as coefficients of the squared residuals).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CostWeights {
+    /// Running swing-foot height tracking `W_t[1,1]` (10⁴).
+    pub foot_height: f64,
+    /// Torso angle `λ` (100), running and terminal.
+    pub torso: f64,
+    /// Control `R = r·I` (10⁻²).
+    pub control: f64,
+    /// Terminal step length `W_T[0,0]` (10⁴).
+    pub terminal_step: f64,
+    /// Terminal swing-foot height `W_T[1,1]` (10⁵).
+    pub terminal_height: f64,
+}
+
+impl Default for CostWeights {
+    fn default() -> Self {
+        Self {
+            foot_height: 1e4,
+            torso: 100.0,
+            control: 1e-2,
+            terminal_step: 1e4,
+            terminal_height: 1e5,
+        }
+    }
+}
+
+/// Parameters of one optimal-control problem (one step, from just after an impact to the
+/// predicted next impact). [`OcpParams::report`] is the report's "Vel 0.877" problem.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OcpParams {
+    /// Initial joint angles `q0` (rad).
+    pub q0: Vector3<f64>,
+    /// Initial joint velocities `q̇0` (rad/s).
+    pub dq0: Vector3<f64>,
+    /// Desired torso angle `α` (rad).
+    pub alpha: f64,
+    /// Desired step length `x*_swf,T` (m).
+    pub step: f64,
+    /// Ground height `z*_swf,T`, the end of the height reference (m; −0.01).
+    pub ground: f64,
+    /// Horizon `T` (s).
+    pub horizon: f64,
+    /// Time step `dt` (s); `N = round(T/dt)`.
+    pub dt: f64,
+    /// Torque bound `u_max` (N·m; 30).
+    pub u_max: f64,
+    /// Cost weights.
+    pub weights: CostWeights,
+    /// Factor of the squared residuals.
+    pub convention: CostConvention,
+    /// Interpolation of the running height reference.
+    pub interpolation: ReferenceInterpolation,
+}
+
+impl Default for OcpParams {
+    fn default() -> Self {
+        Self::report()
+    }
+}
+
+/// Invalid [`OcpParams`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct OcpError(pub String);
+
+impl fmt::Display for OcpError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for OcpError {}
+
+impl OcpParams {
+    /// The report's problem (Table 2 "Vel 0.877"): q0 = (−0.34, 0.39, 0.35),
+    /// q̇0 = (0.78, −1.45, 5.44), α = 0.34, step 0.36 m, ground −0.01 m, T = 0.421 s,
+    /// dt = 1 ms, ±30 N·m.
+    pub fn report() -> Self {
+        Self::new(
+            Vector3::new(-0.34, 0.39, 0.35),
+            Vector3::new(0.78, -1.45, 5.44),
+            0.34,
+            0.36,
+            0.421,
+        )
+    }
+
+    /// A problem with the report's weights, ground (−0.01 m), dt (1 ms) and box (±30 N·m).
+    pub fn new(q0: Vector3<f64>, dq0: Vector3<f64>, alpha: f64, step: f64, horizon: f64) -> Self {
+        Self {
+            q0,
+            dq0,
+            alpha,
+            step,
+            ground: -0.01,
+            horizon,
+            dt: 1e-3,
+            u_max: 30.0,
+            weights: CostWeights::default(),
+            convention: CostConvention::default(),
+            interpolation: ReferenceInterpolation::default(),
+        }
+    }
+
+    /// Number of intervals `N = round(T/dt)`.
+    #[inline]
+    pub fn nodes(&self) -> usize {
+        (self.horizon / self.dt).round() as usize
+    }
+
+    /// Initial state `x0 = (q0, q̇0)`.
+    #[inline]
+    pub fn x0(&self) -> State {
+        state(&self.q0, &self.dq0)
+    }
+
+    /// Checks that every parameter is finite and meaningful.
+    pub fn validate(&self) -> Result<(), OcpError> {
+        let finite = self.q0.iter().chain(self.dq0.iter()).all(|v| v.is_finite())
+            && [self.alpha, self.step, self.ground]
+                .iter()
+                .all(|v| v.is_finite());
+        if !finite {
+            return Err(OcpError("q0, q̇0, α, step and ground must be finite".into()));
+        }
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(OcpError(format!("dt = {} must be positive", self.dt)));
+        }
+        if !(self.horizon.is_finite() && self.horizon > 0.0) || self.nodes() == 0 {
+            return Err(OcpError(format!(
+                "T = {} must be positive and at least one time step dt = {}",
+                self.horizon, self.dt
+            )));
+        }
+        if self.nodes() > 10_000_000 {
+            return Err(OcpError(format!(
+                "T/dt = {} nodes is too many",
+                self.nodes()
+            )));
+        }
+        if self.u_max.is_nan() || self.u_max <= 0.0 {
+            return Err(OcpError(format!("u_max = {} must be positive", self.u_max)));
+        }
+        let w = &self.weights;
+        let ws = [
+            w.foot_height,
+            w.torso,
+            w.control,
+            w.terminal_step,
+            w.terminal_height,
+        ];
+        if ws.iter().any(|v| !(v.is_finite() && *v >= 0.0))
+            || w.control.is_nan()
+            || w.control <= 0.0
+        {
+            return Err(OcpError(
+                "weights must be finite and non-negative, the control weight positive".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Initial swing-foot height `z₀` (m).
+    pub fn initial_foot_height<M: Model>(&self) -> f64 {
+        M::swing_foot(&Trig::new(&self.q0))[1]
+    }
+
+    /// Running height reference `z*_t` for `t = 0 … N−1` (and `z_g` at `t ≥ N`).
+    pub fn foot_reference<M: Model>(&self, t: usize) -> f64 {
+        reference(self, self.initial_foot_height::<M>(), t)
+    }
+}
+
+pub(super) fn reference(p: &OcpParams, z0: f64, t: usize) -> f64 {
+    let n = p.nodes();
+    let den = match p.interpolation {
+        ReferenceInterpolation::OverIntervals => n as f64,
+        ReferenceInterpolation::OverRunningNodes => n.saturating_sub(1).max(1) as f64,
+    };
+    let s = (t as f64 / den).min(1.0);
+    z0 + (p.ground - z0) * s
+}
