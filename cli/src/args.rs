@@ -30,6 +30,12 @@ pub fn vector<const N: usize>(flag: &str, text: &str) -> Result<SVector<f64, N>>
 /// Resolves `--model`: a generated model's name, or a model file whose parameters equal
 /// those of a generated model. Returns the model's name.
 pub fn model(arg: Option<&str>) -> Result<&'static str> {
+    model_from("--model", arg)
+}
+
+/// [`model`] for a value that came from `origin` (a flag, or a key of a file), which the
+/// errors name.
+pub fn model_from(origin: &str, arg: Option<&str>) -> Result<&'static str> {
     let Some(arg) = arg else {
         return Ok(<biped_dynamics::DefaultModel as biped_dynamics::Model>::NAME);
     };
@@ -39,11 +45,11 @@ pub fn model(arg: Option<&str>) -> Result<&'static str> {
     let path = Path::new(arg);
     if !path.exists() {
         bail!(
-            "--model: `{arg}` is neither a generated model ({}) nor an existing model file",
+            "{origin}: `{arg}` is neither a generated model ({}) nor an existing model file",
             biped_dynamics::MODELS.join(", ")
         );
     }
-    let params = biped_codegen::ModelParams::from_file(path)?;
+    let params = biped_codegen::ModelParams::from_file(path).with_context(|| origin.to_string())?;
     for name in biped_dynamics::MODELS {
         let p = biped_dynamics::with_model!(*name, M => M::PARAMS).expect("listed model");
         if p.masses == params.m && p.lengths == params.l && p.gravity == params.g {
@@ -51,8 +57,73 @@ pub fn model(arg: Option<&str>) -> Result<&'static str> {
         }
     }
     bail!(
-        "--model {arg}: its parameters match no generated model ({}); put the file under model/ \
+        "{origin}: {arg}: its parameters match no generated model ({}); put the file under model/ \
          and rebuild so that `cargo build` generates its dynamics",
         biped_dynamics::MODELS.join(", ")
     )
+}
+
+/// Reads a standard-controller parameters file given to `flag` of `command`; a file of the
+/// iLQR controller's kind is named as such, with the commands that read it.
+pub fn standard_params(flag: &str, command: &str, path: &Path) -> Result<biped_sim::WalkParams> {
+    biped_sim::WalkParams::read(path).map_err(|e| {
+        if matches!(e, biped_sim::ParamsError::Read { .. })
+            || biped_control::walking::IlqrParams::read(path).is_err()
+        {
+            return anyhow::Error::from(e).context(flag.to_string());
+        }
+        anyhow::anyhow!(
+            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
+             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
+             standard-controller parameters file ([controller] kind = \"standard\"), as \
+             `biped walk` and `biped tune` write it",
+            path.display()
+        )
+    })
+}
+
+/// Reads an iLQR controller parameters file given to `flag` of `command`; a file of the
+/// standard controller's kind is named as such, with the commands that read it.
+pub fn ilqr_params(
+    flag: &str,
+    command: &str,
+    path: &Path,
+) -> Result<biped_control::walking::IlqrParams> {
+    biped_control::walking::IlqrParams::read(path).map_err(|e| {
+        if matches!(e, biped_sim::ParamsError::Read { .. })
+            || biped_sim::WalkParams::read(path).is_err()
+        {
+            return anyhow::Error::from(e).context(flag.to_string());
+        }
+        anyhow::anyhow!(
+            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
+             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
+             robustness --standard`; `{command}` needs an iLQR controller parameters file \
+             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
+            path.display()
+        )
+    })
+}
+
+/// A clap value parser of whole numbers in `min..=max`, whose errors state the rule (clap's
+/// own says only "invalid digit found in string" for `-1`).
+pub fn whole_in(
+    min: u64,
+    max: u64,
+) -> impl Fn(&str) -> std::result::Result<u64, String> + Clone + Send + Sync + 'static {
+    move |text: &str| {
+        let rule = if max == u64::MAX {
+            format!("a whole number >= {min}")
+        } else {
+            format!("a whole number from {min} to {max}")
+        };
+        let v: i128 = text
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{text}` is not {rule}"))?;
+        if v < i128::from(min) || v > i128::from(max) {
+            return Err(format!("must be {rule}, got {v}"));
+        }
+        Ok(v as u64)
+    }
 }

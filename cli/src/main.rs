@@ -1,11 +1,15 @@
 //! `biped`: the command-line tool of the three-link biped.
 
+#[macro_use]
+mod out;
 mod args;
 mod cmd;
+mod files;
 mod output;
 mod progress;
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -44,7 +48,24 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // Help and version exit 0; every other usage error exits 1, as bad input does.
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let printed = e.print();
+            if e.use_stderr() {
+                return ExitCode::FAILURE;
+            }
+            // Help or version, on stdout.
+            return match printed {
+                Err(io) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                    let _ = writeln!(std::io::stderr(), "error: {}", out::StdoutError(io));
+                    ExitCode::FAILURE
+                }
+                _ => ExitCode::SUCCESS,
+            };
+        }
+    };
     let result = match cli.command {
         Command::Eval(a) => cmd::eval::run(a),
         Command::Impact(a) => cmd::impact::run(a),
@@ -57,11 +78,39 @@ fn main() -> ExitCode {
         Command::IlqrTune(a) => cmd::ilqr::run_tune(a),
         Command::Robustness(a) => cmd::robustness::run(a),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+    let result = result.and_then(|()| Ok(out::flush()?));
+    let Err(e) = result else {
+        return ExitCode::SUCCESS;
+    };
+    let mut stderr = std::io::stderr().lock();
+    match e.chain().find_map(|c| c.downcast_ref::<out::StdoutError>()) {
+        // The reader of a pipe went away (`biped ocp | head -1`): nothing left to say.
+        Some(s) if s.is_closed_pipe() => return ExitCode::SUCCESS,
+        Some(s) => {
+            let _ = writeln!(stderr, "error: {s}");
+        }
+        None => {
+            let _ = writeln!(stderr, "error: {}", message(&e));
         }
     }
+    ExitCode::FAILURE
+}
+
+/// The error and its causes, `a: b: c`, each cause once: a message that already ends with
+/// its cause's text (`cannot write FILE: No space left on device`) does not repeat it.
+fn message(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    let mut last = String::new();
+    for cause in e.chain() {
+        let s = cause.to_string();
+        if last.ends_with(&s) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&s);
+        last = s;
+    }
+    text
 }

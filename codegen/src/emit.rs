@@ -179,7 +179,12 @@ fn sum(constant: f64, terms: &[(f64, TokenStream)]) -> TokenStream {
 
 /// The body of one function: variable bindings, shared temporaries, result.
 pub fn function(spec: &FnSpec, polys: &[Poly]) -> TokenStream {
-    assert_eq!(spec.ret.entries(), polys.len(), "{}: shape mismatch", spec.name);
+    assert_eq!(
+        spec.ret.entries(),
+        polys.len(),
+        "{}: shape mismatch",
+        spec.name
+    );
     let dag = Dag::build(polys);
     let mut used = [false; crate::poly::NVARS];
     for n in &dag.nodes {

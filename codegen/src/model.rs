@@ -78,13 +78,27 @@ struct RawLinks {
     torso: f64,
 }
 
+/// Largest model file read (bytes, 1 MiB): a model file holds seven numbers.
+pub const MAX_MODEL_FILE_BYTES: u64 = 1 << 20;
+
 impl ModelParams {
-    /// Reads and validates a model file.
+    /// Reads and validates a model file (at most [`MAX_MODEL_FILE_BYTES`] of UTF-8 text).
     pub fn from_file(path: &Path) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        use std::io::Read;
+        let io = |source| ModelError::Io {
             path: path.to_owned(),
             source,
-        })?;
+        };
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_MODEL_FILE_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_MODEL_FILE_BYTES {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("larger than {MAX_MODEL_FILE_BYTES} bytes, the most a model file may hold"),
+            )));
+        }
         let stem = path
             .file_stem()
             .and_then(|s| s.to_str())
@@ -92,7 +106,22 @@ impl ModelParams {
             .ok_or_else(|| ModelError::BadName {
                 path: path.to_owned(),
             })?;
-        Self::from_toml_str(stem, &text, path)
+        Self::from_toml_bytes(stem, &bytes, path)
+    }
+
+    /// Parses and validates the bytes of a model file; text that is not UTF-8 is an error
+    /// naming its line. `path` is only used in error messages.
+    pub fn from_toml_bytes(name: &str, bytes: &[u8], path: &Path) -> Result<Self, ModelError> {
+        let text = std::str::from_utf8(bytes).map_err(|e| {
+            let before = &bytes[..e.valid_up_to()];
+            let line = 1 + before.iter().filter(|b| **b == b'\n').count();
+            let column = 1 + before.iter().rev().take_while(|b| **b != b'\n').count();
+            ModelError::Parse {
+                path: path.to_owned(),
+                message: format!("line {line}: not UTF-8 text (byte {column} of the line)"),
+            }
+        })?;
+        Self::from_toml_str(name, text, path)
     }
 
     /// Parses and validates model text; `path` is only used in error messages.

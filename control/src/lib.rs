@@ -9,8 +9,10 @@
 //! * [`limit_cycle`] — the limit-cycle search of §3.4;
 //! * [`robustness`] — the perturbation tests of §3.5.1;
 //! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
+//! * [`limits`] — the bounds of the inputs, shared by the library, the files and the flags.
 
 pub mod limit_cycle;
+pub mod limits;
 pub mod nelder_mead;
 pub mod ocp;
 pub mod robustness;

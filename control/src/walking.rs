@@ -33,6 +33,7 @@ use biped_sim::params::{self, ParamsError};
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::limits::{MAX_HORIZON, MIN_HORIZON};
 use crate::ocp::{find_table2_row, BipedOcp, Control, OcpError, OcpParams, OcpReport, State};
 
 /// What the controller does at an impact.
@@ -234,7 +235,9 @@ impl IlqrParams {
         }
     }
 
-    /// Check the values; `Err((key, message))` names the offending key.
+    /// Check the values; `Err((key, message))` names the offending key. Every number is
+    /// finite, the horizon within [`MIN_HORIZON`]…[`MAX_HORIZON`] and `steps` within the
+    /// bounds of `--steps` (1 … [`MAX_STEPS`](crate::limits::MAX_STEPS)).
     pub fn check(&self) -> Result<(), (String, String)> {
         let named = [
             ("q0[0]", self.q0[0]),
@@ -252,16 +255,17 @@ impl IlqrParams {
                 return Err((k.into(), format!("{v} is not finite")));
             }
         }
-        if !(0.01..=5.0).contains(&self.horizon) {
+        if !(MIN_HORIZON..=MAX_HORIZON).contains(&self.horizon) {
             return Err((
                 "horizon".into(),
-                format!("{} s is outside 0.01–5 s", self.horizon),
+                format!(
+                    "{} s is outside {MIN_HORIZON}–{MAX_HORIZON} s",
+                    self.horizon
+                ),
             ));
         }
-        if self.steps == Some(0) {
-            return Err(("steps".into(), "must be at least 1".into()));
-        }
-        Ok(())
+        // The same bound as `--steps` and a standard controller's file.
+        params::check_steps(self.steps)
     }
 
     /// Parse and check TOML text; `origin` names the source in errors.

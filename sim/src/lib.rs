@@ -10,6 +10,8 @@
 //! * [`disturbance`]: measurement noise on the joint state (report §3.5.1);
 //! * [`metrics`]: step length, step time, frequency, velocity, steady state, cost of transport;
 //! * [`params`]: Table 1's rows as presets and the TOML parameters file;
+//! * [`limits`]: the bounds of steps, integrator steps, work per swing phase, trajectory
+//!   memory and file sizes, shared by the library, the files and the `biped` tool's flags;
 //! * [`output`]: trajectory CSV, SVG plots and the animated SVG of the walker.
 //!
 //! ```
@@ -27,6 +29,7 @@
 pub mod control;
 pub mod disturbance;
 pub mod integrate;
+pub mod limits;
 pub mod metrics;
 pub mod output;
 pub mod params;

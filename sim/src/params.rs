@@ -24,8 +24,9 @@
 //! atol = 1e-10
 //! ```
 //!
-//! Unknown keys are errors; every number must be finite; `steps ≥ 1`; `dt > 0`. Errors name
-//! the file and the key.
+//! Unknown keys are errors; every number must be finite; `1 ≤ steps ≤ 1,000,000` and
+//! `1e-5 s ≤ dt ≤ 0.1 s`, the bounds of the `--steps` and `--dt` flags ([`crate::limits`]);
+//! a file is at most 1 MiB of UTF-8 text. Errors name the file and the key (or the line).
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -33,6 +34,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{StandardController, StandardGains, State};
+use crate::limits::{MAX_FILE_BYTES, MAX_STEPS};
 use crate::metrics::Metrics;
 use crate::walk::{Integrator, WalkError};
 
@@ -183,9 +185,7 @@ impl WalkParams {
                 return Err((k.to_string(), format!("{v} is not finite")));
             }
         }
-        if self.steps == Some(0) {
-            return Err(("steps".into(), "must be at least 1".into()));
-        }
+        check_steps(self.steps)?;
         if let Some(i) = &self.integrator {
             if let Err(WalkError::Invalid {
                 name,
@@ -239,17 +239,55 @@ impl WalkParams {
     }
 }
 
-/// The text of a parameters file.
+/// The rule of an optional `steps` key: `1 ≤ steps ≤ MAX_STEPS`, as for `--steps`.
+pub fn check_steps(steps: Option<usize>) -> Result<(), (String, String)> {
+    match steps {
+        Some(0) => Err(("steps".into(), "must be at least 1".into())),
+        Some(n) if n > MAX_STEPS => Err((
+            "steps".into(),
+            format!("{n} is more than the {MAX_STEPS} steps a walk may have"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The text of a parameters file: at most [`MAX_FILE_BYTES`] (1 MiB) of UTF-8.
 pub fn read_file(path: &Path) -> Result<String, ParamsError> {
-    std::fs::read_to_string(path).map_err(|source| ParamsError::Read {
+    use std::io::Read;
+    let read_err = |source| ParamsError::Read {
         path: path.to_path_buf(),
         source,
+    };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(read_err)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(read_err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {MAX_FILE_BYTES} bytes, the most a parameters file may hold"),
+        )));
+    }
+    text_of(bytes, path)
+}
+
+/// `bytes` as text; an error names `origin` and the line of the first byte that is not UTF-8.
+pub fn text_of(bytes: Vec<u8>, origin: &Path) -> Result<String, ParamsError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line = 1 + before.iter().filter(|b| **b == b'\n').count();
+        let column = 1 + before.iter().rev().take_while(|b| **b != b'\n').count();
+        ParamsError::Parse {
+            path: origin.to_path_buf(),
+            message: format!("line {line}: not UTF-8 text (byte {column} of the line)"),
+        }
     })
 }
 
-/// Writes a parameters file.
+/// Writes a parameters file (atomically: [`crate::output::write_atomic`]).
 pub fn write_file(path: &Path, text: &str) -> Result<(), ParamsError> {
-    std::fs::write(path, text).map_err(|source| ParamsError::Write {
+    crate::output::write_atomic(path, text.as_bytes()).map_err(|source| ParamsError::Write {
         path: path.to_path_buf(),
         source,
     })

@@ -413,7 +413,7 @@ pub fn write_phase_portrait(tr: &Trajectory, path: &Path) -> Result<(), StudyErr
             .map_err(|e| plot_err(&e))?;
         root.present().map_err(|e| plot_err(&e))?;
     }
-    std::fs::write(path, svg).map_err(|source| StudyError::Write {
+    crate::output::write_atomic(path, svg.as_bytes()).map_err(|source| StudyError::Write {
         path: path.to_path_buf(),
         source,
     })

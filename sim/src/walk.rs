@@ -30,6 +30,10 @@
 //!   behind — or at — the stance foot), or over which the hip moved backwards (its x at the
 //!   impact not ahead of its x at the start of the step);
 //! * *timeout*: no impact within [`WalkConfig::step_timeout`] (2 s) of the step's start;
+//! * *too stiff*: the swing phase needed more right-hand-side evaluations than its budget
+//!   [`WalkConfig::phase_evaluations`] (default [`PHASE_EVALUATIONS`], see
+//!   [`crate::limits`]): the explicit integrators' steps shrink as the controller's gains
+//!   grow, so huge gains end the walk here, after bounded work, instead of running for hours;
 //! * *non-finite state*, a singular impact map, or the adaptive step size collapsing.
 //!
 //! The [`Walker`] is the immutable part (model type, configuration, integrator); the
@@ -53,6 +57,8 @@ use crate::integrate::{
     event, AbortCheck, Direction, Dopri5, EventSet, FixedMethod, FixedStep, Hooks, IntegrateError,
     Observer, Outcome as IntOutcome, Rhs, Solution, Stats,
 };
+pub use crate::limits::PHASE_EVALUATIONS;
+use crate::limits::{MAX_DT, MAX_SAMPLE_BYTES, MAX_STEPS, MIN_DT};
 
 /// The integrated state: `x = (q, q̇)` and the work `w` of the current step.
 type Aug = SVector<f64, 7>;
@@ -151,7 +157,8 @@ impl Integrator {
         }
     }
 
-    /// Check the parameters: `dt` finite and > 0; `rtol` finite and > 0; `atol` finite, ≥ 0.
+    /// Check the parameters: `dt` within [`MIN_DT`]…[`MAX_DT`] (1e-5 s … 0.1 s, see
+    /// [`crate::limits`]); `rtol` finite and > 0; `atol` finite, ≥ 0.
     pub fn validate(&self) -> Result<(), WalkError> {
         match *self {
             Integrator::Dopri { rtol, atol } => {
@@ -167,14 +174,22 @@ impl Integrator {
                 if !(dt.is_finite() && dt > 0.0) {
                     return Err(WalkError::invalid("dt", dt, "must be finite and > 0"));
                 }
-                if dt > 0.1 {
-                    return Err(WalkError::invalid("dt", dt, "must be at most 0.1 s"));
+                if dt < MIN_DT {
+                    return Err(WalkError::invalid("dt", dt, DT_TOO_SMALL));
+                }
+                if dt > MAX_DT {
+                    return Err(WalkError::invalid("dt", dt, DT_TOO_LARGE));
                 }
             }
         }
         Ok(())
     }
 }
+
+/// The rule of [`MIN_DT`] in messages.
+pub(crate) const DT_TOO_SMALL: &str = "must be at least 1e-5 s";
+/// The rule of [`MAX_DT`] in messages.
+pub(crate) const DT_TOO_LARGE: &str = "must be at most 0.1 s";
 
 /// When a run counts as a fall (checked at the end of every integrator step).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -222,6 +237,10 @@ pub struct WalkConfig {
     /// Noise added to the true post-impact state of every step (an impact that lands
     /// differently each time; `None`: none). The step records hold the perturbed state.
     pub impact_noise: Option<StateNoise>,
+    /// Budget of right-hand-side evaluations of one swing phase, ≥ 1 (default
+    /// [`PHASE_EVALUATIONS`]); a phase that would spend more ends the walk with
+    /// [`Outcome::TooStiff`].
+    pub phase_evaluations: usize,
 }
 
 impl Default for WalkConfig {
@@ -236,17 +255,34 @@ impl Default for WalkConfig {
             output_period: None,
             hip_force: 0.0,
             impact_noise: None,
+            phase_evaluations: PHASE_EVALUATIONS,
         }
     }
 }
 
 impl WalkConfig {
-    /// Check every field (see [`WalkError`]).
+    /// Check every field (see [`WalkError`]), and that the walk's bounds hold (see
+    /// [`crate::limits`]): at most [`MAX_STEPS`] steps, a fixed-step swing phase that fits
+    /// the evaluation budget, and trajectory samples within [`MAX_SAMPLE_BYTES`].
     pub fn validate(&self) -> Result<(), WalkError> {
         if self.steps == 0 {
             return Err(WalkError::invalid("steps", 0.0, "must be at least 1"));
         }
+        if self.steps > MAX_STEPS {
+            return Err(WalkError::invalid(
+                "steps",
+                self.steps as f64,
+                "must be at most 1000000",
+            ));
+        }
         self.integrator.validate()?;
+        if self.phase_evaluations == 0 {
+            return Err(WalkError::invalid(
+                "phase_evaluations",
+                0.0,
+                "must be at least 1",
+            ));
+        }
         let pos = |name: &'static str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -280,6 +316,16 @@ impl WalkConfig {
                 return Err(WalkError::invalid("min_hip_height", h, "must be finite"));
             }
         }
+        if let Some(dt) = self.integrator.dt() {
+            if self.fixed_phase_evaluations() > self.phase_evaluations as f64 {
+                return Err(WalkError::invalid(
+                    "dt",
+                    dt,
+                    "makes a swing phase as long as the step timeout need more evaluations \
+                     than the phase budget (phase_evaluations)",
+                ));
+            }
+        }
         if let Some(p) = self.output_period {
             pos("output_period", p)?;
             if let Some(dt) = self.integrator.dt() {
@@ -292,8 +338,44 @@ impl WalkConfig {
                     ));
                 }
             }
+            if self.sample_bytes_bound() > MAX_SAMPLE_BYTES as f64 {
+                return Err(WalkError::invalid(
+                    "output_period",
+                    p,
+                    "makes the trajectory samples of these steps need more than 4 GiB",
+                ));
+            }
         }
         Ok(())
+    }
+
+    /// Right-hand-side evaluations of a fixed-step swing phase that lasts to the step timeout
+    /// (0 for the adaptive method, whose cost depends on the problem).
+    fn fixed_phase_evaluations(&self) -> f64 {
+        let per_step = match self.integrator {
+            Integrator::Dopri { .. } => return 0.0,
+            Integrator::Rk4 { .. } => FixedMethod::Rk4.rhs_per_step(),
+            Integrator::SemiImplicit { .. } => FixedMethod::SemiImplicitEuler.rhs_per_step(),
+            Integrator::Euler { .. } => FixedMethod::ExplicitEuler.rhs_per_step(),
+        };
+        let dt = self.integrator.dt().unwrap_or(f64::NAN);
+        (self.step_timeout / dt).ceil() * per_step as f64
+    }
+
+    /// An upper bound on the memory that the walk's trajectory samples can take (bytes; 0
+    /// without an output period), known before the walk: every swing phase, which lasts at
+    /// most [`step_timeout`](Self::step_timeout), is sampled at most
+    /// `⌊step_timeout / output_period⌋ + 1` times plus its pre-impact state, and the end of
+    /// the run once, each sample taking `size_of::<Sample>()` bytes. [`validate`](Self::validate)
+    /// refuses more than [`MAX_SAMPLE_BYTES`].
+    pub fn sample_bytes_bound(&self) -> f64 {
+        match self.output_period {
+            None => 0.0,
+            Some(p) => {
+                let per_phase = (self.step_timeout / p).floor() + 2.0;
+                (self.steps as f64 * per_phase + 1.0) * std::mem::size_of::<Sample>() as f64
+            }
+        }
     }
 
     /// The output period that [`WalkConfig::output_period`] should get for a requested
@@ -413,6 +495,17 @@ pub enum Outcome {
         /// Time.
         t: f64,
     },
+    /// The swing phase spent its budget of right-hand-side evaluations
+    /// ([`WalkConfig::phase_evaluations`]) before the foot reached the ground: the problem is
+    /// too stiff for the explicit integrators (e.g. huge controller gains).
+    TooStiff {
+        /// Step number.
+        step: usize,
+        /// Time reached.
+        t: f64,
+        /// Evaluations spent in the phase.
+        evaluations: usize,
+    },
 }
 
 impl Outcome {
@@ -430,7 +523,8 @@ impl Outcome {
             | Outcome::Timeout { step, .. }
             | Outcome::NonFinite { step, .. }
             | Outcome::ImpactSingular { step, .. }
-            | Outcome::StepTooSmall { step, .. } => Some(step),
+            | Outcome::StepTooSmall { step, .. }
+            | Outcome::TooStiff { step, .. } => Some(step),
         }
     }
 
@@ -444,6 +538,7 @@ impl Outcome {
             Outcome::NonFinite { .. } => "non_finite",
             Outcome::ImpactSingular { .. } => "impact_singular",
             Outcome::StepTooSmall { .. } => "step_too_small",
+            Outcome::TooStiff { .. } => "too_stiff",
         }
     }
 }
@@ -487,6 +582,15 @@ impl fmt::Display for Outcome {
                     "integrator step size collapsed in step {step} at t = {t:.4} s"
                 )
             }
+            Outcome::TooStiff {
+                step,
+                t,
+                evaluations,
+            } => write!(
+                f,
+                "too stiff in step {step} at t = {t:.4} s: the integrator spent its budget of \
+                 {evaluations} right-hand-side evaluations for one swing phase"
+            ),
         }
     }
 }
@@ -655,19 +759,23 @@ impl<M: Model> Walker<M> {
     /// A walker with configuration `cfg` (validated).
     pub fn new(cfg: WalkConfig) -> Result<Self, WalkError> {
         cfg.validate()?;
+        let budget = cfg.phase_evaluations;
+        let fixed = |method, dt| -> Result<Solver, WalkError> {
+            Ok(Solver::Fixed(
+                FixedStep::new(method, dt)?
+                    .with_quadratures(1)
+                    .with_max_evaluations(budget),
+            ))
+        };
         let solver = match cfg.integrator {
-            Integrator::Dopri { rtol, atol } => {
-                Solver::Adaptive(Dopri5::new(rtol, atol)?.with_quadratures(1))
-            }
-            Integrator::Rk4 { dt } => {
-                Solver::Fixed(FixedStep::new(FixedMethod::Rk4, dt)?.with_quadratures(1))
-            }
-            Integrator::SemiImplicit { dt } => Solver::Fixed(
-                FixedStep::new(FixedMethod::SemiImplicitEuler, dt)?.with_quadratures(1),
+            Integrator::Dopri { rtol, atol } => Solver::Adaptive(
+                Dopri5::new(rtol, atol)?
+                    .with_quadratures(1)
+                    .with_max_evaluations(budget),
             ),
-            Integrator::Euler { dt } => {
-                Solver::Fixed(FixedStep::new(FixedMethod::ExplicitEuler, dt)?.with_quadratures(1))
-            }
+            Integrator::Rk4 { dt } => fixed(FixedMethod::Rk4, dt)?,
+            Integrator::SemiImplicit { dt } => fixed(FixedMethod::SemiImplicitEuler, dt)?,
+            Integrator::Euler { dt } => fixed(FixedMethod::ExplicitEuler, dt)?,
         };
         let min_hip = cfg
             .fall
@@ -781,6 +889,13 @@ impl<M: Model> Walker<M> {
                 }
                 IntOutcome::NonFinite { .. } => return Outcome::NonFinite { step, t: t_end },
                 IntOutcome::StepTooSmall => return Outcome::StepTooSmall { step, t: t_end },
+                IntOutcome::BudgetExhausted => {
+                    return Outcome::TooStiff {
+                        step,
+                        t: t_end,
+                        evaluations: sol.stats.n_rhs,
+                    }
+                }
             }
             // Impact.
             let q_minus = Vector3::new(x_end[0], x_end[1], x_end[2]);

@@ -1,5 +1,7 @@
 //! Test helpers shared by the workspace's crates.
 //!
+//! [`fuzz`] generates the inputs of the fuzz-style tests of the file parsers.
+//!
 //! [`CountingAllocator`] wraps the system allocator and counts, per thread, the allocations
 //! made inside [`count_allocations`]. A test binary installs it with
 //!
@@ -7,6 +9,8 @@
 //! #[global_allocator]
 //! static GLOBAL: test_support::CountingAllocator = test_support::CountingAllocator;
 //! ```
+
+pub mod fuzz;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -64,22 +64,25 @@ fn report<M: Model>(
             "kinetic": t, "potential": v,
             "r_swf": output::vec(&swf), "r_hip": output::vec(&hip),
         });
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?)?;
     } else {
-        println!("model {} ({})", M::NAME, M::SOURCE);
-        println!("M(q) =\n{}", output::text(&m));
-        println!("C(q, q̇) =\n{}", output::text(&c));
-        println!("G(q) =\n{}", output::text(&g.transpose()));
-        println!("B =\n{}", output::text(&b));
-        println!(
+        outln!("model {} ({})", M::NAME, M::SOURCE)?;
+        outln!("M(q) =\n{}", output::text(&m))?;
+        outln!("C(q, q̇) =\n{}", output::text(&c))?;
+        outln!("G(q) =\n{}", output::text(&g.transpose()))?;
+        outln!("B =\n{}", output::text(&b))?;
+        outln!(
             "q̈ = M⁻¹(B u − C q̇ − G) =\n{}",
             output::text(&ddq.transpose())
-        );
-        println!("kinetic energy T = {t:.6} J, potential energy V = {v:.6} J");
-        println!(
+        )?;
+        outln!("kinetic energy T = {t:.6} J, potential energy V = {v:.6} J")?;
+        outln!(
             "swing foot (x, z) = ({:.6}, {:.6}) m, hip (x, z) = ({:.6}, {:.6}) m",
-            swf[0], swf[1], hip[0], hip[1]
-        );
+            swf[0],
+            swf[1],
+            hip[0],
+            hip[1]
+        )?;
     }
     Ok(())
 }

@@ -4,6 +4,7 @@
 use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
 use anyhow::{bail, Context, Result};
 use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
+use biped_control::limits::MAX_SCHEDULE_STEPS;
 use biped_control::ocp::REPORT_ROW;
 use biped_control::walking::{
     IlqrController, IlqrParams, IlqrStats, ImpactPolicy, PlanInterpolation,
@@ -38,14 +39,14 @@ pub const CYCLE_PRESETS: [(&str, &str, &str); 2] = [
 /// The default of `ilqr-walk`.
 pub const CYCLE_ROW: &str = "vel-0.877-cycle";
 
-/// A Table 2 row, or a limit-cycle preset.
-pub fn row_params(name: &str) -> Result<IlqrParams> {
+/// A Table 2 row, or a limit-cycle preset, given to `flag`.
+pub fn row_params(flag: &str, name: &str) -> Result<IlqrParams> {
     if let Some((_, file, text)) = CYCLE_PRESETS.iter().find(|p| p.0 == name) {
         return Ok(IlqrParams::from_toml(text, std::path::Path::new(file))?);
     }
     IlqrParams::row(name).map_err(|e| {
         anyhow::anyhow!(
-            "--row: {e}, or a limit-cycle preset: {}",
+            "{flag}: {e}, or a limit-cycle preset: {}",
             CYCLE_PRESETS.map(|p| p.0).join(", ")
         )
     })
@@ -94,14 +95,19 @@ pub struct TuneArgs {
     common: Common,
     /// Steps per evaluation of each stage (report §3.4: one step first, then longer walks
     /// from the previous optimum).
-    #[arg(long, value_name = "N,N,…", default_value = "1,2,4,8,16,30")]
+    #[arg(
+        long,
+        value_name = "N,N,…",
+        default_value = "1,2,4,8,16,30",
+        allow_hyphen_values = true
+    )]
     schedule: String,
     /// Nelder–Mead iterations per round (a stage runs up to --rounds rounds of re-anchoring
     /// x0 to its step's post-impact state and Nelder–Mead from a fresh simplex).
-    #[arg(long, value_name = "N", default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_name = "N", default_value_t = 200, value_parser = crate::args::whole_in(1, u64::MAX), allow_hyphen_values = true)]
     iterations: u64,
     /// Rounds per stage.
-    #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=100))]
+    #[arg(long, value_name = "N", default_value_t = 4, value_parser = crate::args::whole_in(1, 100), allow_hyphen_values = true)]
     rounds: u64,
     /// Also hold this steady velocity (m/s), with weight --velocity-weight.
     #[arg(long, value_name = "V", allow_hyphen_values = true)]
@@ -111,7 +117,8 @@ pub struct TuneArgs {
         long,
         value_name = "W",
         default_value_t = 1.0,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        requires = "velocity"
     )]
     velocity_weight: f64,
     /// Weight w_ρ of the spectral radius of the step map (prefers stable cycles; 6 extra
@@ -152,7 +159,8 @@ struct Resolved {
 fn resolve(c: &Common, command: &str) -> Result<Resolved> {
     let (params, label, is_row) = match &c.params {
         Some(path) => {
-            let p = IlqrParams::read(path)?;
+            let p =
+                crate::args::ilqr_params("--params", &format!("biped {command} --params"), path)?;
             let stem = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -166,7 +174,7 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
                 REPORT_ROW
             };
             let name = c.row.as_deref().unwrap_or(default);
-            (row_params(name)?, name.to_string(), true)
+            (row_params("--row", name)?, name.to_string(), true)
         }
     };
     let mut params = params;
@@ -367,8 +375,8 @@ fn schedule(text: &str) -> Result<Vec<usize>> {
         let n: usize = part
             .parse()
             .with_context(|| format!("--schedule: `{part}` is not a whole number"))?;
-        if n == 0 || n > 10_000 {
-            bail!("--schedule: step counts must be 1–10000, got {n}");
+        if n == 0 || n > MAX_SCHEDULE_STEPS {
+            bail!("--schedule: step counts must be 1–{MAX_SCHEDULE_STEPS}, got {n}");
         }
         v.push(n);
     }
@@ -400,6 +408,10 @@ impl SearchProgress for Bar {
 pub fn run_tune(a: TuneArgs) -> Result<()> {
     let mut r = resolve(&a.common, "ilqr-tune")?;
     let stages = schedule(&a.schedule)?;
+    if let Some(p) = &a.save {
+        // Before the search: an unwritable --save would lose it.
+        crate::files::probe_file("--save", p)?;
+    }
     if let Some(v) = a.velocity {
         walk::positive("--velocity", v)?;
     }
@@ -453,26 +465,27 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         )
         .into(),
     );
-    if !a.common.output.json {
-        print_stages(&results, seconds);
-    }
     let save = match (&a.save, &r.out_dir) {
         (Some(p), _) => Some(p.clone()),
         (None, Some(dir)) => Some(dir.join("ilqr_params.toml")),
         (None, None) => None,
     };
+    // The result first: a closed or full stdout must not lose it.
     if let Some(p) = &save {
-        if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent)
-                .with_context(|| format!("cannot create {}", parent.display()))?;
-        }
-        tuned.write(p)?;
+        tuned
+            .write(p)
+            .context(if a.save.is_some() { "--save" } else { "--out" })?;
+    }
+    if !a.common.output.json {
+        print_stages(&results, seconds)?;
+    }
+    if let Some(p) = &save {
         if !a.common.output.json {
-            println!(
+            outln!(
                 "wrote the tuned parameters to {} (replay: biped ilqr-walk --params {})",
                 p.display(),
                 p.display()
-            );
+            )?;
         }
     }
     let extra = json!({
@@ -483,14 +496,22 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
     walk_and_report(&r, ImpactPolicy::Hold, extra, a.common.output.json)
 }
 
-fn print_stages(results: &[StageResult], seconds: f64) {
-    println!("limit-cycle search (report §3.4, eq 45), {seconds:.1} s:");
-    println!(
+fn print_stages(results: &[StageResult], seconds: f64) -> Result<()> {
+    outln!("limit-cycle search (report §3.4, eq 45), {seconds:.1} s:")?;
+    outln!(
         "{:>6} {:>6} {:>12} {:>12} {:>9} {:>10} {:>10} {:>8} {:>7}",
-        "steps", "evals", "f start", "f best", "walked", "||x0-x1+||", "v (m/s)", "CoT", "rho"
-    );
+        "steps",
+        "evals",
+        "f start",
+        "f best",
+        "walked",
+        "||x0-x1+||",
+        "v (m/s)",
+        "CoT",
+        "rho"
+    )?;
     for s in results {
-        println!(
+        outln!(
             "{:>6} {:>6} {:>12.4e} {:>12.4e} {:>9} {:>10.3e} {:>10.4} {:>8.2} {:>7.3}",
             s.steps,
             s.evaluations,
@@ -501,6 +522,7 @@ fn print_stages(results: &[StageResult], seconds: f64) {
             s.best.velocity,
             s.best.cot,
             s.best.spectral_radius
-        );
+        )?;
     }
+    Ok(())
 }

@@ -25,7 +25,8 @@ pub struct Args {
         long,
         value_name = "DIR",
         default_value = "out/impact",
-        requires = "sweep"
+        requires = "sweep",
+        conflicts_with_all = ["q", "dq"]
     )]
     out: PathBuf,
     /// A generated model's name or model file (default: three_link).
@@ -75,20 +76,21 @@ fn single<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>, as_json: bool) -> Resul
             "ke_before": before, "ke_after": after, "ke_loss_percent": pct,
             "pe_before": v_before, "pe_after": v_after,
         });
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?)?;
     } else {
-        println!("model {}", M::NAME);
-        println!("q⁺ = {:?}", i.q_plus.as_slice());
-        println!("q̇⁺ = A₊⁻¹ A₋ q̇⁻ = {:?}", i.dq_plus.as_slice());
-        println!("A₋(q⁻) =\n{}", output::text(&i.a_minus));
-        println!("A₊(q⁺) =\n{}", output::text(&i.a_plus));
-        println!("kinetic energy {before:.6} J → {after:.6} J: {pct:.2} % lost at impact");
-        println!("potential energy {v_before:.6} J → {v_after:.6} J (unchanged when both feet are on the ground)");
+        outln!("model {}", M::NAME)?;
+        outln!("q⁺ = {:?}", i.q_plus.as_slice())?;
+        outln!("q̇⁺ = A₊⁻¹ A₋ q̇⁻ = {:?}", i.dq_plus.as_slice())?;
+        outln!("A₋(q⁻) =\n{}", output::text(&i.a_minus))?;
+        outln!("A₊(q⁺) =\n{}", output::text(&i.a_plus))?;
+        outln!("kinetic energy {before:.6} J → {after:.6} J: {pct:.2} % lost at impact")?;
+        outln!("potential energy {v_before:.6} J → {v_after:.6} J (unchanged when both feet are on the ground)")?;
     }
     Ok(())
 }
 
 fn sweep<M: Model>(out: &Path, as_json: bool) -> Result<()> {
+    crate::files::probe_dir("--out", out)?;
     let dq = Vector3::new(1.0, 0.2, 0.0);
     let n = 181;
     let mut rows = Vec::with_capacity(n);
@@ -99,14 +101,13 @@ fn sweep<M: Model>(out: &Path, as_json: bool) -> Result<()> {
         let pct = loss::<M>(&q, &dq).map(|l| l.2).unwrap_or(f64::NAN);
         rows.push((alpha, step, pct));
     }
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("--out: cannot create {}", out.display()))?;
     let csv = out.join("impact_sweep.csv");
     let mut text = String::from("alpha_rad,step_length_m,ke_loss_percent\n");
     for (a, s, p) in &rows {
         text += &format!("{a},{s},{p}\n");
     }
-    std::fs::write(&csv, text).with_context(|| format!("cannot write {}", csv.display()))?;
+    biped_sim::output::write_atomic(&csv, text.as_bytes())
+        .with_context(|| format!("cannot write {}", csv.display()))?;
     let svg = out.join("impact_sweep.svg");
     plot(&svg, &rows).with_context(|| format!("cannot draw {}", svg.display()))?;
     if as_json {
@@ -115,19 +116,32 @@ fn sweep<M: Model>(out: &Path, as_json: bool) -> Result<()> {
             "alpha": rows.iter().map(|r| r.0).collect::<Vec<_>>(),
             "ke_loss_percent": rows.iter().map(|r| r.2).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?)?;
     } else {
         for (a, s, p) in rows.iter().step_by(20) {
-            println!("α = {a:.4} rad  step {s:.3} m  KE loss {p:6.2} %");
+            outln!("α = {a:.4} rad  step {s:.3} m  KE loss {p:6.2} %")?;
         }
-        println!("The larger the step, the larger the energy lost at impact.");
-        println!("wrote {} and {}", csv.display(), svg.display());
+        outln!("The larger the step, the larger the energy lost at impact.")?;
+        outln!("wrote {} and {}", csv.display(), svg.display())?;
     }
     Ok(())
 }
 
+/// The sweep's SVG plot, written atomically.
 fn plot(path: &Path, rows: &[(f64, f64, f64)]) -> Result<()> {
-    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
+    let mut svg = String::new();
+    draw(
+        SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area(),
+        rows,
+    )?;
+    biped_sim::output::write_atomic(path, svg.as_bytes())?;
+    Ok(())
+}
+
+fn draw(
+    root: DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    rows: &[(f64, f64, f64)],
+) -> Result<()> {
     root.fill(&WHITE)?;
     let ymax = rows.iter().map(|r| r.2).fold(0.0, f64::max) * 1.1;
     let mut chart = ChartBuilder::on(&root)

@@ -15,16 +15,17 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    crate::files::probe_dir("--out", &a.out)?;
     let report = integrator_study(Some(&a.out))?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print!("{report}");
-        println!(
+        out!("{report}")?;
+        outln!(
             "wrote {} phase portraits to {}",
             report.svg_files.len(),
             a.out.display()
-        );
+        )?;
     }
     Ok(())
 }

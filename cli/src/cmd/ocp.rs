@@ -3,6 +3,7 @@
 
 use crate::args;
 use anyhow::{bail, Context, Result};
+use biped_control::limits::MAX_OCP_NODES;
 use biped_control::ocp::{
     ocp_settings, table2_row, BipedOcp, CostConvention, OcpParams, OcpReport,
     ReferenceInterpolation, REPORT_ROW, TABLE2_NAMES,
@@ -50,8 +51,8 @@ pub struct Args {
     #[arg(long)]
     crocoddyl_qp: bool,
     /// Maximum number of iterations.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
-    max_iter: u32,
+    #[arg(long, default_value_t = 100, value_parser = crate::args::whole_in(1, u32::MAX as u64), allow_hyphen_values = true)]
+    max_iter: u64,
     /// Write SVG plots (swing-foot height vs reference, q, q̇, u) into this directory.
     #[arg(long, value_name = "DIR")]
     out: Option<std::path::PathBuf>,
@@ -99,10 +100,10 @@ pub fn run(a: Args) -> Result<()> {
         p.dq0 = args::vector::<3>("--dq0", q)?;
     }
     if let Some(v) = a.alpha {
-        p.alpha = v;
+        p.alpha = finite("--alpha", v)?;
     }
     if let Some(v) = a.step {
-        p.step = v;
+        p.step = finite("--step", v)?;
     }
     if let Some(v) = a.horizon {
         if !(v.is_finite() && v > 0.0) {
@@ -112,14 +113,25 @@ pub fn run(a: Args) -> Result<()> {
     }
     if !(a.dt.is_finite() && a.dt > 0.0 && a.dt <= p.horizon) {
         bail!(
-            "--dt: {} must be positive and at most T = {}",
+            "--dt: {} must be positive and at most the horizon T = {} (--horizon)",
             a.dt,
             p.horizon
         );
     }
     p.dt = a.dt;
+    if p.nodes() > MAX_OCP_NODES {
+        bail!(
+            "--dt: T/dt = {} nodes, more than {MAX_OCP_NODES} (the solver holds about 4 KiB per \
+             node); raise --dt or shorten --horizon",
+            p.nodes()
+        );
+    }
     settings.max_iter = a.max_iter as usize;
     let mut ocp = BipedOcp::<M>::with_settings(p, settings).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(dir) = &a.out {
+        // Before the solve: an unwritable folder would lose it.
+        crate::files::probe_dir("--out", dir)?;
+    }
     let r = ocp.solve();
     let plots = match &a.out {
         Some(dir) => write_plots(&ocp, dir)?,
@@ -134,14 +146,21 @@ pub fn run(a: Args) -> Result<()> {
             .iter()
             .map(record_json)
             .collect::<Vec<_>>());
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?)?;
     } else {
-        print_text(&a.row, &ocp, &r);
+        print_text(&a.row, &ocp, &r)?;
         for f in &plots {
-            println!("wrote {f}");
+            outln!("wrote {f}")?;
         }
     }
     Ok(())
+}
+
+fn finite(flag: &str, v: f64) -> Result<f64> {
+    if !v.is_finite() {
+        bail!("{flag}: must be a finite number, got {v}");
+    }
+    Ok(v)
 }
 
 /// The summary of a solve as JSON (shared with `biped bench ocp`).
@@ -195,20 +214,20 @@ fn record_json(r: &IterationRecord) -> Value {
     })
 }
 
-fn print_text(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) {
+fn print_text(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) -> Result<()> {
     let p = ocp.params();
     let s = &r.summary;
-    println!(
+    outln!(
         "OCP `{row}`: q0 = ({:.3}, {:.3}, {:.3}), q̇0 = ({:.3}, {:.3}, {:.3}), α = {}, step {} m, T = {} s, dt = {} s (N = {})",
         p.q0[0], p.q0[1], p.q0[2], p.dq0[0], p.dq0[1], p.dq0[2], p.alpha, p.step, p.horizon, p.dt, ocp.nodes()
-    );
-    println!(
+    )?;
+    outln!(
         "cost convention {}, reference z* over {}, box-QP tolerance {:e}",
         p.convention.name(),
         p.interpolation.name(),
         ocp.solver().settings().qp.th_grad
-    );
-    println!(
+    )?;
+    outln!(
         "{:>4} {:>14} {:>10} {:>10} {:>10} {:>9} {:>8} {:>9} {:>5} {:>7} {:>7} {:>7}",
         "iter",
         "cost",
@@ -222,9 +241,9 @@ fn print_text(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) {
         "diff µs",
         "bwd µs",
         "fwd µs"
-    );
+    )?;
     for rec in ocp.solver().records() {
-        println!(
+        outln!(
             "{:>4} {:>14.8} {:>10.3e} {:>10.3e} {:>10.3e} {:>9.6} {:>8.0e} {:>9.2e} {:>5} {:>7.0} {:>7.0} {:>7.0}{}",
             rec.iter,
             rec.cost,
@@ -239,31 +258,36 @@ fn print_text(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) {
             rec.t_backward.as_secs_f64() * 1e6,
             rec.t_forward.as_secs_f64() * 1e6,
             if rec.accepted { "" } else { "  (no step accepted)" },
-        );
+        )?;
     }
     let ms = r.solve_time.as_secs_f64() * 1e3;
-    println!(
+    outln!(
         "{:?} after {} iterations (Crocoddyl's solver.iter = {}) in {ms:.2} ms ({:.3} ms per iteration)",
         s.status,
         s.iterations,
         s.iterations.saturating_sub(1),
         ms / s.iterations.max(1) as f64
-    );
-    println!(
+    )?;
+    outln!(
         "cost {:.6}; swing foot at T = ({:.4}, {:.4}) m; max |u| = {:.3} N·m",
-        s.cost, r.foot_landing[0], r.foot_landing[1], r.max_torque
-    );
+        s.cost,
+        r.foot_landing[0],
+        r.foot_landing[1],
+        r.max_torque
+    )?;
     let b = ocp.cost_breakdown();
-    println!(
+    outln!(
         "  running: foot height {:.5}, torso {:.5}, control {:.5}; terminal: step {:.5}, height {:.5}, torso {:.5}",
         b.foot_height, b.torso, b.control, b.terminal_step, b.terminal_height, b.terminal_torso
-    );
+    )?;
     if row == REPORT_ROW {
-        println!(
+        outln!(
             "Crocoddyl 3.2.1: {} iterations, cost {}, foot ≈ (0.363, −0.011) m",
-            CROCODDYL.0, CROCODDYL.1
-        );
+            CROCODDYL.0,
+            CROCODDYL.1
+        )?;
     }
+    Ok(())
 }
 
 const COLORS: [RGBColor; 3] = [
@@ -275,9 +299,21 @@ const COLORS: [RGBColor; 3] = [
 /// A plotted series: label, colour, dashed, points.
 type Series = (String, RGBColor, bool, Vec<(f64, f64)>);
 
-/// One SVG chart of several series against time.
+/// One SVG chart of several series against time, written atomically.
 fn chart(path: &Path, title: &str, y_desc: &str, series: &[Series]) -> Result<()> {
-    let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (900, 500)).into_drawing_area();
+    draw_chart(root, title, y_desc, series)?;
+    biped_sim::output::write_atomic(path, svg.as_bytes())?;
+    Ok(())
+}
+
+fn draw_chart(
+    root: DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    y_desc: &str,
+    series: &[Series],
+) -> Result<()> {
     root.fill(&WHITE)?;
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for (_, _, _, pts) in series {
@@ -321,8 +357,6 @@ fn chart(path: &Path, title: &str, y_desc: &str, series: &[Series]) -> Result<()
 
 /// Swing-foot height vs reference, q, q̇ and u over the horizon; returns the files written.
 fn write_plots(ocp: &BipedOcp<M>, dir: &Path) -> Result<Vec<String>> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("--out: cannot create {}", dir.display()))?;
     let dt = ocp.params().dt;
     let n = ocp.nodes();
     let xs = ocp.xs();

@@ -46,13 +46,13 @@ pub struct Args {
     #[arg(long, value_name = "FILE|NAME")]
     standard: Option<String>,
     /// Steps each walk must complete.
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..=10000))]
+    #[arg(long, default_value_t = 30, value_parser = crate::args::whole_in(1, 10000), allow_hyphen_values = true)]
     steps: u64,
     /// Noise seeds per level (a level passes when every seed's walk completes).
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    #[arg(long, default_value_t = 5, value_parser = crate::args::whole_in(1, 1000), allow_hyphen_values = true)]
     seeds: u64,
     /// Bisection iterations per limit.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=60))]
+    #[arg(long, default_value_t = 10, value_parser = crate::args::whole_in(1, 60), allow_hyphen_values = true)]
     iterations: u64,
     /// iLQR impact policy.
     #[arg(long, default_value = "hold", value_parser = ImpactPolicy::NAMES)]
@@ -68,9 +68,9 @@ pub struct Args {
 fn ilqr_params(arg: &str) -> Result<IlqrParams> {
     let path = Path::new(arg);
     if path.exists() || arg.ends_with(".toml") {
-        return Ok(IlqrParams::read(path)?);
+        return crate::args::ilqr_params("--ilqr", "biped robustness --ilqr", path);
     }
-    crate::cmd::ilqr::row_params(arg).map_err(|e| anyhow::anyhow!("--ilqr: {e:#}"))
+    crate::cmd::ilqr::row_params("--ilqr", arg)
 }
 
 fn standard_params(arg: &str) -> Result<WalkParams> {
@@ -82,7 +82,7 @@ fn standard_params(arg: &str) -> Result<WalkParams> {
     }
     let path = Path::new(arg);
     if path.exists() || arg.ends_with(".toml") {
-        return Ok(WalkParams::read(path)?);
+        return crate::args::standard_params("--standard", "biped robustness --standard", path);
     }
     bail!(
         "--standard: `{arg}` is not a file, a Table 1 row ({}) or a preset ({})",
@@ -145,21 +145,24 @@ pub fn run(a: Args) -> Result<()> {
             "pairs": results,
             "report_ilqr": { "sigma_q": REPORT_SIGMA_Q, "sigma_dq": REPORT_SIGMA_DQ, "hip_force_n": REPORT_FORCE, "cot_change": [-0.4, -0.3] },
         });
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?)?;
         return Ok(());
     }
-    println!(
+    outln!(
         "{} steps on model {}, dopri (rtol 1e-8, atol 1e-10); noise σ = s·σ_ref with σ_ref = σ_q {:?} rad, σ_q̇ {:?} rad/s, clipped at ±3σ, all of {} seeds; bisection {} iterations",
         settings.steps, walk_model(), REPORT_SIGMA_Q, REPORT_SIGMA_DQ, settings.seeds.len(), settings.iterations
-    );
+    )?;
     for r in &results {
-        print_pair(r);
+        print_pair(r)?;
     }
-    println!(
+    outln!(
         "\nreport's iLQR: s = 1 (σ_q {:?}, σ_q̇ {:?}), hip force [{}, {}] N, CoT 30–40 % lower",
-        REPORT_SIGMA_Q, REPORT_SIGMA_DQ, REPORT_FORCE[0], REPORT_FORCE[1]
-    );
-    println!("(measured: noise on the state the controller sees, 1 kHz samples interpolated; x+: the same σ added to the true state after every impact)");
+        REPORT_SIGMA_Q,
+        REPORT_SIGMA_DQ,
+        REPORT_FORCE[0],
+        REPORT_FORCE[1]
+    )?;
+    outln!("(measured: noise on the state the controller sees, 1 kHz samples interpolated; x+: the same σ added to the true state after every impact)")?;
     Ok(())
 }
 
@@ -219,10 +222,10 @@ fn compare(
     }))
 }
 
-fn print_pair(r: &serde_json::Value) {
+fn print_pair(r: &serde_json::Value) -> Result<()> {
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    println!();
-    println!(
+    outln!()?;
+    outln!(
         "{:<22} {:>8} {:>9} {:>7} | {:>6} {:>10} {:>6} {:>6} {:>16}",
         "controller",
         "v (m/s)",
@@ -233,11 +236,11 @@ fn print_pair(r: &serde_json::Value) {
         "both",
         "x+",
         "hip force (N)"
-    );
+    )?;
     for (kind, label) in [("standard", "standard"), ("ilqr", "iLQR")] {
         let c = &r[kind];
         let l = &c["limits"];
-        println!(
+        outln!(
             "{:<22} {:>8.4} {:>9.2} {:>7.4} | {:>6.3} {:>10.3} {:>6.3} {:>6.3} {:>16}",
             format!("{label} {}", c["name"].as_str().unwrap_or("")),
             f(&c["velocity"]),
@@ -252,12 +255,13 @@ fn print_pair(r: &serde_json::Value) {
                 f(&l["hip_force_n"][0]),
                 f(&l["hip_force_n"][1])
             )
-        );
+        )?;
     }
-    println!(
+    outln!(
         "iLQR cost of transport {:+.1} % against the standard controller",
         100.0 * f(&r["cot_change_ilqr_vs_standard"])
-    );
+    )?;
+    Ok(())
 }
 
 fn walk_model() -> &'static str {

@@ -5,7 +5,8 @@
 use crate::args;
 use anyhow::{bail, Context, Result};
 use biped_dynamics::{with_model, Model};
-use biped_sim::output::{write_all, AnimationOptions};
+use biped_sim::limits::{gib, MAX_DT, MAX_SAMPLE_BYTES, MAX_STEPS, MIN_DT};
+use biped_sim::output::{csv, write_all, AnimationOptions};
 use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
 use biped_sim::walk::{DEFAULT_ATOL, DEFAULT_DT, DEFAULT_OUTPUT_PERIOD, DEFAULT_RTOL};
 use biped_sim::{Integrator, Metrics, Walk, WalkConfig, WalkParams, Walker};
@@ -60,14 +61,15 @@ pub(crate) struct OutputArgs {
     #[arg(long, conflicts_with = "out")]
     no_files: bool,
     /// Trajectory output period, s (rounded to a multiple of dt for fixed-step integrators).
-    #[arg(long, value_name = "S", default_value_t = DEFAULT_OUTPUT_PERIOD, allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_OUTPUT_PERIOD, allow_hyphen_values = true, conflicts_with = "no_files")]
     sample_dt: f64,
     /// Animation speed: simulated seconds per second shown (1 = real time, 0.25 = 4× slower).
     #[arg(
         long,
         value_name = "X",
         default_value_t = 1.0,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        conflicts_with = "no_files"
     )]
     realtime_factor: f64,
     /// Animation key frame every SKIP trajectory samples (thins frames; speed is set by the
@@ -76,9 +78,11 @@ pub(crate) struct OutputArgs {
         long,
         value_name = "N",
         default_value_t = 10,
-        allow_hyphen_values = true
+        value_parser = crate::args::whole_in(1, u32::MAX as u64),
+        allow_hyphen_values = true,
+        conflicts_with = "no_files"
     )]
-    skip: i64,
+    skip: u64,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -112,6 +116,23 @@ impl OutputArgs {
         });
         if out_dir.is_some() {
             cfg.output_period = Some(cfg.snap_output_period(self.sample_dt));
+            let bytes = cfg.sample_bytes_bound();
+            if bytes > MAX_SAMPLE_BYTES as f64 {
+                bail!(
+                    "--sample-dt: {} s over {} steps (each up to the {} s step timeout) may need \
+                     {} of trajectory samples, more than the {} limit; raise --sample-dt, walk \
+                     fewer --steps or use --no-files",
+                    self.sample_dt,
+                    cfg.steps,
+                    cfg.step_timeout,
+                    gib(bytes),
+                    gib(MAX_SAMPLE_BYTES as f64)
+                );
+            }
+        }
+        if let Some(dir) = &out_dir {
+            // Before the walk: an unwritable folder would lose it.
+            crate::files::probe_dir("--out", dir)?;
         }
         let anim = AnimationOptions {
             title,
@@ -148,7 +169,7 @@ struct Source {
 
 fn source(a: &Args) -> Result<Source> {
     if let Some(path) = &a.params {
-        let params = WalkParams::read(path)?;
+        let params = args::standard_params("--params", "biped walk --params", path)?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -190,6 +211,15 @@ pub(crate) fn integrator(a: &IntegratorArgs, from_file: Option<Integrator>) -> R
     let fixed = name != "dopri";
     if let Some(dt) = a.dt {
         positive("--dt", dt)?;
+        if dt < MIN_DT {
+            bail!(
+                "--dt: must be at least {MIN_DT:e} s, got {dt:e} (a swing phase of up to 2 s would \
+                 take more than 200000 steps)"
+            );
+        }
+        if dt > MAX_DT {
+            bail!("--dt: must be at most {MAX_DT} s, got {dt}");
+        }
         if !fixed {
             bail!("--dt: applies to the fixed-step integrators (--integrator rk4, semi-implicit or euler), not dopri");
         }
@@ -238,8 +268,8 @@ pub(crate) fn steps(flag: &Option<String>, from_file: Option<usize>) -> Result<u
             if n < 1 {
                 bail!("--steps: must be at least 1, got {n}");
             }
-            if n > 1_000_000 {
-                bail!("--steps: at most 1000000, got {n}");
+            if n > MAX_STEPS as i64 {
+                bail!("--steps: at most {MAX_STEPS}, got {n}");
             }
             Ok(n as usize)
         }
@@ -405,24 +435,40 @@ pub(crate) fn report<M: Model>(
 ) -> Result<()> {
     let mut files = Vec::new();
     if let Some(dir) = o.out_dir {
-        files = write_all::<M>(walk, dir, o.anim)?.files;
+        if walk.samples.is_empty() {
+            // The walk ended before its first swing phase (a start that has already fallen):
+            // nothing to plot or animate, but the (empty) tables, the parameters and the summary.
+            files = write_tables::<M>(walk, dir)?;
+        } else {
+            files = write_all::<M>(walk, dir, o.anim)?.files;
+        }
         files.push(save_params(dir)?);
     }
     let summary = summary(d, o, walk, metrics, wall, &files);
     if let Some(dir) = o.out_dir {
         let p = dir.join("summary.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&summary)? + "\n")
+        let text = serde_json::to_string_pretty(&summary)? + "\n";
+        biped_sim::output::write_atomic(&p, text.as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))?;
         files.push(p);
     }
     if o.json {
         let mut s = summary;
         s["files"] = json!(files);
-        println!("{}", serde_json::to_string_pretty(&s)?);
+        outln!("{}", serde_json::to_string_pretty(&s)?)?;
     } else {
-        print_text(d, o, walk, metrics, wall, &files);
+        print_text(d, o, walk, metrics, wall, &files)?;
     }
     Ok(())
+}
+
+/// `trajectory.csv` and `steps.csv` of a walk without samples.
+fn write_tables<M: Model>(walk: &Walk, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let (trajectory, steps) = (dir.join("trajectory.csv"), dir.join("steps.csv"));
+    csv::write_trajectory::<M>(walk, &trajectory)?;
+    csv::write_steps(walk, &steps)?;
+    Ok(vec![trajectory, steps])
 }
 
 fn summary(
@@ -458,23 +504,37 @@ fn summary(
     s
 }
 
-fn print_text(d: &Described, o: &Output, walk: &Walk, m: &Metrics, wall: f64, files: &[PathBuf]) {
-    println!(
+fn print_text(
+    d: &Described,
+    o: &Output,
+    walk: &Walk,
+    m: &Metrics,
+    wall: f64,
+    files: &[PathBuf],
+) -> Result<()> {
+    outln!(
         "walking {} on model {}: {} steps, {}",
         d.heading,
         walk.model,
         o.cfg.steps,
         o.cfg.integrator.describe()
-    );
+    )?;
     for line in &d.details {
-        println!("{line}");
+        outln!("{line}")?;
     }
-    println!(
+    outln!(
         "{:>4} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8}",
-        "step", "t0 (s)", "T (s)", "L (m)", "v (m/s)", "f (Hz)", "W (J)", "KE loss"
-    );
+        "step",
+        "t0 (s)",
+        "T (s)",
+        "L (m)",
+        "v (m/s)",
+        "f (Hz)",
+        "W (J)",
+        "KE loss"
+    )?;
     for s in &walk.steps {
-        println!(
+        outln!(
             "{:>4} {:>8.4} {:>8.4} {:>9.4} {:>9.4} {:>8.4} {:>8.2} {:>7.2}%",
             s.step,
             s.t_start,
@@ -484,42 +544,55 @@ fn print_text(d: &Described, o: &Output, walk: &Walk, m: &Metrics, wall: f64, fi
             s.frequency,
             s.work,
             100.0 * s.impact_loss()
-        );
+        )?;
     }
-    println!("outcome: {}", walk.outcome);
+    outln!("outcome: {}", walk.outcome)?;
     if m.steps_walked > 0 {
         let st = &m.steady;
         if !walk.outcome.is_completed() {
-            println!(
+            outln!(
                 "(the run failed: the metrics below cover the {} completed steps only)",
                 m.steps_walked
-            );
+            )?;
         }
-        println!(
+        outln!(
             "steady state (mean of the last {} steps): velocity {:.4} m/s, frequency {:.4} Hz, step length {:.4} m, step time {:.4} s",
             st.steps, st.velocity, st.frequency, st.step_length, st.step_time
-        );
-        println!(
+        )?;
+        outln!(
             "cost of transport {:.2} J/m (steady {:.2}): {:.2} J of positive motor work over {:.3} m in {:.3} s",
             m.cot, st.cot, m.work, m.distance, walk.t_end
-        );
+        )?;
         for line in &d.footer {
-            println!("{line}");
+            outln!("{line}")?;
         }
     }
-    println!(
+    outln!(
         "simulated {:.3} s in {:.3} ms ({} right-hand-side evaluations)",
         walk.t_end,
         wall * 1e3,
         walk.stats.n_rhs
-    );
-    if let Some(dir) = o.out_dir {
-        println!(
+    )?;
+    if let (Some(dir), true) = (o.out_dir, walk.samples.is_empty()) {
+        outln!(
+            "wrote {} files to {}: the walk ended at its start, so there is no trajectory to plot \
+             or animate; data {}",
+            files.len(),
+            dir.display(),
+            files
+                .iter()
+                .filter_map(|f| f.file_name().map(|n| n.to_string_lossy()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )?;
+    } else if let Some(dir) = o.out_dir {
+        outln!(
             "wrote {} files to {}: open animation.svg in a browser; plots angles.svg, velocities.svg, \
              phase_portraits.svg, torques.svg, energy.svg, hip_velocity.svg, steps.svg, gait.svg; \
              data trajectory.csv, steps.csv, summary.json, params.toml",
             files.len(),
             dir.display()
-        );
+        )?;
     }
+    Ok(())
 }

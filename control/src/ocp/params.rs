@@ -7,6 +7,7 @@ use biped_dynamics::{Model, Trig};
 use nalgebra::Vector3;
 
 use super::State;
+use crate::limits::MAX_OCP_NODES;
 
 /// How a squared residual `r` with weight `w` enters the cost.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -198,9 +199,9 @@ impl OcpParams {
                 self.horizon, self.dt
             )));
         }
-        if self.nodes() > 10_000_000 {
+        if self.nodes() > MAX_OCP_NODES {
             return Err(OcpError(format!(
-                "T/dt = {} nodes is too many",
+                "T/dt = {} nodes is too many: at most {MAX_OCP_NODES} (about 4 KiB each)",
                 self.nodes()
             )));
         }

@@ -22,6 +22,8 @@ use biped_sim::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::limits::MAX_TUNE_STEPS;
+
 /// The objective value of a failed walk (fall, backward walk, timeout, non-finite state, …),
 /// as in the report (§2.6.1).
 pub const FAILURE: f64 = 1000.0;
@@ -135,6 +137,9 @@ impl ObjectiveSpec {
         }
         if self.steps == 0 {
             return Err(("steps", "must be at least 1".into()));
+        }
+        if self.steps > MAX_TUNE_STEPS {
+            return Err(("steps", format!("must be at most {MAX_TUNE_STEPS}")));
         }
         Ok(())
     }

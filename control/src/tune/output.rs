@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use biped_sim::output::write_atomic;
 use plotters::prelude::*;
 
 use super::sweep::{report_span, Shard, SweepRecord};
@@ -68,10 +69,11 @@ pub fn append_jsonl(path: &Path, r: &SweepRecord) -> Result<(), OutputError> {
     f.flush().map_err(io(path))
 }
 
-/// Write records as JSON lines (replacing the file).
+/// Write records as JSON lines (replacing the file atomically: it holds either its previous
+/// lines or all of these).
 pub fn write_jsonl(path: &Path, records: &[SweepRecord]) -> Result<(), OutputError> {
     let text: String = records.iter().map(|r| json_line(r) + "\n").collect();
-    std::fs::write(path, text).map_err(io(path))
+    write_atomic(path, text.as_bytes()).map_err(io(path))
 }
 
 /// Read a JSON-lines file of records (blank lines skipped).
@@ -126,7 +128,7 @@ pub fn write_csv(path: &Path, records: &[SweepRecord]) -> Result<(), OutputError
             r.outcome.replace('"', "'")
         ));
     }
-    std::fs::write(path, s).map_err(io(path))
+    write_atomic(path, s.as_bytes()).map_err(io(path))
 }
 
 /// The result of a merge.
@@ -143,18 +145,18 @@ pub struct Merged {
 }
 
 /// Merge the records of the shards of one sweep: all must share the criterion, range and
-/// shard count; a target seen twice (a shard re-run) keeps its lower-objective record. Unless
-/// `partial`, missing shards or targets are an error that names them.
+/// shard count; a target seen twice (a shard re-run) keeps its lower-objective record. A file
+/// without records (a shard whose block of targets is empty) adds nothing. Unless `partial`,
+/// missing shards or targets are an error that names them.
 pub fn merge(files: &[(PathBuf, Vec<SweepRecord>)], partial: bool) -> Result<Merged, OutputError> {
     let mut first: Option<(&Path, &SweepRecord)> = None;
     let mut by_index: BTreeMap<usize, SweepRecord> = BTreeMap::new();
     let mut duplicates = 0;
     for (path, records) in files {
         if records.is_empty() {
-            return Err(OutputError::Merge(format!(
-                "{}: holds no sweep record",
-                path.display()
-            )));
+            // A shard without targets (more shards than targets) or one stopped before its
+            // first target: the checks of missing shards and targets below name what lacks.
+            continue;
         }
         for r in records {
             match first {
@@ -192,7 +194,11 @@ pub fn merge(files: &[(PathBuf, Vec<SweepRecord>)], partial: bool) -> Result<Mer
         }
     }
     let Some((_, r0)) = first else {
-        return Err(OutputError::Merge("no files to merge".into()));
+        return Err(OutputError::Merge(match files {
+            [] => "no files to merge".into(),
+            [(path, _)] => format!("{}: holds no sweep record", path.display()),
+            _ => format!("none of the {} files holds a sweep record", files.len()),
+        }));
     };
     let (n, shards) = (r0.sweep.targets, r0.sweep.shards);
     let range = super::sweep::TargetRange::parse(&r0.sweep.range).map_err(OutputError::Merge)?;
@@ -384,5 +390,5 @@ pub fn write_svg(path: &Path, records: &[SweepRecord], title: &str) -> Result<()
         .map_err(|e| perr(&e))?;
         root.present().map_err(|e| perr(&e))?;
     }
-    std::fs::write(path, svg).map_err(io(path))
+    write_atomic(path, svg.as_bytes()).map_err(io(path))
 }

@@ -22,7 +22,8 @@ use std::time::Instant;
 use biped_dynamics::Model;
 use biped_sim::params::{Criterion, TABLE_1};
 use biped_sim::{Row, WalkParams};
-use serde::{Deserialize, Serialize};
+use serde::de::Error as _;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use super::bounds::Bounds;
 use super::monitor::Monitor;
@@ -33,8 +34,11 @@ use super::objective::{params_of, phi_of, Evaluation, Objective, ObjectiveError,
 /// Default relative tolerance within which a target counts as reached (2 %).
 pub const DEFAULT_TOLERANCE: f64 = 0.02;
 
-/// Most targets a range may hold.
-pub const MAX_TARGETS: usize = 100_000;
+use crate::limits::MAX_SHARDS;
+pub use crate::limits::MAX_TARGETS;
+
+/// Smallest start, end or step of a range: [`TargetRange::targets`] rounds to 1e-9.
+pub const MIN_TARGET: f64 = 1e-6;
 
 /// Targets `start, start + step, …` up to `end` (inclusive, to 1e-9 of a step).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -48,7 +52,8 @@ pub struct TargetRange {
 }
 
 impl TargetRange {
-    /// Parse `A:B:STEP` (`A ≤ B`, `STEP > 0`, all finite and > 0), or `A` alone for one target.
+    /// Parse `A:B:STEP` (`A ≤ B`, `STEP > 0`, all finite and at least [`MIN_TARGET`]), or `A`
+    /// alone for one target.
     pub fn parse(text: &str) -> Result<Self, String> {
         let parts: Vec<&str> = text.split(':').map(str::trim).collect();
         let num = |s: &str, what: &str| -> Result<f64, String> {
@@ -57,6 +62,11 @@ impl TargetRange {
             })?;
             if !v.is_finite() || v <= 0.0 {
                 return Err(format!("{what} {v} must be a finite number > 0"));
+            }
+            if v < MIN_TARGET {
+                return Err(format!(
+                    "{what} {v} is below {MIN_TARGET} (targets are kept to 1e-9)"
+                ));
             }
             Ok(v)
         };
@@ -81,14 +91,20 @@ impl TargetRange {
         }
         let n = r.len();
         if n > MAX_TARGETS {
-            return Err(format!("{n} targets; at most {MAX_TARGETS}"));
+            let count = ((r.end - r.start) / r.step).floor() + 1.0;
+            let count = if count < 1e15 {
+                count.to_string()
+            } else {
+                format!("{count:e}")
+            };
+            return Err(format!("{count} targets; at most {MAX_TARGETS}"));
         }
         Ok(r)
     }
 
-    /// Number of targets.
+    /// Number of targets (saturating: a range too long to count has `usize::MAX`).
     pub fn len(&self) -> usize {
-        ((self.end - self.start) / self.step + 1e-9).floor() as usize + 1
+        (((self.end - self.start) / self.step + 1e-9).floor() as usize).saturating_add(1)
     }
 
     /// `false`: a range holds at least its start.
@@ -159,6 +175,9 @@ impl Shard {
         if count == 0 {
             return Err(format!("`{text}`: N must be at least 1"));
         }
+        if count > MAX_SHARDS {
+            return Err(format!("`{text}`: N must be at most {MAX_SHARDS}"));
+        }
         if index == 0 || index > count {
             return Err(format!(
                 "`{text}`: K must be between 1 and N = {count} (shards are numbered from 1)"
@@ -186,11 +205,13 @@ impl Shard {
 pub struct SweepInfo {
     /// The whole range, `A:B:STEP`.
     pub range: String,
-    /// Targets in the whole range.
+    /// Targets in the whole range (at most [`MAX_TARGETS`], also when read).
+    #[serde(deserialize_with = "bounded_targets")]
     pub targets: usize,
     /// This record's shard K.
     pub shard: usize,
-    /// Shards N.
+    /// Shards N (at most [`MAX_SHARDS`], also when read).
+    #[serde(deserialize_with = "bounded_shards")]
     pub shards: usize,
     /// Multistart settings (seed, starts, budget).
     pub multistart: MultistartSettings,
@@ -204,6 +225,25 @@ pub struct SweepInfo {
     pub model: String,
     /// Where the chain started (a Table 1 row or a file).
     pub from: String,
+}
+
+/// A count read from a file, with the bound of its flag: an error names the key.
+fn bounded<'de, D: Deserializer<'de>>(d: D, key: &str, max: usize) -> Result<usize, D::Error> {
+    let n = usize::deserialize(d)?;
+    if n > max {
+        return Err(D::Error::custom(format!(
+            "key `{key}`: {n} is more than {max}"
+        )));
+    }
+    Ok(n)
+}
+
+fn bounded_targets<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    bounded(d, "sweep.targets", MAX_TARGETS)
+}
+
+fn bounded_shards<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    bounded(d, "sweep.shards", MAX_SHARDS)
 }
 
 /// The result of one target of a sweep: one JSON line.
@@ -317,13 +357,20 @@ pub fn tuned_params<M: Model>(
     }
 }
 
+/// Most stages of a continuation ([`continuation_targets`]): a far target or a tiny step
+/// spaces the stages more widely instead of making their number (and the work) unbounded.
+pub const MAX_CONTINUATION_STAGES: usize = 64;
+
 /// The intermediate targets from `from` to `to` (both excluded) spaced geometrically by at
-/// most the ratio `1 + step`; empty when `from` is within `step` of `to` or not a value.
+/// most the ratio `1 + step`, or by whatever ratio gives [`MAX_CONTINUATION_STAGES`] stages
+/// when that is more; empty when `from` is within `step` of `to` or not a value.
 pub fn continuation_targets(from: f64, to: f64, step: f64) -> Vec<f64> {
     if !(from.is_finite() && from > 0.0 && step > 0.0) || (from - to).abs() <= step * to {
         return Vec::new();
     }
-    let n = ((to / from).ln().abs() / (1.0 + step).ln()).ceil() as usize;
+    let n = ((to / from).ln().abs() / (1.0 + step).ln())
+        .ceil()
+        .min((MAX_CONTINUATION_STAGES + 1) as f64) as usize;
     (1..n)
         .map(|j| from * (to / from).powf(j as f64 / n as f64))
         .collect()

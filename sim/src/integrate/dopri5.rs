@@ -356,6 +356,7 @@ pub struct Dopri5 {
     first_step: Option<f64>,
     event_tol: f64,
     n_quad: usize,
+    max_evals: usize,
 }
 
 impl Dopri5 {
@@ -374,7 +375,22 @@ impl Dopri5 {
             first_step: None,
             event_tol: 1e-12,
             n_quad: 0,
+            max_evals: usize::MAX,
         })
+    }
+
+    /// A budget of right-hand-side evaluations per run (default: none): a step attempt whose
+    /// 6 evaluations would take the count past `max_evals` is not made, and the run ends with
+    /// [`Outcome::BudgetExhausted`] at the last accepted state. The 2 evaluations of the start
+    /// are always made.
+    pub fn with_max_evaluations(mut self, max_evals: usize) -> Self {
+        self.max_evals = max_evals;
+        self
+    }
+
+    /// The budget of right-hand-side evaluations per run (`usize::MAX`: none).
+    pub fn max_evaluations(&self) -> usize {
+        self.max_evals
     }
 
     /// Declare the last `n_quad` state entries quadrature states, excluded from error control
@@ -549,6 +565,9 @@ impl Dopri5 {
                         );
                     }
                     finish!(t, x, Outcome::StepTooSmall);
+                }
+                if stats.n_rhs.saturating_add(6) > self.max_evals {
+                    finish!(t, x, Outcome::BudgetExhausted);
                 }
                 let t_new = if t + h_try > t_end { t_end } else { t + h_try };
                 let h = t_new - t;

@@ -70,6 +70,7 @@ pub struct FixedStep {
     dt: f64,
     event_tol: f64,
     n_quad: usize,
+    max_evals: usize,
 }
 
 impl FixedStep {
@@ -83,7 +84,22 @@ impl FixedStep {
             dt,
             event_tol: 1e-12,
             n_quad: 0,
+            max_evals: usize::MAX,
         })
+    }
+
+    /// A budget of right-hand-side evaluations per run (default: none): a step whose
+    /// evaluations would take the count past `max_evals` is not taken, and the run ends with
+    /// [`Outcome::BudgetExhausted`] at the last step point. Locating an event (at most 201
+    /// re-steps) is finished even if it passes the budget.
+    pub fn with_max_evaluations(mut self, max_evals: usize) -> Self {
+        self.max_evals = max_evals;
+        self
+    }
+
+    /// The budget of right-hand-side evaluations per run (`usize::MAX`: none).
+    pub fn max_evaluations(&self) -> usize {
+        self.max_evals
     }
 
     /// Declare the last `n_quad` state entries quadrature states (see the type's docs).
@@ -268,6 +284,9 @@ impl FixedStep {
                 t0 + (k + 1) as f64 * dt
             };
             let h = t_next - t;
+            if stats.n_rhs.saturating_add(evals_per_step) > self.max_evals {
+                return done(t, x, Outcome::BudgetExhausted, last_event, n_events, stats);
+            }
             let x_next = step(&mut f, t, &x, h);
             stats.n_rhs += evals_per_step;
             if !all_finite(&x_next) {

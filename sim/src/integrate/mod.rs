@@ -14,7 +14,10 @@
 //!
 //! Every run returns a [`Solution`] whose [`Outcome`] tells how it ended; a non-finite state is
 //! an outcome ([`Outcome::NonFinite`]), never a panic. Invalid arguments are an
-//! [`IntegrateError`].
+//! [`IntegrateError`]. A run may be given a budget of right-hand-side evaluations
+//! ([`Dopri5::with_max_evaluations`], [`FixedStep::with_max_evaluations`]): a step that would
+//! exceed it is not taken, and the run ends with [`Outcome::BudgetExhausted`], so that a stiff
+//! problem costs bounded time.
 //!
 //! ```
 //! use biped_sim::integrate::{event, Direction, Dopri5, Hooks, Outcome};
@@ -206,6 +209,9 @@ pub enum Outcome {
     },
     /// The adaptive step fell below 10 ulp of `t` (scipy's "step size too small").
     StepTooSmall,
+    /// The next step would have spent more right-hand-side evaluations than the run's budget
+    /// (`with_max_evaluations`); the solution holds the last accepted state.
+    BudgetExhausted,
 }
 
 /// An event located during the run.

@@ -56,7 +56,38 @@ pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError 
 }
 
 pub(crate) fn write_file(path: &Path, text: &str) -> Result<(), OutputError> {
-    std::fs::write(path, text).map_err(io_err(path))
+    write_atomic(path, text.as_bytes()).map_err(io_err(path))
+}
+
+/// Writes `bytes` to `path` so that `path` never holds a part of them: into `NAME.tmp-PID`
+/// in the same folder first, flushed to the disk, then renamed over `path`. A write that
+/// fails (a full disk) or is interrupted leaves the previous file as it was; the temporary
+/// file is removed on failure.
+///
+/// Every output file of the project is written this way (walk outputs, parameters files,
+/// sweep files, plots).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let name = path.file_name().ok_or_else(|| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "the path does not end in a file name",
+        )
+    })?;
+    let mut tmp_name = name.to_os_string();
+    tmp_name.push(format!(".tmp-{}", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 /// Options of the animation.

@@ -17,8 +17,8 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct Args {
     /// Measured rounds; the median is reported.
-    #[arg(long, default_value_t = 51, value_parser = clap::value_parser!(u32).range(1..))]
-    rounds: u32,
+    #[arg(long, default_value_t = 51, value_parser = crate::args::whole_in(1, u32::MAX as u64), allow_hyphen_values = true)]
+    rounds: u64,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -209,36 +209,36 @@ pub fn run(a: Args) -> Result<()> {
             );
             o.insert("casadi_max_rel_diff".into(), json!(s.max_rel_diff));
         }
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?)?;
     } else {
-        println!(
+        outln!(
             "model {}: ns per call, median of {r} rounds over {} states",
             M::NAME,
             xs.len()
-        );
-        println!("  mass matrix M(q)                 {mass:8.2}");
-        println!("  Coriolis C(q, q̇)                 {coriolis:8.2}");
-        println!("  gravity G(q)                     {gravity:8.2}");
-        println!("  forward dynamics q̈               {fd:8.2}");
-        println!("  q̈ with ∂q̈/∂x and ∂q̈/∂u           {jac:8.2}");
-        println!("  3 sin/cos pairs, vectorised      {trig:8.2}");
-        println!("  3 sin/cos pairs, libm            {libm:8.2}");
+        )?;
+        outln!("  mass matrix M(q)                 {mass:8.2}")?;
+        outln!("  Coriolis C(q, q̇)                 {coriolis:8.2}")?;
+        outln!("  gravity G(q)                     {gravity:8.2}")?;
+        outln!("  forward dynamics q̈               {fd:8.2}")?;
+        outln!("  q̈ with ∂q̈/∂x and ∂q̈/∂u           {jac:8.2}")?;
+        outln!("  3 sin/cos pairs, vectorised      {trig:8.2}")?;
+        outln!("  3 sin/cos pairs, libm            {libm:8.2}")?;
         if let Some(s) = &side {
-            println!(
+            outln!(
                 "CasADi's generated C, {} (same states, alternating rounds):",
                 s.library.display()
-            );
-            println!(
+            )?;
+            outln!(
                 "  forward dynamics q̈               {:8.2}   ours / CasADi {:.3}",
                 s.casadi_fd,
                 s.fd / s.casadi_fd
-            );
-            println!(
+            )?;
+            outln!(
                 "  q̈ with ∂q̈/∂x and ∂q̈/∂u           {:8.2}   ours / CasADi {:.3}",
                 s.casadi_jac,
                 s.jac / s.casadi_jac
-            );
-            println!("  max relative difference to ours  {:8.2e}", s.max_rel_diff);
+            )?;
+            outln!("  max relative difference to ours  {:8.2e}", s.max_rel_diff)?;
         }
     }
     Ok(())

@@ -17,8 +17,8 @@ const GOAL: f64 = 48.0;
 #[derive(clap::Args)]
 pub struct Args {
     /// Number of cold solves; medians are reported.
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
-    repeats: u32,
+    #[arg(long, default_value_t = 30, value_parser = crate::args::whole_in(1, u32::MAX as u64), allow_hyphen_values = true)]
+    repeats: u64,
     /// A Table 2 row.
     #[arg(long, default_value = REPORT_ROW, value_name = "NAME")]
     row: String,
@@ -140,31 +140,35 @@ pub fn run(a: Args) -> Result<()> {
                     "speedup_vs_crocoddyl_quiet": speedup,
                     "goal_speedup": GOAL,
                 });
-                println!("{}", serde_json::to_string_pretty(&j)?);
+                outln!("{}", serde_json::to_string_pretty(&j)?)?;
             } else {
-                println!(
+                outln!(
                     "OCP `{}` (N = {nodes}): {it} iterations, cost {:.6}, {n} cold solves",
-                    a.row, r.summary.cost
-                );
-                println!("  solve        {solve_ms:8.3} ms median ({min_solve:.3} min), {:.3} ms per iteration", solve_ms / it as f64);
-                println!(
+                    a.row,
+                    r.summary.cost
+                )?;
+                outln!("  solve        {solve_ms:8.3} ms median ({min_solve:.3} min), {:.3} ms per iteration", solve_ms / it as f64)?;
+                outln!(
                     "  calc_diff    {cd_ms:8.3} ms  ({:.1} ns per node)",
                     cd_ms * 1e6 / (it * nodes) as f64
-                );
-                println!(
+                )?;
+                outln!(
                     "  backward     {bw_ms:8.3} ms  ({:.1} ns per node)",
                     bw_ms * 1e6 / (it * nodes) as f64
-                );
-                println!(
+                )?;
+                outln!(
                     "  forward      {fw_ms:8.3} ms  ({trials} rollouts, {:.1} ns per node)",
                     fw_ms * 1e6 / (trials * nodes) as f64
-                );
-                println!("  thread CPU   {cpu_ms:8.3} ms median per solve (wall time minus waits for a CPU)");
-                println!("  build        {build_ms:8.3} ms (problem and solver, not in the solve)");
-                println!(
+                )?;
+                outln!("  thread CPU   {cpu_ms:8.3} ms median per solve (wall time minus waits for a CPU)")?;
+                outln!("  build        {build_ms:8.3} ms (problem and solver, not in the solve)")?;
+                outln!(
                     "Crocoddyl 3.2.1: {}–{} ms on a quiet machine → {:.0}–{:.0}× (goal ≥ {GOAL}×)",
-                    CROCODDYL_MS.0, CROCODDYL_MS.1, speedup[0], speedup[1]
-                );
+                    CROCODDYL_MS.0,
+                    CROCODDYL_MS.1,
+                    speedup[0],
+                    speedup[1]
+                )?;
             }
         }
     }

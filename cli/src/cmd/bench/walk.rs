@@ -24,8 +24,8 @@ const SCIPY_ATOL: f64 = 1e-6;
 #[derive(clap::Args)]
 pub struct Args {
     /// Measured rounds; the median is reported.
-    #[arg(long, default_value_t = 31, value_parser = clap::value_parser!(u32).range(1..))]
-    rounds: u32,
+    #[arg(long, default_value_t = 31, value_parser = crate::args::whole_in(1, u32::MAX as u64), allow_hyphen_values = true)]
+    rounds: u64,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -134,12 +134,12 @@ pub fn run(a: Args) -> Result<()> {
             "ns_per_rhs_evaluation": like.ms * 1e6 / w.stats.n_rhs as f64,
             "rounds": rounds,
         });
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?)?;
     } else {
-        println!(
+        outln!(
             "30 steps of velocity-0.9 ({}), dopri rtol 1e-8, no output sampling, median of {rounds} rounds:",
             M::NAME
-        );
+        )?;
         for (t, what) in [
             (&like, "scipy's default, as solve_ivp's figure"),
             (&tight, "biped walk's default"),
@@ -149,21 +149,21 @@ pub fn run(a: Args) -> Result<()> {
             } else {
                 DEFAULT_ATOL
             };
-            println!(
+            outln!(
                 "  atol {atol:e} ({what}): {:7.3} ms ({} rhs evaluations, {} steps), real-time factor {:.0}, {:.0}x solve_ivp's {SOLVE_IVP_S} s",
                 t.ms,
                 t.walk.stats.n_rhs,
                 t.walk.stats.n_accepted,
                 rtf(t),
                 speedup(t)
-            );
+            )?;
         }
-        println!(
+        outln!(
             "  simulated {:.3} s, steady velocity {:.4} m/s; forward dynamics alone {fd_ns:.1} ns per call in this run ({:.1} ns per rhs evaluation in the walk)",
             w.t_end,
             m.steady.velocity,
             like.ms * 1e6 / w.stats.n_rhs as f64
-        );
+        )?;
     }
     Ok(())
 }

@@ -5,7 +5,8 @@ use super::*;
 pub(super) fn run_merge(a: &Args) -> Result<()> {
     let mut files = Vec::new();
     for p in &a.merge {
-        let records = read_jsonl(p).with_context(|| format!("--merge: {}", p.display()))?;
+        // The error names the file (and the line).
+        let records = read_jsonl(p).context("--merge")?;
         files.push((p.clone(), records));
     }
     let merged = merge(&files, a.partial).context("--merge")?;
@@ -17,8 +18,7 @@ pub(super) fn run_merge(a: &Args) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/tune-sweep-{}", crit.name())));
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("--out: cannot create folder {}", dir.display()))?;
+    crate::files::probe_dir("--out", &dir)?;
     let range = TargetRange::parse(&first.sweep.range).ok();
     let stem = format!("sweep-{}", crit.name());
     let files_out = write_sweep_files(
@@ -26,6 +26,7 @@ pub(super) fn run_merge(a: &Args) -> Result<()> {
         &stem,
         &merged.records,
         &format!("{crit} sweep {} (merged)", first.sweep.range),
+        true,
     )?;
     let seconds: f64 = merged.records.iter().map(|r| r.seconds).sum();
     let mut summary = sweep_summary(
@@ -43,9 +44,9 @@ pub(super) fn run_merge(a: &Args) -> Result<()> {
     summary["missing_targets"] = json!(merged.missing_targets);
     summary["duplicates"] = json!(merged.duplicates);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
-        println!(
+        outln!(
             "merged {} files ({} shards of {}): {} targets{}{}",
             a.merge.len(),
             first.sweep.shards,
@@ -64,8 +65,8 @@ pub(super) fn run_merge(a: &Args) -> Result<()> {
             } else {
                 format!(", {} targets missing", merged.missing_targets.len())
             }
-        );
-        print_sweep_summary(&summary, crit);
+        )?;
+        print_sweep_summary(&summary, crit)?;
     }
     Ok(())
 }

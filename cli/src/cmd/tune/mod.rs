@@ -52,7 +52,8 @@ pub struct Args {
         long,
         value_name = "X",
         allow_hyphen_values = true,
-        requires = "criterion"
+        requires = "criterion",
+        conflicts_with_all = ["sweep", "merge"]
     )]
     target: Option<String>,
     /// Map the achievable range of this criterion: tune every target of --range, each
@@ -61,40 +62,65 @@ pub struct Args {
     sweep: Option<String>,
     /// Targets of the sweep, A:B:STEP [default: velocity 0.1:1.2:0.05, frequency
     /// 0.5:4.5:0.25, step-length 0.1:0.55:0.025].
-    #[arg(long, value_name = "A:B:STEP", requires = "sweep")]
+    #[arg(long, value_name = "A:B:STEP", allow_hyphen_values = true, requires = "sweep", conflicts_with_all = ["criterion", "merge"])]
     range: Option<String>,
     /// Run only the K-th of N contiguous blocks of the sweep's targets (1 ≤ K ≤ N), e.g. a
     /// Slurm array task: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT.
-    #[arg(long, value_name = "K/N", requires = "sweep")]
+    #[arg(long, value_name = "K/N", allow_hyphen_values = true, requires = "sweep", conflicts_with_all = ["criterion", "merge"])]
     shard: Option<String>,
     /// Merge the JSON-lines files of a sharded sweep (writes JSON lines, CSV and SVG to --out).
     #[arg(long, value_name = "FILES", num_args = 1..)]
     merge: Vec<PathBuf>,
     /// With --merge: accept missing shards or targets.
-    #[arg(long, requires = "merge")]
+    #[arg(long, requires = "merge", conflicts_with_all = ["criterion", "sweep"])]
     partial: bool,
     /// Start point: a Table 1 row or a parameters file [default: the Table 1 row with the
     /// lowest objective for the target].
-    #[arg(long, value_name = "ROW|FILE")]
+    #[arg(long, value_name = "ROW|FILE", conflicts_with = "merge")]
     from: Option<String>,
     /// Nelder–Mead starts (start 1 is the start point, the others random perturbations of it).
-    #[arg(long, value_name = "K", default_value = "4")]
+    #[arg(
+        long,
+        value_name = "K",
+        default_value = "4",
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
+    )]
     starts: String,
     /// Steps of the objective's walk (30 makes `biped walk`'s default 30-step replay exact).
-    #[arg(long, value_name = "N", default_value = "10")]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value = "10",
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
+    )]
     steps: String,
     /// Seed of the random starts (the result does not depend on the thread count).
-    #[arg(long, value_name = "S", default_value = "1")]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value = "1",
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
+    )]
     seed: String,
     /// Walks allowed per start.
-    #[arg(long, value_name = "E", default_value = "2000")]
+    #[arg(
+        long,
+        value_name = "E",
+        default_value = "2000",
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
+    )]
     max_evals: String,
     /// Weight w1 of |ε − ε_d| (eq 35).
     #[arg(
         long,
         value_name = "W",
         default_value_t = 3.0,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
     )]
     w1: f64,
     /// Weight w2 of the cost of transport (eq 35).
@@ -102,7 +128,8 @@ pub struct Args {
         long,
         value_name = "W",
         default_value_t = 0.001,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
     )]
     w2: f64,
     /// Weight of the first-step limit-cycle residual ‖x0 − x⁺‖ (0: off).
@@ -110,7 +137,8 @@ pub struct Args {
         long,
         value_name = "W",
         default_value_t = 0.0,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
     )]
     cycle_weight: f64,
     /// Approach a target farther than this (relative) from what the start walks at through
@@ -119,7 +147,8 @@ pub struct Args {
         long,
         value_name = "X",
         default_value_t = 0.15,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
     )]
     continuation: f64,
     /// Relative error within which a sweep's target counts as reached.
@@ -127,14 +156,21 @@ pub struct Args {
         long,
         value_name = "X",
         default_value_t = 0.02,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        requires = "sweep",
+        conflicts_with_all = ["criterion", "merge"]
     )]
     tolerance: f64,
     /// Worker threads [default: rayon's, all cores or RAYON_NUM_THREADS].
-    #[arg(long, value_name = "N")]
+    #[arg(
+        long,
+        value_name = "N",
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
+    )]
     threads: Option<String>,
     /// A generated model's name or model file [default: the --from file's, else three_link].
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "merge")]
     model: Option<String>,
     /// Output: the parameters file of a single tune [default: out/tune-<criterion>-<target>.toml],
     /// or the folder of a sweep or merge [default: out/tune-sweep-<criterion>].
@@ -174,10 +210,11 @@ pub fn run(a: Args) -> Result<()> {
         .model
         .as_deref()
         .or(from.as_ref().and_then(|(p, _)| p.model.as_deref()));
-    let model = args::model(model_arg).with_context(|| match (&a.model, &a.from) {
+    let origin = match (&a.model, &a.from) {
         (None, Some(f)) => format!("key `model` of parameters file {f}"),
         _ => "--model".to_string(),
-    })?;
+    };
+    let model = args::model_from(&origin, model_arg)?;
     let c = common(&a, crit, target.unwrap_or(1.0))?;
     let pool = match c.threads {
         Some(n) => Some(

@@ -50,11 +50,11 @@ impl Progress {
         self.bar.set_prefix(label);
     }
 
-    pub(super) fn println(&self, line: String) {
+    pub(super) fn println(&self, line: String) -> Result<(), crate::out::StdoutError> {
         if self.bar.is_hidden() {
-            println!("{line}");
+            outln!("{line}")
         } else {
-            self.bar.suspend(|| println!("{line}"));
+            self.bar.suspend(|| outln!("{line}"))
         }
     }
 

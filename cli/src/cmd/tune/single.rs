@@ -40,27 +40,28 @@ pub(super) fn run_single<M: Model>(
 ) -> Result<()> {
     let spec = c.spec_template;
     let crit = spec.criterion;
-    let (start, from_label) = resolve_start::<M>(&spec, from)?;
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/tune-{}-{target}.toml", crit.name())));
+    // Before the search: an unwritable --out would lose it.
+    crate::files::probe_file("--out", &out)?;
     let monitor = Arc::new(Monitor::new());
     let ms = &c.multistart;
+    // From here on Ctrl-C and SIGTERM stop the search, which still writes its best so far.
     let progress = Progress::start(&monitor, a.json, &format!("{crit} {target}"));
-    let tuned = tune_target::<M>(&spec, &start, &Bounds::default(), ms, &monitor);
+    let tuned = resolve_start::<M>(&spec, from).and_then(|(start, from_label)| {
+        let t = tune_target::<M>(&spec, &start, &Bounds::default(), ms, &monitor)?;
+        Ok((t, from_label))
+    });
     progress.finish();
-    let tuned = tuned?;
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("--out: cannot create folder {}", dir.display()))?;
-    }
+    let (tuned, from_label) = tuned?;
     tuned.params.write(&out).context("--out")?;
     let s = single_summary(&spec, &tuned, &from_label, &out, ms);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&s)?);
+        outln!("{}", serde_json::to_string_pretty(&s)?)?;
     } else {
-        print_single(&spec, &tuned, &from_label, &out, ms);
+        print_single(&spec, &tuned, &from_label, &out, ms)?;
     }
     Ok(())
 }
@@ -116,9 +117,9 @@ pub(super) fn print_single(
     from: &str,
     out: &Path,
     ms: &MultistartSettings,
-) {
+) -> Result<()> {
     let (c, e, r) = (spec.criterion, t.eval(), &t.result);
-    println!(
+    outln!(
         "tuned the standard controller for steady {c} {} {} (F = {}·|ε − ε_d| + {}·CoT{}, {} steps)",
         spec.target,
         c.unit(),
@@ -130,22 +131,24 @@ pub(super) fn print_single(
             String::new()
         },
         spec.steps
-    );
-    println!(
+    )?;
+    outln!(
         "  from {from}; {} Nelder–Mead starts (seed {}), at most {} walks each",
-        ms.starts, ms.seed, ms.nm.max_evals
-    );
+        ms.starts,
+        ms.seed,
+        ms.nm.max_evals
+    )?;
     for st in &t.stages {
-        println!(
+        outln!(
             "  continuation stage: target {:.4} -> {:.4} {} in {} walks",
             st.target,
             st.achieved,
             c.unit(),
             st.evaluations
-        );
+        )?;
     }
     for (i, run) in r.runs.iter().enumerate() {
-        println!(
+        outln!(
             "  start {:>2}: F {:.6} -> {:.6} ({} {:.4}), {} walks, {} restarts, {}",
             i + 1,
             run.start_value,
@@ -160,9 +163,9 @@ pub(super) fn print_single(
                 biped_control::tune::StopReason::Interrupted => "interrupted",
                 biped_control::tune::StopReason::Reached => "reached",
             }
-        );
+        )?;
     }
-    println!(
+    outln!(
         "achieved {c} {:.5} {} (target {}, {:+.3} %), cost of transport {:.3} J/m, F = {:.6}; {}",
         e.achieved,
         c.unit(),
@@ -171,9 +174,9 @@ pub(super) fn print_single(
         e.cot,
         e.value,
         e.outcome
-    );
-    println!("  {}", fmt_phi(&t.params));
-    println!(
+    )?;
+    outln!("  {}", fmt_phi(&t.params))?;
+    outln!(
         "evaluations {} in {:.2} s ({:.0} walks/s){}",
         t.evaluations,
         t.seconds,
@@ -183,10 +186,11 @@ pub(super) fn print_single(
         } else {
             ""
         }
-    );
-    println!(
+    )?;
+    outln!(
         "wrote {}: replay with `biped walk --params {}`",
         out.display(),
         out.display()
-    );
+    )?;
+    Ok(())
 }

@@ -35,19 +35,21 @@ pub(super) fn run_sweep<M: Model>(
         format!("sweep-{}", crit.name())
     };
     let params_dir = dir.join("params");
-    std::fs::create_dir_all(&params_dir)
-        .with_context(|| format!("--out: cannot create folder {}", params_dir.display()))?;
+    crate::files::probe_dir("--out", &params_dir)?;
     let jsonl = dir.join(format!("{stem}.jsonl"));
-    std::fs::write(&jsonl, "")
+    // The JSON lines of the targets are appended as they finish; an existing file (of an
+    // earlier run of this shard) is not truncated, so that an interrupted run loses nothing
+    // (the merge keeps the better record of a target seen twice). A run that completes
+    // replaces it with its own records at once.
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&jsonl)
         .with_context(|| format!("--out: cannot write {}", jsonl.display()))?;
     if block.is_empty() {
-        bail!(
-            "--shard {}: no targets (the range {} has {} targets for {} shards)",
-            shard.text(),
-            range.text(),
-            targets.len(),
-            shard.count
-        );
+        // More shards than targets (a job array larger than the sweep): nothing to tune;
+        // the (empty) shard file is there for the merge, which accepts it.
+        return empty_shard(a, crit, &range, shard, targets.len(), &jsonl);
     }
     let mid = targets[(block.start + block.end) / 2];
     let probe_spec = ObjectiveSpec {
@@ -69,7 +71,7 @@ pub(super) fn run_sweep<M: Model>(
     let ms = &c.multistart;
     let progress = Progress::start(&monitor, a.json, &format!("{crit} sweep"));
     if !a.json {
-        progress.println(format!(
+        let header = progress.println(format!(
             "sweep of steady {crit} over {} ({} targets{}), from {from_label}; {} starts × ≤ {} walks of {} steps per target",
             range.text(),
             targets.len(),
@@ -81,14 +83,18 @@ pub(super) fn run_sweep<M: Model>(
             ms.starts,
             ms.nm.max_evals,
             c.spec_template.steps
-        ));
-        progress.println(format!(
+        )).and_then(|()| progress.println(format!(
             "{:>8} {:>10} {:>9} {:>10} {:>8} {:>7} {:>8}  {}",
             "target", "achieved", "error", "CoT (J/m)", "walks", "time", "reached", "warm start"
-        ));
+        )));
+        if let Err(e) = header {
+            progress.finish();
+            return Err(e.into());
+        }
     }
     let t0 = Instant::now();
     let mut write_err: Option<anyhow::Error> = None;
+    let mut stdout_err: Option<crate::out::StdoutError> = None;
     let mut count = 0;
     let result = run_targets::<M>(&plan, &monitor, |r: &SweepRecord| {
         count += 1;
@@ -100,8 +106,8 @@ pub(super) fn run_sweep<M: Model>(
         if let Err(e) = append_jsonl(&jsonl, r) {
             write_err.get_or_insert(e.into());
         }
-        if !a.json {
-            progress.println(format!(
+        if !a.json && stdout_err.is_none() {
+            let printed = progress.println(format!(
                 "{:>8} {:>10.5} {:>+8.2}% {:>10.3} {:>8} {:>6.1}s {:>8}  {}",
                 r.target,
                 r.achieved,
@@ -119,6 +125,12 @@ pub(super) fn run_sweep<M: Model>(
                 r.warm_start
                     .map_or("start point".to_string(), |w| w.to_string())
             ));
+            // Nobody reads the table any more (or it cannot be written): stop, keep the
+            // targets done in the files, then report the failure.
+            if let Err(e) = printed {
+                monitor.request_stop();
+                stdout_err = Some(e);
+            }
         }
     });
     progress.finish();
@@ -127,12 +139,20 @@ pub(super) fn run_sweep<M: Model>(
         return Err(e);
     }
     let seconds = t0.elapsed().as_secs_f64();
+    // A stopped run leaves its JSON lines as appended (with any records of an earlier run
+    // of the shard, which the merge weighs against these): rewritten with this run's records
+    // alone, they could lose targets that only the earlier run reached.
+    let complete = !monitor.stopped();
     let files = write_sweep_files(
         &dir,
         &stem,
         &records,
         &format!("{crit} sweep {}", range.text()),
+        complete,
     )?;
+    if let Some(e) = stdout_err {
+        return Err(e.into());
+    }
     let interrupted = monitor.stopped();
     let summary = sweep_summary(
         &records,
@@ -144,9 +164,36 @@ pub(super) fn run_sweep<M: Model>(
         interrupted,
     );
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
-        print_sweep_summary(&summary, crit);
+        print_sweep_summary(&summary, crit)?;
+    }
+    Ok(())
+}
+
+/// A shard whose block of targets is empty: says so (its shard file, empty unless an earlier
+/// run wrote it, is left for the merge).
+fn empty_shard(
+    a: &Args,
+    crit: Criterion,
+    range: &TargetRange,
+    shard: Shard,
+    targets: usize,
+    jsonl: &Path,
+) -> Result<()> {
+    if a.json {
+        let files = [jsonl.to_path_buf()];
+        let summary = sweep_summary(&[], crit, Some(range), Some(shard), &files, 0.0, false);
+        outln!("{}", serde_json::to_string_pretty(&summary)?)?;
+    } else {
+        outln!(
+            "shard {} of the sweep {} holds no targets ({targets} targets for {} shards): \
+             nothing to tune; {} is left for `biped tune --merge`",
+            shard.text(),
+            range.text(),
+            shard.count,
+            jsonl.display()
+        )?;
     }
     Ok(())
 }
@@ -156,9 +203,12 @@ pub(super) fn write_sweep_files(
     stem: &str,
     records: &[SweepRecord],
     title: &str,
+    rewrite_jsonl: bool,
 ) -> Result<Vec<PathBuf>> {
     let jsonl = dir.join(format!("{stem}.jsonl"));
-    write_jsonl(&jsonl, records)?;
+    if rewrite_jsonl {
+        write_jsonl(&jsonl, records)?;
+    }
     let csv = dir.join(format!("{stem}.csv"));
     write_csv(&csv, records)?;
     let mut files = vec![jsonl, csv];
@@ -202,7 +252,7 @@ pub(super) fn sweep_summary(
     })
 }
 
-pub(super) fn print_sweep_summary(s: &Value, crit: Criterion) {
+pub(super) fn print_sweep_summary(s: &Value, crit: Criterion) -> Result<()> {
     let unit = crit.unit();
     let span = |v: &Value| match v.as_array() {
         Some(a) if a.len() == 2 => format!(
@@ -212,19 +262,19 @@ pub(super) fn print_sweep_summary(s: &Value, crit: Criterion) {
         ),
         _ => "none".into(),
     };
-    println!(
+    outln!(
         "reached {} of {} targets within the tolerance: targets {}; achieved values span {}; the report's Table 1 spans {}",
         s["reached_targets"],
         s["targets"],
         span(&s["reached_span"]),
         span(&s["achieved_span"]),
         span(&s["report_span"])
-    );
+    )?;
     let unreached = s["unreached"].as_array().map_or(0, |a| a.len());
     if unreached > 0 {
-        println!("not reached: {}", s["unreached"]);
+        outln!("not reached: {}", s["unreached"])?;
     }
-    println!(
+    outln!(
         "{} walks in {:.1} s{}",
         s["evaluations"],
         s["seconds"].as_f64().unwrap_or(0.0),
@@ -233,12 +283,13 @@ pub(super) fn print_sweep_summary(s: &Value, crit: Criterion) {
         } else {
             ""
         }
-    );
+    )?;
     if let Some(f) = s["files"].as_array() {
         let names: Vec<String> = f
             .iter()
             .filter_map(|v| v.as_str().map(String::from))
             .collect();
-        println!("wrote {}", names.join(", "));
+        outln!("wrote {}", names.join(", "))?;
     }
+    Ok(())
 }

@@ -1,6 +1,7 @@
 //! Checks of `biped tune`'s flags and the settings they make.
 
 use super::*;
+use biped_control::limits;
 
 pub(super) fn whole(flag: &str, text: &str, min: u64) -> Result<u64> {
     let v: u64 = text
@@ -36,7 +37,7 @@ pub(super) fn start_of(from: &str) -> Result<(WalkParams, String)> {
             row_names().join(", ")
         );
     }
-    let p = WalkParams::read(path).context("--from")?;
+    let p = args::standard_params("--from", "biped tune --from", path)?;
     Ok((p, format!("parameters file {}", path.display())))
 }
 
@@ -50,12 +51,12 @@ pub(super) struct Common {
 
 pub(super) fn common(a: &Args, criterion: Criterion, target: f64) -> Result<Common> {
     let starts = whole("--starts", &a.starts, 1)?;
-    if starts > 10_000 {
-        bail!("--starts: at most 10000, got {starts}");
+    if starts > limits::MAX_STARTS as u64 {
+        bail!("--starts: at most {}, got {starts}", limits::MAX_STARTS);
     }
     let steps = whole("--steps", &a.steps, 1)?;
-    if steps > 100_000 {
-        bail!("--steps: at most 100000, got {steps}");
+    if steps > limits::MAX_TUNE_STEPS as u64 {
+        bail!("--steps: at most {}, got {steps}", limits::MAX_TUNE_STEPS);
     }
     let seed = a
         .seed
@@ -64,7 +65,17 @@ pub(super) fn common(a: &Args, criterion: Criterion, target: f64) -> Result<Comm
         .with_context(|| format!("--seed: `{}` is not a whole number >= 0", a.seed))?;
     let max_evals = whole("--max-evals", &a.max_evals, 1)?;
     let threads = match &a.threads {
-        Some(t) => Some(whole("--threads", t, 1)? as usize),
+        Some(t) => {
+            let n = whole("--threads", t, 1)?;
+            let max = limits::max_threads();
+            if n > max as u64 {
+                bail!(
+                    "--threads: at most {max} ({} per available CPU), got {n}",
+                    limits::THREADS_PER_CPU
+                );
+            }
+            Some(n as usize)
+        }
         None => None,
     };
     let spec = ObjectiveSpec {
