@@ -34,7 +34,7 @@ use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::limits::{MAX_HORIZON, MIN_HORIZON};
-use crate::ocp::{find_table2_row, BipedOcp, Control, OcpError, OcpParams, OcpReport, State};
+use crate::ocp::{find_report_row, BipedOcp, Control, OcpError, OcpParams, OcpReport, State};
 
 /// What the controller does at an impact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -185,9 +185,9 @@ impl IlqrParams {
         }
     }
 
-    /// A Table 2 row by name (`vel-0.877`, …).
+    /// A report row by name: Table 2's (`vel-0.877`, …) or §3.5.1's `robust-0.8`.
     pub fn row(name: &str) -> Result<Self, OcpError> {
-        find_table2_row(name).cloned()
+        find_report_row(name).cloned()
     }
 
     /// The optimal-control problem of these parameters (the report's weights, dt and box).

@@ -5,14 +5,16 @@ use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
 use anyhow::{bail, Context, Result};
 use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
 use biped_control::limits::MAX_SCHEDULE_STEPS;
-use biped_control::ocp::REPORT_ROW;
+use biped_control::ocp::{REPORT_ROW, ROBUST_ROW_NAME};
 use biped_control::walking::{
     IlqrController, IlqrParams, IlqrStats, ImpactPolicy, PlanInterpolation,
 };
 use biped_dynamics::{DefaultModel as M, Model};
+use biped_sim::control::{Controller, State as SimState};
 use biped_sim::output::AnimationOptions;
 use biped_sim::{Metrics, Walk, WalkConfig, Walker};
 use indicatif::ProgressBar;
+use nalgebra::Vector2;
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -39,7 +41,8 @@ pub const CYCLE_PRESETS: [(&str, &str, &str); 2] = [
 /// The default of `ilqr-walk`.
 pub const CYCLE_ROW: &str = "vel-0.877-cycle";
 
-/// A Table 2 row, or a limit-cycle preset, given to `flag`.
+/// A report row (Table 2's or §3.5.1's `robust-0.8`), or a limit-cycle preset, given to
+/// `flag`.
 pub fn row_params(flag: &str, name: &str) -> Result<IlqrParams> {
     if let Some((_, file, text)) = CYCLE_PRESETS.iter().find(|p| p.0 == name) {
         return Ok(IlqrParams::from_toml(text, std::path::Path::new(file))?);
@@ -56,7 +59,8 @@ pub fn row_params(flag: &str, name: &str) -> Result<IlqrParams> {
 #[derive(clap::Args)]
 pub struct Common {
     /// A row of the report's Table 2 (vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117,
-    /// step-0.372), or a limit cycle `ilqr-tune` found: vel-0.877-cycle (0.88 m/s),
+    /// step-0.372), the report's §3.5.1 parameter set (robust-0.8), or a limit cycle
+    /// `ilqr-tune` found: vel-0.877-cycle (0.88 m/s),
     /// freq-1.7-cycle (0.63 m/s, stable) [default: ilqr-walk vel-0.877-cycle, ilqr-tune
     /// vel-0.877].
     #[arg(long, value_name = "NAME", conflicts_with = "params")]
@@ -87,6 +91,11 @@ pub struct WalkArgs {
     /// re-solves the problem from the post-impact state [default: the file's, else hold].
     #[arg(long, value_parser = ImpactPolicy::NAMES)]
     impact: Option<String>,
+    /// Start the run at this state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) instead of the
+    /// parameters' x0; the plan stays the one solved from x0 (no re-plan at the start, also
+    /// with --impact replan).
+    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3,D1,D2,D3")]
+    x_start: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -212,6 +221,7 @@ fn walk_and_report(
     r: &Resolved,
     policy: ImpactPolicy,
     extra: serde_json::Value,
+    x_start: Option<SimState>,
     json: bool,
 ) -> Result<()> {
     let mut ctrl = IlqrController::<M>::new(&r.params, policy)
@@ -219,7 +229,16 @@ fn walk_and_report(
     let plan = *ctrl.plan_report();
     let walker = Walker::<M>::new(r.cfg)?;
     let start = Instant::now();
-    let walk = walker.run(&r.params.x0(), &mut ctrl);
+    let walk = match &x_start {
+        Some(x) => walker.run(
+            x,
+            &mut KeptPlan {
+                inner: &mut ctrl,
+                x0: r.params.x0(),
+            },
+        ),
+        None => walker.run(&r.params.x0(), &mut ctrl),
+    };
     let wall = start.elapsed().as_secs_f64();
     let metrics = Metrics::of(&walk);
     let stats = *ctrl.stats();
@@ -234,6 +253,9 @@ fn walk_and_report(
     params.impact = Some(policy);
     params.interpolation = Some(r.params.interpolation.unwrap_or_default());
     fields.insert("params".into(), json!(params));
+    if let Some(x) = &x_start {
+        fields.insert("x_start".into(), json!(x.as_slice()));
+    }
     fields.insert(
         "plan".into(),
         json!({
@@ -258,27 +280,34 @@ fn walk_and_report(
                 "parameters file"
             } else if CYCLE_PRESETS.iter().any(|p| p.0 == r.label) {
                 "preset"
+            } else if r.label == ROBUST_ROW_NAME {
+                "report §3.5.1 row"
             } else {
                 "Table 2 row"
             },
             r.label,
             r.params.interpolation.unwrap_or_default()
         ),
-        details: vec![
-            format!(
-                "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
-                p.q0, p.dq0, p.alpha, p.step, p.horizon
-            ),
-            format!(
-                "  plan: {} iterations, cost {:.6}, {}, {:.2} ms; swing foot at T = ({:.4}, {:.4}) m",
-                plan.summary.iterations,
-                plan.summary.cost,
-                if plan.summary.converged { "converged" } else { "not converged" },
-                plan.solve_time.as_secs_f64() * 1e3,
-                plan.foot_landing[0],
-                plan.foot_landing[1]
-            ),
-        ],
+        details: [format!(
+            "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
+            p.q0, p.dq0, p.alpha, p.step, p.horizon
+        )]
+        .into_iter()
+        .chain(x_start.as_ref().map(walk::x_start_line))
+        .chain([format!(
+            "  plan: {} iterations, cost {:.6}, {}, {:.2} ms; swing foot at T = ({:.4}, {:.4}) m",
+            plan.summary.iterations,
+            plan.summary.cost,
+            if plan.summary.converged {
+                "converged"
+            } else {
+                "not converged"
+            },
+            plan.solve_time.as_secs_f64() * 1e3,
+            plan.foot_landing[0],
+            plan.foot_landing[1]
+        )])
+        .collect(),
         fields,
         footer: footer(&timing, &residuals, &stats, policy),
     };
@@ -293,6 +322,26 @@ fn walk_and_report(
         params.write(&path)?;
         Ok(path)
     })
+}
+
+/// The controller started away from its plan's `x0` (`--x-start`) without re-planning:
+/// [`Controller::reset`] sees the plan's `x0`, so the plan stays the one solved from it.
+struct KeptPlan<'a> {
+    inner: &'a mut IlqrController<M>,
+    x0: SimState,
+}
+
+impl Controller for KeptPlan<'_> {
+    fn reset(&mut self, step: usize, _x0: &SimState) {
+        self.inner.reset(step, &self.x0)
+    }
+    #[inline(always)]
+    fn control(&mut self, t: f64, x: &SimState, step: usize) -> Vector2<f64> {
+        self.inner.control(t, x, step)
+    }
+    fn on_impact(&mut self, step: usize, x_plus: &SimState) {
+        self.inner.on_impact(step, x_plus)
+    }
 }
 
 /// Impact times against the plan's `T`: mean, earliest and latest `duration − T` (s).
@@ -358,6 +407,11 @@ fn footer(
 }
 
 pub fn run_walk(a: WalkArgs) -> Result<()> {
+    let x_start = a
+        .x_start
+        .as_deref()
+        .map(|s| walk::x_start("--x-start", s))
+        .transpose()?;
     let r = resolve(&a.common, "ilqr-walk")?;
     let policy = match &a.impact {
         Some(s) => s
@@ -365,7 +419,13 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
             .map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?,
         None => r.params.impact.unwrap_or_default(),
     };
-    walk_and_report(&r, policy, serde_json::Value::Null, a.common.output.json)
+    walk_and_report(
+        &r,
+        policy,
+        serde_json::Value::Null,
+        x_start,
+        a.common.output.json,
+    )
 }
 
 /// Steps of `--schedule`.
@@ -493,7 +553,7 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         "start": r.params, "saved": save,
     });
     r.params = tuned;
-    walk_and_report(&r, ImpactPolicy::Hold, extra, a.common.output.json)
+    walk_and_report(&r, ImpactPolicy::Hold, extra, None, a.common.output.json)
 }
 
 fn print_stages(results: &[StageResult], seconds: f64) -> Result<()> {

@@ -5,8 +5,8 @@ use crate::args;
 use anyhow::{bail, Context, Result};
 use biped_control::limits::MAX_OCP_NODES;
 use biped_control::ocp::{
-    ocp_settings, table2_row, BipedOcp, CostConvention, OcpParams, OcpReport,
-    ReferenceInterpolation, REPORT_ROW, TABLE2_NAMES,
+    find_report_row, ocp_settings, BipedOcp, CostConvention, OcpParams, OcpReport,
+    ReferenceInterpolation, REPORT_ROW,
 };
 use biped_dynamics::DefaultModel as M;
 use box_fddp::{FddpSettings, IterationRecord};
@@ -19,7 +19,8 @@ pub const CROCODDYL: (usize, f64) = (26, 3.1299);
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A Table 2 row: vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117, step-0.372.
+    /// A Table 2 row: vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117, step-0.372; or
+    /// robust-0.8, the report's §3.5.1 parameter set.
     #[arg(long, default_value = REPORT_ROW, value_name = "NAME")]
     row: String,
     /// Override the row's initial joint angles q0 (rad).
@@ -68,12 +69,7 @@ pub fn problem(
     reference: &str,
     crocoddyl_qp: bool,
 ) -> Result<(OcpParams, FddpSettings)> {
-    let Some(r) = table2_row(row) else {
-        bail!(
-            "--row: unknown Table 2 row `{row}` (rows: {})",
-            TABLE2_NAMES.join(", ")
-        );
-    };
+    let r = find_report_row(row).map_err(|e| anyhow::anyhow!("--row: {e}"))?;
     let mut p = r.ocp();
     p.convention = match convention {
         "half" => CostConvention::CrocoddylHalf,

@@ -36,8 +36,9 @@ const PAIRS: [(&str, &str); 2] = [
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// iLQR parameters: a file, a Table 2 row or a limit-cycle preset (vel-0.877-cycle,
-    /// freq-1.7-cycle) [default: both presets, each against its matched standard controller].
+    /// iLQR parameters: a file, a Table 2 row, the report's §3.5.1 row robust-0.8 or a
+    /// limit-cycle preset (vel-0.877-cycle, freq-1.7-cycle) [default: both presets, each
+    /// against its matched standard controller].
     #[arg(long, value_name = "FILE|NAME")]
     ilqr: Option<String>,
     /// Standard-controller parameters at the iLQR gait's speed: a file, a Table 1 row or a

@@ -5,6 +5,7 @@
 use crate::args;
 use anyhow::{bail, Context, Result};
 use biped_dynamics::{with_model, Model};
+use biped_sim::control::State;
 use biped_sim::limits::{gib, MAX_DT, MAX_SAMPLE_BYTES, MAX_STEPS, MIN_DT};
 use biped_sim::output::{csv, write_all, AnimationOptions};
 use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
@@ -35,6 +36,15 @@ pub struct Args {
     /// Override the initial velocities q̇0, rad/s.
     #[arg(long, allow_hyphen_values = true, value_name = "D1,D2,D3")]
     dq0: Option<String>,
+    /// Start the run at this state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) instead of the
+    /// row's or file's x0; the parameters (and params.toml) stay as they are.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "Q1,Q2,Q3,D1,D2,D3",
+        conflicts_with_all = ["q0", "dq0"]
+    )]
+    x_start: Option<String>,
     /// A generated model's name or model file [default: the file's `model`, else three_link].
     #[arg(long, value_name = "FILE")]
     model: Option<String>,
@@ -194,6 +204,20 @@ fn source(a: &Args) -> Result<Source> {
     })
 }
 
+/// The start state of `--x-start`: six finite numbers `Q1,Q2,Q3,D1,D2,D3`.
+pub(crate) fn x_start(flag: &str, text: &str) -> Result<State> {
+    let v = args::vector::<6>(flag, text)?;
+    Ok(State::from_column_slice(v.as_slice()))
+}
+
+/// The text output's line for a `--x-start`.
+pub(crate) fn x_start_line(x: &State) -> String {
+    format!(
+        "  started at x_start = {:?} (not the parameters' x0)",
+        x.as_slice()
+    )
+}
+
 pub(crate) fn positive(flag: &str, v: f64) -> Result<f64> {
     if !(v.is_finite() && v > 0.0) {
         bail!("{flag}: must be a finite number > 0, got {v}");
@@ -278,6 +302,11 @@ pub(crate) fn steps(flag: &Option<String>, from_file: Option<usize>) -> Result<u
 }
 
 pub fn run(a: Args) -> Result<()> {
+    let x_start = a
+        .x_start
+        .as_deref()
+        .map(|s| x_start("--x-start", s))
+        .transpose()?;
     let Source {
         mut params,
         row,
@@ -327,6 +356,7 @@ pub fn run(a: Args) -> Result<()> {
         out_dir: out_dir.as_deref(),
         anim,
         json: a.output.json,
+        x_start,
     };
     with_model!(model, M => run_model::<M>(&opts)).expect("resolved model")
 }
@@ -339,13 +369,14 @@ struct Run<'a> {
     out_dir: Option<&'a Path>,
     anim: AnimationOptions,
     json: bool,
+    x_start: Option<State>,
 }
 
 fn run_model<M: Model>(r: &Run) -> Result<()> {
     let walker = Walker::<M>::new(r.cfg)?;
     let mut controller = r.params.controller.build();
     let start = Instant::now();
-    let walk = walker.run(&r.params.x0(), &mut controller);
+    let walk = walker.run(&r.x_start.unwrap_or_else(|| r.params.x0()), &mut controller);
     let wall = start.elapsed().as_secs_f64();
     let metrics = Metrics::of(&walk);
     let mut fields = serde_json::Map::new();
@@ -355,6 +386,9 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
         json!(r.row.is_none().then_some(r.label)),
     );
     fields.insert("params".into(), json!(r.params));
+    if let Some(x) = &r.x_start {
+        fields.insert("x_start".into(), json!(x.as_slice()));
+    }
     let mut footer = Vec::new();
     let label = r.row.map(|row| {
         let got = row.criterion.measure(&metrics);
@@ -380,12 +414,15 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
     let g = r.params.controller.standard_gains();
     let described = Described {
         heading: what,
-        details: vec![format!(
+        details: [format!(
             "  q0 = {:?}, dq0 = {:?}; (k1P, k2P, k1D, k2D, alpha) = {:?}",
             r.params.q0,
             r.params.dq0,
             g.to_table()
-        )],
+        )]
+        .into_iter()
+        .chain(r.x_start.as_ref().map(x_start_line))
+        .collect(),
         fields,
         footer,
     };

@@ -58,7 +58,10 @@ pub use models::{
 };
 pub use numerics::DynamicsCache;
 pub use params::{CostConvention, CostWeights, OcpError, OcpParams, ReferenceInterpolation};
-pub use table2::{find_table2_row, table2_row, REPORT_ROW, TABLE2, TABLE2_NAMES};
+pub use table2::{
+    find_report_row, find_table2_row, report_row, table2_row, REPORT_ROW, REPORT_ROW_NAMES,
+    ROBUST_ROW, ROBUST_ROW_NAME, TABLE2, TABLE2_NAMES,
+};
 
 /// State dimension (q, q̇).
 pub const NX: usize = 6;
@@ -139,9 +142,9 @@ impl<M: Model> BipedOcp<M> {
         })
     }
 
-    /// A Table 2 row by name.
+    /// A report row by name (Table 2's, or `robust-0.8`).
     pub fn from_row(name: &str) -> Result<Self, OcpError> {
-        Self::new(find_table2_row(name)?.ocp())
+        Self::new(find_report_row(name)?.ocp())
     }
 
     /// Replaces the problem's parameters; when `N` is unchanged the models are updated in

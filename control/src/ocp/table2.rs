@@ -114,6 +114,46 @@ pub fn find_table2_row(name: &str) -> Result<&'static IlqrParams, OcpError> {
     })
 }
 
+/// The report's parameter set of its perturbation study (§3.5.1), an iLQR gait near
+/// 0.8 m/s; not a row of Table 2, named `robust-0.8` beside it.
+pub static ROBUST_ROW: IlqrParams = row(
+    "robust-0.8",
+    [-0.275, 0.319, 0.192],
+    [0.774, -0.874, 4.05],
+    0.189,
+    0.302,
+    0.382,
+);
+
+/// Name of [`ROBUST_ROW`].
+pub const ROBUST_ROW_NAME: &str = "robust-0.8";
+
+/// The names of the report's rows: Table 2's, in its order, then [`ROBUST_ROW_NAME`].
+pub const REPORT_ROW_NAMES: [&str; 7] = [
+    TABLE2_NAMES[0],
+    TABLE2_NAMES[1],
+    TABLE2_NAMES[2],
+    TABLE2_NAMES[3],
+    TABLE2_NAMES[4],
+    TABLE2_NAMES[5],
+    ROBUST_ROW_NAME,
+];
+
+/// A report row by name: a Table 2 row ([`table2_row`]) or [`ROBUST_ROW`] (`robust-0.8`).
+pub fn report_row(name: &str) -> Option<&'static IlqrParams> {
+    table2_row(name).or_else(|| (name == ROBUST_ROW_NAME).then_some(&ROBUST_ROW))
+}
+
+/// [`report_row`], with an error listing every report row.
+pub fn find_report_row(name: &str) -> Result<&'static IlqrParams, OcpError> {
+    report_row(name).ok_or_else(|| {
+        OcpError(format!(
+            "unknown row `{name}` (the report's rows: Table 2's {}, and §3.5.1's {ROBUST_ROW_NAME})",
+            TABLE2_NAMES.join(", ")
+        ))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,6 +162,31 @@ mod tests {
     fn names_are_the_rows_names() {
         for (r, n) in TABLE2.iter().zip(TABLE2_NAMES) {
             assert_eq!(r.name.as_deref(), Some(n));
+        }
+        assert_eq!(ROBUST_ROW.name.as_deref(), Some(ROBUST_ROW_NAME));
+    }
+
+    #[test]
+    fn report_rows_are_table2_and_the_robustness_row() {
+        for n in REPORT_ROW_NAMES {
+            assert_eq!(report_row(n).and_then(|r| r.name.as_deref()), Some(n));
+        }
+        assert!(table2_row(ROBUST_ROW_NAME).is_none());
+        assert!(find_table2_row(ROBUST_ROW_NAME).is_err());
+        let r = find_report_row(ROBUST_ROW_NAME).unwrap();
+        assert_eq!(
+            (r.q0, r.dq0, r.alpha, r.step, r.horizon),
+            (
+                [-0.275, 0.319, 0.192],
+                [0.774, -0.874, 4.05],
+                0.189,
+                0.302,
+                0.382
+            )
+        );
+        let e = find_report_row("nope").unwrap_err().to_string();
+        for n in REPORT_ROW_NAMES {
+            assert!(e.contains(n), "{e}");
         }
     }
 }
