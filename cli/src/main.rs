@@ -43,6 +43,8 @@ enum Command {
     IlqrTune(cmd::ilqr::TuneArgs),
     /// Standard vs iLQR controller at matched speed: cost of transport and the largest joint-state noise and hip force survived (report §3.5.1).
     Robustness(cmd::robustness::Args),
+    /// A gait as a periodic orbit: fixed point of the step map, Floquet multipliers, gait sensitivity norm and basin estimate, for the standard or the iLQR controller.
+    Cycle(cmd::cycle::Args),
     /// Tune the standard controller with Nelder–Mead (report §2.6, eq 35): one target, a sweep of targets (sharded), or a merge of shards.
     Tune(cmd::tune::Args),
 }
@@ -77,6 +79,7 @@ fn main() -> ExitCode {
         Command::IlqrWalk(a) => cmd::ilqr::run_walk(a),
         Command::IlqrTune(a) => cmd::ilqr::run_tune(a),
         Command::Robustness(a) => cmd::robustness::run(a),
+        Command::Cycle(a) => cmd::cycle::run(a),
     };
     let result = result.and_then(|()| Ok(out::flush()?));
     let Err(e) = result else {

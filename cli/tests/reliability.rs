@@ -826,6 +826,13 @@ const ROBUSTNESS: &[&str] = &[
     "--iterations",
     "1",
 ];
+const CYCLE: &[&str] = &[
+    "cycle",
+    "--newton-iterations",
+    "1",
+    "--basin-iterations",
+    "0",
+];
 const TUNE: &[&str] = &[
     "tune",
     "--criterion",
@@ -925,6 +932,14 @@ const FLAGS: &[Flag] = &[
     flag("--steps", Kind::Number, ROBUSTNESS),
     flag("--seeds", Kind::Number, ROBUSTNESS),
     flag("--iterations", Kind::Number, ROBUSTNESS),
+    flag("--warmup", Kind::Number, CYCLE),
+    flag("--newton-iterations", Kind::Number, CYCLE),
+    flag("--basin-iterations", Kind::Number, CYCLE),
+    flag("--basin-random", Kind::Number, CYCLE),
+    flag("--basin-steps", Kind::Number, CYCLE),
+    flag("--seed", Kind::Number, CYCLE),
+    flag("--rtol", Kind::Number, CYCLE),
+    flag("--atol", Kind::Number, CYCLE),
     flag("--target", Kind::Number, TUNE),
     flag("--starts", Kind::Number, TUNE),
     flag("--steps", Kind::Number, TUNE),

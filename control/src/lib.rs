@@ -7,6 +7,8 @@
 //! * [`ocp`] — the biped's optimal-control problem and its solver wrapper;
 //! * [`walking`] — the iLQR walking controller (eq 40) and its parameters `Φ`;
 //! * [`limit_cycle`] — the limit-cycle search of §3.4;
+//! * [`poincare`] — a gait as a periodic orbit: fixed point, Floquet multipliers, gait
+//!   sensitivity norm and basin of the step map of any controller;
 //! * [`robustness`] — the perturbation tests of §3.5.1;
 //! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
 //! * [`limits`] — the bounds of the inputs, shared by the library, the files and the flags.
@@ -15,6 +17,7 @@ pub mod limit_cycle;
 pub mod limits;
 pub mod nelder_mead;
 pub mod ocp;
+pub mod poincare;
 pub mod robustness;
 pub mod tune;
 pub mod walking;

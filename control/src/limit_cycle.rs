@@ -25,6 +25,7 @@ use nalgebra::{Matrix6, Vector6};
 use serde::Serialize;
 
 use crate::nelder_mead as nm;
+use crate::poincare::{self, Differences};
 use crate::walking::{IlqrController, IlqrParams, IlqrPhi, ImpactPolicy, N_PHI};
 
 /// Penalty per step missing from the walk.
@@ -191,21 +192,14 @@ impl<M: Model> CycleObjective<M> {
         x1: &Vector6<f64>,
         walk: &mut Walk,
     ) -> f64 {
-        let mut jac = Matrix6::<f64>::zeros();
-        for j in 0..6 {
-            let h = 1e-4 * x0[j].abs().max(1.0);
-            let mut y = *x0;
-            y[j] += h;
-            self.one_step.run_into(&y, &mut *ctrl, walk);
-            let Some(s) = walk.steps.first() else {
-                return f64::INFINITY;
-            };
-            jac.set_column(j, &((Vector6::from(s.x_plus) - x1) / h));
+        let mut step = |y: &Vector6<f64>| -> Option<Vector6<f64>> {
+            self.one_step.run_into(y, &mut *ctrl, walk);
+            walk.steps.first().map(|s| Vector6::from(s.x_plus))
+        };
+        match poincare::fd_jacobian(&mut step, x0, x1, 1e-4, Differences::Forward) {
+            Some(jac) => poincare::spectral_radius(&jac),
+            None => f64::INFINITY,
         }
-        jac.complex_eigenvalues()
-            .iter()
-            .map(|l| l.norm())
-            .fold(0.0, f64::max)
     }
 }
 

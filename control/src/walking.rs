@@ -510,3 +510,26 @@ impl<M: Model> Controller for IlqrController<M> {
         }
     }
 }
+
+/// A controller started away from its plan's `x0` without re-planning (`--x-start`, and the
+/// step map of [`crate::poincare`]): [`Controller::reset`] of `inner` sees `x0`, so the plan
+/// stays the one solved from it.
+pub struct KeptPlan<C> {
+    /// The controller.
+    pub inner: C,
+    /// The state its plan starts from.
+    pub x0: SimState,
+}
+
+impl<C: Controller> Controller for KeptPlan<C> {
+    fn reset(&mut self, step: usize, _x0: &SimState) {
+        self.inner.reset(step, &self.x0)
+    }
+    #[inline(always)]
+    fn control(&mut self, t: f64, x: &SimState, step: usize) -> Vector2<f64> {
+        self.inner.control(t, x, step)
+    }
+    fn on_impact(&mut self, step: usize, x_plus: &SimState) {
+        self.inner.on_impact(step, x_plus)
+    }
+}

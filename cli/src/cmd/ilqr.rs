@@ -7,14 +7,13 @@ use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageRe
 use biped_control::limits::MAX_SCHEDULE_STEPS;
 use biped_control::ocp::{REPORT_ROW, ROBUST_ROW_NAME};
 use biped_control::walking::{
-    IlqrController, IlqrParams, IlqrStats, ImpactPolicy, PlanInterpolation,
+    IlqrController, IlqrParams, IlqrStats, ImpactPolicy, KeptPlan, PlanInterpolation,
 };
 use biped_dynamics::{DefaultModel as M, Model};
-use biped_sim::control::{Controller, State as SimState};
+use biped_sim::control::State as SimState;
 use biped_sim::output::AnimationOptions;
 use biped_sim::{Metrics, Walk, WalkConfig, Walker};
 use indicatif::ProgressBar;
-use nalgebra::Vector2;
 use serde_json::json;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -322,26 +321,6 @@ fn walk_and_report(
         params.write(&path)?;
         Ok(path)
     })
-}
-
-/// The controller started away from its plan's `x0` (`--x-start`) without re-planning:
-/// [`Controller::reset`] sees the plan's `x0`, so the plan stays the one solved from it.
-struct KeptPlan<'a> {
-    inner: &'a mut IlqrController<M>,
-    x0: SimState,
-}
-
-impl Controller for KeptPlan<'_> {
-    fn reset(&mut self, step: usize, _x0: &SimState) {
-        self.inner.reset(step, &self.x0)
-    }
-    #[inline(always)]
-    fn control(&mut self, t: f64, x: &SimState, step: usize) -> Vector2<f64> {
-        self.inner.control(t, x, step)
-    }
-    fn on_impact(&mut self, step: usize, x_plus: &SimState) {
-        self.inner.on_impact(step, x_plus)
-    }
 }
 
 /// Impact times against the plan's `T`: mean, earliest and latest `duration − T` (s).

@@ -1,0 +1,816 @@
+//! A gait as a periodic orbit: Poincaré analysis on the section just after impact, for any
+//! controller.
+//!
+//! The **step map** `P: x⁺ₖ ↦ x⁺ₖ₊₁` takes a post-impact state (relabelled, in the new
+//! stance frame) through one swing phase and the impact to the next post-impact state, with
+//! the controller fixed ([`StepMap`]; [`WalkerMap`] is the map of a [`Controller`] on the
+//! hybrid simulator, a closure is a map too). On it:
+//!
+//! * [`fixed_point`]: `x* = P(x*)` by Newton's method on `g(x) = P(x) − x` with a
+//!   backtracking line search on `‖g‖`, the Jacobian of `P` by central finite differences
+//!   ([`linearise`]);
+//! * [`multipliers`] and [`spectral_radius`]: the eigenvalues of `A = ∂P/∂x` at `x*` (the
+//!   Floquet multipliers; Schur decomposition of the 6×6 matrix) and their largest modulus.
+//!   `A` here comes from finite differences of the simulated map, not from the variational
+//!   equations and the saltation matrix. Post-impact states lie on the 5-dimensional image of
+//!   the guard under the impact map, so one multiplier is (numerically) zero;
+//! * [`gait_sensitivity_norm`]: Hobbelen & Wisse's (2007) gait sensitivity norm, see there;
+//! * [`basin`]: the largest perturbation of `x*` along given directions from which the walk
+//!   returns to the cycle;
+//! * [`analyse`]: all of it but the basin at once.
+//!
+//! Failures (a fall, a backward step, …) are values ([`StepFailure`], [`NewtonStop`]), never
+//! panics.
+
+use biped_dynamics::Model;
+use biped_sim::control::Controller;
+use biped_sim::{Walk, WalkConfig, WalkError, Walker};
+use nalgebra::{Matrix2x6, Matrix6, SMatrix, SVector, Vector2, Vector6};
+use rand_chacha::rand_core::{RngCore, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::robustness::{REPORT_SIGMA_DQ, REPORT_SIGMA_Q};
+
+/// Relative finite-difference step of the Jacobians: `h_j = REL_STEP · max(1, |x_j|)`.
+pub const REL_STEP: f64 = 1e-6;
+
+/// Relative tolerance of the adaptive integrator for the analysis: the finite differences of
+/// step [`REL_STEP`] see the integration error divided by the step, so the map must be
+/// integrated far tighter than a walk (rtol 1e-8) for a Jacobian accurate to ~1e-5.
+pub const ANALYSIS_RTOL: f64 = 1e-11;
+/// Absolute tolerance of the adaptive integrator for the analysis (see [`ANALYSIS_RTOL`]).
+pub const ANALYSIS_ATOL: f64 = 1e-13;
+
+/// One step of a gait from a post-impact state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The next post-impact state `P(x)` (relabelled, in the new stance frame).
+    pub x_plus: Vector6<f64>,
+    /// Step length: `x_swf` at the impact (m).
+    pub length: f64,
+    /// Step time: the duration of the swing phase (s).
+    pub duration: f64,
+}
+
+impl Step {
+    /// The gait indicators of the step: (step length in m, step time in s).
+    pub fn indicators(&self) -> Vector2<f64> {
+        Vector2::new(self.length, self.duration)
+    }
+
+    /// `(P(x), length, duration)` as one vector.
+    fn stacked(&self) -> SVector<f64, 8> {
+        let x = &self.x_plus;
+        SVector::<f64, 8>::from([
+            x[0],
+            x[1],
+            x[2],
+            x[3],
+            x[4],
+            x[5],
+            self.length,
+            self.duration,
+        ])
+    }
+}
+
+/// A step that did not end in an impact ahead: the walk's outcome, in words.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct StepFailure(pub String);
+
+/// A step-to-step map `P`. Any closure `FnMut(&x) -> Result<Step, StepFailure>` is one.
+pub trait StepMap {
+    /// One step from the post-impact state `x`.
+    fn step(&mut self, x: &Vector6<f64>) -> Result<Step, StepFailure>;
+}
+
+impl<F: FnMut(&Vector6<f64>) -> Result<Step, StepFailure>> StepMap for F {
+    fn step(&mut self, x: &Vector6<f64>) -> Result<Step, StepFailure> {
+        self(x)
+    }
+}
+
+/// The step map of a controller on the hybrid simulator: a one-step walk of a [`Walker`] from
+/// `x` (the controller's [`Controller::reset`] runs before every step, its
+/// [`Controller::on_impact`] after it).
+///
+/// For a controller whose law does not change between steps (the standard controller, the
+/// iLQR controller holding its plan — wrapped in [`KeptPlan`](crate::walking::KeptPlan) so
+/// that a start away from the plan's `x0` does not re-plan), iterating the map is the same as
+/// walking on.
+pub struct WalkerMap<M: Model, C: Controller> {
+    walker: Walker<M>,
+    controller: C,
+    walk: Walk,
+    steps: usize,
+}
+
+impl<M: Model, C: Controller> WalkerMap<M, C> {
+    /// The map of `controller` under `cfg` (its `steps` and output period are overridden: one
+    /// step, no samples).
+    pub fn new(cfg: WalkConfig, controller: C) -> Result<Self, WalkError> {
+        let cfg = WalkConfig {
+            steps: 1,
+            output_period: None,
+            ..cfg
+        };
+        Ok(WalkerMap {
+            walker: Walker::new(cfg)?,
+            controller,
+            walk: Walk::with_capacity(&cfg),
+            steps: 0,
+        })
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// Steps simulated so far (evaluations of the map).
+    pub fn evaluations(&self) -> usize {
+        self.steps
+    }
+}
+
+impl<M: Model, C: Controller> StepMap for WalkerMap<M, C> {
+    fn step(&mut self, x: &Vector6<f64>) -> Result<Step, StepFailure> {
+        self.steps += 1;
+        self.walker
+            .run_into(x, &mut self.controller, &mut self.walk);
+        match self.walk.steps.first() {
+            Some(s) if self.walk.outcome.is_completed() => Ok(Step {
+                x_plus: Vector6::from(s.x_plus),
+                length: s.length,
+                duration: s.duration,
+            }),
+            // The outcome of the one-step walk, without its step number (always 1).
+            _ => Err(StepFailure(self.walk.outcome.to_string().replacen(
+                "in step 1 ",
+                "",
+                1,
+            ))),
+        }
+    }
+}
+
+/// A finite-difference scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Differences {
+    /// `(f(x + h eⱼ) − f(x)) / h`.
+    Forward,
+    /// `(f(x + h eⱼ) − f(x − h eⱼ)) / 2h`.
+    Central,
+}
+
+/// The Jacobian `∂f/∂x` at `x` by finite differences of step `hⱼ = rel_step · max(1, |xⱼ|)`;
+/// `fx = f(x)` (used by the forward scheme). `None` when an evaluation gives `None`.
+pub fn fd_jacobian<const N: usize>(
+    f: &mut impl FnMut(&Vector6<f64>) -> Option<SVector<f64, N>>,
+    x: &Vector6<f64>,
+    fx: &SVector<f64, N>,
+    rel_step: f64,
+    scheme: Differences,
+) -> Option<SMatrix<f64, N, 6>> {
+    let mut jac = SMatrix::<f64, N, 6>::zeros();
+    for j in 0..6 {
+        let h = rel_step * x[j].abs().max(1.0);
+        let mut y = *x;
+        y[j] += h;
+        match scheme {
+            Differences::Forward => jac.set_column(j, &((f(&y)? - fx) / h)),
+            Differences::Central => {
+                let mut z = *x;
+                z[j] -= h;
+                let (fy, fz) = (f(&y)?, f(&z)?);
+                jac.set_column(j, &((fy - fz) / (y[j] - z[j])));
+            }
+        }
+    }
+    Some(jac)
+}
+
+/// The step map linearised at a state by central differences.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linearisation {
+    /// The step from the state itself.
+    pub step: Step,
+    /// `A = ∂P/∂x`.
+    pub a: Matrix6<f64>,
+    /// `C = ∂(step length, step time)/∂x`.
+    pub c: Matrix2x6<f64>,
+}
+
+/// `P(x)`, `∂P/∂x` and the gait indicators' Jacobian at `x` by central differences of
+/// relative step `rel_step` (12 steps besides the one from `x`). A failed step (also a
+/// perturbed one) is the error.
+pub fn linearise<S: StepMap + ?Sized>(
+    map: &mut S,
+    x: &Vector6<f64>,
+    rel_step: f64,
+) -> Result<Linearisation, StepFailure> {
+    let step = map.step(x)?;
+    let mut failure = None;
+    let mut f = |y: &Vector6<f64>| match map.step(y) {
+        Ok(s) => Some(s.stacked()),
+        Err(e) => {
+            failure = Some(e);
+            None
+        }
+    };
+    let jac = fd_jacobian(&mut f, x, &step.stacked(), rel_step, Differences::Central);
+    match jac {
+        Some(j) => Ok(Linearisation {
+            step,
+            a: j.fixed_view::<6, 6>(0, 0).into_owned(),
+            c: j.fixed_view::<2, 6>(6, 0).into_owned(),
+        }),
+        None => Err(failure.unwrap_or_else(|| StepFailure("a perturbed step failed".into()))),
+    }
+}
+
+/// A complex number `re + i·im`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Multiplier {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+}
+
+impl Multiplier {
+    /// The modulus `|λ|`.
+    pub fn norm(&self) -> f64 {
+        self.re.hypot(self.im)
+    }
+
+    /// Whether it is real (`im = 0` to rounding of `|λ|`).
+    pub fn is_real(&self) -> bool {
+        self.im.abs() <= 1e-12 * self.norm().max(1.0)
+    }
+}
+
+/// The eigenvalues of `a` (the Floquet multipliers when `a = ∂P/∂x` at a fixed point),
+/// largest modulus first (ties: larger real part, then larger imaginary part). Empty when `a`
+/// is not finite.
+pub fn multipliers(a: &Matrix6<f64>) -> Vec<Multiplier> {
+    if !a.iter().all(|v| v.is_finite()) {
+        return Vec::new();
+    }
+    let mut v: Vec<Multiplier> = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| Multiplier { re: l.re, im: l.im })
+        .collect();
+    v.sort_by(|p, q| {
+        q.norm()
+            .total_cmp(&p.norm())
+            .then(q.re.total_cmp(&p.re))
+            .then(q.im.total_cmp(&p.im))
+    });
+    v
+}
+
+/// The spectral radius `ρ(a)`, the largest modulus of the eigenvalues.
+pub fn spectral_radius(a: &Matrix6<f64>) -> f64 {
+    a.complex_eigenvalues()
+        .iter()
+        .map(|l| l.norm())
+        .fold(0.0, f64::max)
+}
+
+/// A unit eigenvector of `a` for the real eigenvalue `lambda`: the right singular vector of
+/// `a − λI` of the smallest singular value, signed so that its largest component is positive.
+pub fn real_eigenvector(a: &Matrix6<f64>, lambda: f64) -> Vector6<f64> {
+    let m = a - Matrix6::identity() * lambda;
+    let svd = m.svd(false, true);
+    let v_t = svd.v_t.expect("asked for V");
+    let mut k = 0;
+    for i in 1..6 {
+        if svd.singular_values[i] < svd.singular_values[k] {
+            k = i;
+        }
+    }
+    let mut v: Vector6<f64> = v_t.row(k).transpose();
+    v /= v.norm();
+    if v[v.iamax()] < 0.0 {
+        v = -v;
+    }
+    v
+}
+
+/// Settings of [`fixed_point`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NewtonSettings {
+    /// Iterations at most.
+    pub max_iterations: usize,
+    /// Stop when `‖P(x) − x‖₂` is at most this.
+    pub tolerance: f64,
+    /// The result counts as converged when its residual is at most this (the iteration may
+    /// stop above [`tolerance`](Self::tolerance) at the noise floor of the integration).
+    pub accept: f64,
+    /// Relative finite-difference step of the Jacobian.
+    pub rel_step: f64,
+    /// Smallest fraction of the Newton step the line search tries (halving from 1).
+    pub min_fraction: f64,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        NewtonSettings {
+            max_iterations: 30,
+            tolerance: 1e-11,
+            accept: 1e-9,
+            rel_step: REL_STEP,
+            min_fraction: 1.0 / 1024.0,
+        }
+    }
+}
+
+/// Why Newton's method stopped.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum NewtonStop {
+    /// The residual reached the tolerance.
+    Tolerance,
+    /// No step fraction down to the smallest lowered the residual (at the noise floor of the
+    /// integration, or stuck).
+    NoDecrease,
+    /// `∂P/∂x − I` was singular (a multiplier at 1).
+    Singular,
+    /// The iteration limit.
+    MaxIterations,
+    /// A step of the finite differences failed.
+    StepFailed {
+        /// The walk's outcome.
+        reason: String,
+    },
+}
+
+impl std::fmt::Display for NewtonStop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NewtonStop::Tolerance => f.write_str("the residual reached the tolerance"),
+            NewtonStop::NoDecrease => f.write_str("the line search found no decrease"),
+            NewtonStop::Singular => f.write_str("dP/dx - I is singular"),
+            NewtonStop::MaxIterations => f.write_str("the iteration limit"),
+            NewtonStop::StepFailed { reason } => write!(f, "a perturbed step failed: {reason}"),
+        }
+    }
+}
+
+/// The result of [`fixed_point`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedPoint {
+    /// The last (best) iterate.
+    pub x: Vector6<f64>,
+    /// `‖P(x) − x‖₂` there.
+    pub residual: f64,
+    /// `‖P(x) − x‖₂` at the start.
+    pub start_residual: f64,
+    /// Newton steps taken.
+    pub iterations: usize,
+    /// Whether the residual is at most [`NewtonSettings::accept`].
+    pub converged: bool,
+    /// Why the iteration stopped.
+    pub stop: NewtonStop,
+}
+
+/// Solves `P(x) = x` by Newton's method from `start`: at each iterate the Jacobian `A` of `P`
+/// by central differences ([`linearise`]), the step `δ = −(A − I)⁻¹ (P(x) − x)`, then the
+/// largest fraction `t ∈ {1, ½, ¼, …}` (down to [`NewtonSettings::min_fraction`]) with
+/// `‖g(x + tδ)‖ < (1 − 10⁻⁴ t) ‖g(x)‖` (a trial step that fails counts as no decrease).
+/// The error is the failure of the step from `start` itself.
+pub fn fixed_point<S: StepMap + ?Sized>(
+    map: &mut S,
+    start: &Vector6<f64>,
+    s: &NewtonSettings,
+) -> Result<FixedPoint, StepFailure> {
+    let mut x = *start;
+    let mut g = map.step(&x)?.x_plus - x;
+    let mut r = g.norm();
+    let start_residual = r;
+    let mut iterations = 0;
+    let stop = loop {
+        if r <= s.tolerance {
+            break NewtonStop::Tolerance;
+        }
+        if iterations >= s.max_iterations {
+            break NewtonStop::MaxIterations;
+        }
+        let lin = match linearise(&mut *map, &x, s.rel_step) {
+            Ok(l) => l,
+            Err(e) => break NewtonStop::StepFailed { reason: e.0 },
+        };
+        let jg = lin.a - Matrix6::identity();
+        let Some(delta) = jg.lu().solve(&(-g)) else {
+            break NewtonStop::Singular;
+        };
+        if !delta.iter().all(|v| v.is_finite()) {
+            break NewtonStop::Singular;
+        }
+        let mut t = 1.0;
+        let mut moved = false;
+        while t >= s.min_fraction {
+            let y = x + delta * t;
+            if let Ok(step) = map.step(&y) {
+                let gy = step.x_plus - y;
+                let ry = gy.norm();
+                if ry < (1.0 - 1e-4 * t) * r {
+                    (x, g, r) = (y, gy, ry);
+                    moved = true;
+                    break;
+                }
+            }
+            t *= 0.5;
+        }
+        if !moved {
+            break NewtonStop::NoDecrease;
+        }
+        iterations += 1;
+    };
+    Ok(FixedPoint {
+        x,
+        residual: r,
+        start_residual,
+        iterations,
+        converged: r <= s.accept,
+        stop,
+    })
+}
+
+/// The disturbance scale of the gait sensitivity norm: the report's perturbation levels
+/// (§3.5.1), `σ_q = (0.1, 0.15, 0.1)` rad and `σ_q̇ = (3, 2, 1.2)` rad/s.
+pub fn report_sigma() -> Vector6<f64> {
+    let (q, d) = (REPORT_SIGMA_Q, REPORT_SIGMA_DQ);
+    Vector6::new(q[0], q[1], q[2], d[0], d[1], d[2])
+}
+
+/// The gait sensitivity norm and how many terms its sum took.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GaitSensitivity {
+    /// `sqrt(Σₖ ‖C Aᵏ B‖_F²)`.
+    pub norm: f64,
+    /// Terms summed (`k = 0 … terms − 1`).
+    pub terms: usize,
+}
+
+/// The gait sensitivity norm of Hobbelen & Wisse (2007), "A disturbance rejection measure for
+/// limit cycle walkers": the H2 norm of the linearised step-to-step system from a disturbance
+/// `d` to the gait indicators `e`,
+///
+/// `x⁺₀ = x* + B d`, `x⁺ₖ₊₁ − x* ≈ A (x⁺ₖ − x*)`, `eₖ − e* ≈ C (x⁺ₖ − x*)`,
+///
+/// `GSN = sqrt(Σ_{k ≥ 0} ‖C Aᵏ B‖_F²)`,
+///
+/// i.e. the root of the summed squared indicator deviations of all the steps that follow a
+/// single disturbance, summed over the disturbance's components. Here `A = ∂P/∂x` at `x*`,
+/// `B = ∂x⁺/∂d` and `C = ∂e/∂x⁺` (e.g. the step length and step time of the step from
+/// `x⁺`). The sum stops at the first `k ≥ 6` whose term is at most 1e-14 of the sum so far;
+/// `None` when `ρ(A) ≥ 1` (it diverges) or after `max_terms` terms without that.
+pub fn gait_sensitivity_norm(
+    a: &Matrix6<f64>,
+    b: &Matrix6<f64>,
+    c: &Matrix2x6<f64>,
+    max_terms: usize,
+) -> Option<GaitSensitivity> {
+    let all_finite = a
+        .iter()
+        .chain(b.iter())
+        .chain(c.iter())
+        .all(|v| v.is_finite());
+    if !all_finite || spectral_radius(a) >= 1.0 {
+        return None;
+    }
+    // C Aᵏ B, propagated as Aᵏ B.
+    let mut akb = *b;
+    let mut sum = 0.0;
+    for k in 0..max_terms {
+        let term = (c * akb).norm_squared();
+        sum += term;
+        if k >= 6 && term <= 1e-14 * sum {
+            return Some(GaitSensitivity {
+                norm: sum.sqrt(),
+                terms: k + 1,
+            });
+        }
+        akb = a * akb;
+    }
+    None
+}
+
+/// The gait at a state: its step's indicators.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Gait {
+    /// Step length / step time (m/s).
+    pub velocity: f64,
+    /// Step length (m).
+    pub step_length: f64,
+    /// Step time (s).
+    pub step_time: f64,
+    /// 1 / step time (Hz).
+    pub frequency: f64,
+}
+
+impl Gait {
+    /// The gait of `step`.
+    pub fn of(step: &Step) -> Self {
+        Gait {
+            velocity: step.length / step.duration,
+            step_length: step.length,
+            step_time: step.duration,
+            frequency: 1.0 / step.duration,
+        }
+    }
+}
+
+/// Settings of [`analyse`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleSettings {
+    /// Newton's method.
+    pub newton: NewtonSettings,
+    /// Standard deviations of the disturbance of the gait sensitivity norm (`B = diag(σ)`).
+    pub sigma: Vector6<f64>,
+    /// Terms of the gait sensitivity norm's sum at most.
+    pub max_terms: usize,
+}
+
+impl Default for CycleSettings {
+    fn default() -> Self {
+        CycleSettings {
+            newton: NewtonSettings::default(),
+            sigma: report_sigma(),
+            max_terms: 100_000,
+        }
+    }
+}
+
+/// The analysis of a cycle ([`analyse`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cycle {
+    /// Newton's method.
+    pub newton: FixedPoint,
+    /// Why the analysis stopped short (Newton did not converge, or a step at `x*` failed);
+    /// `None` when everything below is there.
+    pub failure: Option<String>,
+    /// The gait at `x*`.
+    pub gait: Option<Gait>,
+    /// `∂P/∂x` and the indicators' Jacobian at `x*` (central differences).
+    pub linearisation: Option<Linearisation>,
+    /// The Floquet multipliers (eigenvalues of `∂P/∂x` at `x*`), largest modulus first.
+    pub multipliers: Vec<Multiplier>,
+    /// Their largest modulus, from the finite-difference Jacobian.
+    pub spectral_radius_fd: Option<f64>,
+    /// The gait sensitivity norm for the disturbance `B = diag(σ)` and the indicators (step
+    /// length in m, step time in s); `None` also when the cycle is unstable.
+    pub gait_sensitivity: Option<GaitSensitivity>,
+}
+
+/// Finds the fixed point from `start` and, when Newton converges, linearises the map there:
+/// multipliers, spectral radius, gait and gait sensitivity norm. The error is the failure of
+/// the step from `start`.
+pub fn analyse<S: StepMap + ?Sized>(
+    map: &mut S,
+    start: &Vector6<f64>,
+    s: &CycleSettings,
+) -> Result<Cycle, StepFailure> {
+    let newton = fixed_point(&mut *map, start, &s.newton)?;
+    let mut cycle = Cycle {
+        newton,
+        failure: None,
+        gait: None,
+        linearisation: None,
+        multipliers: Vec::new(),
+        spectral_radius_fd: None,
+        gait_sensitivity: None,
+    };
+    if !cycle.newton.converged {
+        cycle.failure = Some(format!(
+            "Newton's method did not converge ({}): residual {:.3e} after {} iterations",
+            cycle.newton.stop, cycle.newton.residual, cycle.newton.iterations
+        ));
+        return Ok(cycle);
+    }
+    let lin = match linearise(&mut *map, &cycle.newton.x, s.newton.rel_step) {
+        Ok(l) => l,
+        Err(e) => {
+            cycle.failure = Some(format!("a perturbed step at the fixed point failed: {e}"));
+            return Ok(cycle);
+        }
+    };
+    cycle.gait = Some(Gait::of(&lin.step));
+    cycle.multipliers = multipliers(&lin.a);
+    cycle.spectral_radius_fd = cycle.multipliers.first().map(Multiplier::norm);
+    cycle.gait_sensitivity = gait_sensitivity_norm(
+        &lin.a,
+        &Matrix6::from_diagonal(&s.sigma),
+        &lin.c,
+        s.max_terms,
+    );
+    cycle.linearisation = Some(lin);
+    Ok(cycle)
+}
+
+/// Settings of [`basin`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BasinSettings {
+    /// Steps within which a perturbed walk has to return.
+    pub steps: usize,
+    /// Returned: `‖x⁺ − x*‖₂` below this after [`steps`](Self::steps) steps.
+    pub tolerance: f64,
+    /// Smallest perturbation tried.
+    pub min_size: f64,
+    /// Largest perturbation tried.
+    pub max_size: f64,
+    /// Bisection iterations (on the logarithm of the size) per direction.
+    pub iterations: usize,
+    /// Random directions besides the eigenvectors.
+    pub random_directions: usize,
+    /// Seed of the random directions.
+    pub seed: u64,
+}
+
+impl Default for BasinSettings {
+    fn default() -> Self {
+        BasinSettings {
+            steps: 30,
+            tolerance: 1e-3,
+            min_size: 1e-6,
+            max_size: 1.0,
+            iterations: 12,
+            random_directions: 8,
+            seed: 1,
+        }
+    }
+}
+
+/// A direction of the basin estimate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Direction {
+    /// `eigenvector λ=… +`, `eigenvector λ=… −` or `random K`.
+    pub label: String,
+    /// The real multiplier whose eigenvector it is (`None` for a random direction).
+    pub multiplier: Option<f64>,
+    /// The unit vector (Euclidean norm in `(q, q̇)`, rad and rad/s).
+    pub direction: [f64; 6],
+}
+
+/// The directions of the basin estimate: both signs of a unit eigenvector of every distinct
+/// real multiplier of `a`, then `settings.random_directions` unit vectors uniform on the
+/// sphere (ChaCha8 seeded with `settings.seed`).
+pub fn basin_directions(a: &Matrix6<f64>, settings: &BasinSettings) -> Vec<Direction> {
+    let mut out = Vec::new();
+    let mut seen: Vec<f64> = Vec::new();
+    for m in multipliers(a).iter().filter(|m| m.is_real()) {
+        if seen
+            .iter()
+            .any(|l| (l - m.re).abs() <= 1e-9 * m.re.abs().max(1.0))
+        {
+            continue;
+        }
+        seen.push(m.re);
+        let v = real_eigenvector(a, m.re);
+        for (sign, name) in [(1.0, "+"), (-1.0, "-")] {
+            out.push(Direction {
+                label: format!("eigenvector λ={:.4} {name}", m.re),
+                multiplier: Some(m.re),
+                direction: (v * sign).into(),
+            });
+        }
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
+    for k in 0..settings.random_directions {
+        let v = loop {
+            let v = Vector6::from_fn(|_, _| normal(&mut rng));
+            if v.norm() > 1e-9 {
+                break v / v.norm();
+            }
+        };
+        out.push(Direction {
+            label: format!("random {}", k + 1),
+            multiplier: None,
+            direction: v.into(),
+        });
+    }
+    out
+}
+
+/// A uniform number in (0, 1].
+fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+    ((rng.next_u64() >> 11) as f64 + 1.0) * (1.0 / (1u64 << 53) as f64)
+}
+
+/// A standard normal number (Box–Muller).
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let (u1, u2) = (uniform(rng), uniform(rng));
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// The size found along one direction.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BasinSize {
+    /// The direction.
+    #[serde(flatten)]
+    pub direction: Direction,
+    /// The largest size found to return: [`BasinSettings::max_size`] when that returns (the
+    /// basin reaches at least that far), 0 when not even [`BasinSettings::min_size`] does.
+    pub size: f64,
+    /// The smallest size found not to return (`None` when the largest returned).
+    pub fails_at: Option<f64>,
+}
+
+/// The basin estimate.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Basin {
+    /// Per direction.
+    pub directions: Vec<BasinSize>,
+    /// The smallest size over the directions.
+    pub smallest: f64,
+    /// Walks of [`BasinSettings::steps`] steps (at most) run.
+    pub walks: usize,
+}
+
+/// Whether the walk from `start` returns to the cycle: `steps` steps without a failure and
+/// `‖x⁺ − x*‖₂ < tolerance` after the last.
+pub fn returns<S: StepMap + ?Sized>(
+    map: &mut S,
+    x_star: &Vector6<f64>,
+    start: &Vector6<f64>,
+    steps: usize,
+    tolerance: f64,
+) -> bool {
+    let mut x = *start;
+    for _ in 0..steps {
+        match map.step(&x) {
+            Ok(s) if s.x_plus.iter().all(|v| v.is_finite()) => x = s.x_plus,
+            _ => return false,
+        }
+    }
+    (x - x_star).norm() < tolerance
+}
+
+/// The most walks [`basin`] runs for `directions` directions.
+pub fn basin_walks_bound(directions: usize, settings: &BasinSettings) -> usize {
+    directions * (2 + settings.iterations)
+}
+
+/// Along each direction `v`, the largest `s ∈ [min_size, max_size]` for which the walk from
+/// `x* + s·v` [`returns`]: `max_size` if it returns, 0 if `min_size` does not, else bisection
+/// on `log s` between a size that returns and one that does not (`iterations` times). It
+/// assumes that returning is monotone in `s` along a direction, so it is an estimate of the
+/// basin's extent, not a bound. `progress(walks)` after every walk.
+pub fn basin<S: StepMap + ?Sized>(
+    map: &mut S,
+    x_star: &Vector6<f64>,
+    directions: Vec<Direction>,
+    settings: &BasinSettings,
+    mut progress: impl FnMut(usize),
+) -> Basin {
+    let mut walks = 0;
+    let mut sizes = Vec::with_capacity(directions.len());
+    for d in directions {
+        let v = Vector6::from(d.direction);
+        let mut test = |s: f64| {
+            walks += 1;
+            let ok = returns(
+                &mut *map,
+                x_star,
+                &(x_star + v * s),
+                settings.steps,
+                settings.tolerance,
+            );
+            progress(walks);
+            ok
+        };
+        let (size, fails_at) = if test(settings.max_size) {
+            (settings.max_size, None)
+        } else if !test(settings.min_size) {
+            (0.0, Some(settings.min_size))
+        } else {
+            let (mut lo, mut hi) = (settings.min_size.ln(), settings.max_size.ln());
+            for _ in 0..settings.iterations {
+                let mid = 0.5 * (lo + hi);
+                if test(mid.exp()) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            (lo.exp(), Some(hi.exp()))
+        };
+        sizes.push(BasinSize {
+            direction: d,
+            size,
+            fails_at,
+        });
+    }
+    let smallest = sizes.iter().map(|s| s.size).fold(f64::INFINITY, f64::min);
+    Basin {
+        directions: sizes,
+        smallest: if smallest.is_finite() { smallest } else { 0.0 },
+        walks,
+    }
+}
