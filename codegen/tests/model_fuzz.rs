@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use biped_codegen::{ModelError, ModelParams};
-use test_support::fuzz::{arbitrary_bytes, mutate, names_line_or_key, show, Rng};
+use test_support::fuzz::{mutation_cases, names_line_or_key, random_cases, show};
 
 const MODELS: [&str; 2] = [
     include_str!("../../model/three_link.toml"),
@@ -79,28 +79,13 @@ fn the_model_files_parse() {
 
 #[test]
 fn random_bytes_are_refused_with_a_line_or_a_key() {
-    let mut rng = Rng::new(0x6d6f_6465_6c01);
-    for i in 0..5000 {
-        let bytes = arbitrary_bytes(&mut rng, 200);
-        if let Err(e) = check(&format!("random case {i}"), &bytes) {
-            panic!("{e}");
-        }
-    }
+    random_cases(0x6d6f_6465_6c01, 5000, 200, &check);
 }
 
 #[test]
 fn mutated_model_files_are_parsed_or_refused_with_a_line_or_a_key() {
-    let mut rng = Rng::new(0x6d6f_6465_6c02);
-    let mut accepted = 0;
     let n = 10_000;
-    for i in 0..n {
-        let valid = MODELS[i % MODELS.len()].as_bytes();
-        let bytes = mutate(&mut rng, valid, &KEYS);
-        match check(&format!("mutation case {i}"), &bytes) {
-            Ok(ok) => accepted += usize::from(ok),
-            Err(e) => panic!("{e}"),
-        }
-    }
+    let accepted = mutation_cases(0x6d6f_6465_6c02, n, &MODELS, &KEYS, &check);
     // The mutations exercise both paths: some leave a valid file (a comment edited, a
     // harmless value), most break it.
     assert!(

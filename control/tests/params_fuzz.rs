@@ -10,7 +10,7 @@ use biped_control::limits::{MAX_HORIZON, MAX_STEPS, MIN_HORIZON};
 use biped_control::walking::{IlqrParams, ImpactPolicy, PlanInterpolation};
 use biped_sim::params::text_of;
 use biped_sim::ParamsError;
-use test_support::fuzz::{arbitrary_bytes, mutate, names_line_or_key, show, Rng};
+use test_support::fuzz::{mutation_cases, names_line_or_key, random_cases, show};
 
 const PRESETS: [&str; 2] = [
     include_str!("../../cli/presets/ilqr-vel-0.877-cycle.toml"),
@@ -110,28 +110,15 @@ fn the_valid_files_parse_and_the_checks_can_fail() {
 
 #[test]
 fn random_bytes_are_refused_with_a_line_or_a_key() {
-    let mut rng = Rng::new(0x0069_6c71_7201);
-    for i in 0..5000 {
-        let bytes = arbitrary_bytes(&mut rng, 300);
-        if let Err(e) = check(&format!("random case {i}"), &bytes) {
-            panic!("{e}");
-        }
-    }
+    random_cases(0x0069_6c71_7201, 5000, 300, &check);
 }
 
 #[test]
 fn mutated_files_are_parsed_or_refused_with_a_line_or_a_key() {
-    let mut rng = Rng::new(0x0069_6c71_7202);
     let saved = saved();
     let seeds = [PRESETS[0], PRESETS[1], saved.as_str(), OTHER_KIND];
-    let (n, mut accepted) = (12_000, 0);
-    for i in 0..n {
-        let bytes = mutate(&mut rng, seeds[i % seeds.len()].as_bytes(), &KEYS);
-        match check(&format!("mutation case {i}"), &bytes) {
-            Ok(ok) => accepted += usize::from(ok),
-            Err(e) => panic!("{e}"),
-        }
-    }
+    let n = 12_000;
+    let accepted = mutation_cases(0x0069_6c71_7202, n, &seeds, &KEYS, &check);
     assert!(
         accepted > 0 && accepted < n / 2,
         "{accepted} of {n} accepted"

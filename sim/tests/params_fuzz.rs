@@ -9,7 +9,7 @@ use std::path::Path;
 
 use biped_sim::params::text_of;
 use biped_sim::{ParamsError, WalkConfig, WalkParams};
-use test_support::fuzz::{arbitrary_bytes, mutate, names_line_or_key, show, Rng};
+use test_support::fuzz::{mutation_cases, names_line_or_key, random_cases, show};
 
 /// Standard controllers' files, as the tool writes them.
 const VALID: [&str; 4] = [
@@ -108,27 +108,14 @@ fn the_valid_files_parse_and_the_checks_can_fail() {
 
 #[test]
 fn random_bytes_are_refused_with_a_line_or_a_key() {
-    let mut rng = Rng::new(0x7061_7261_6d01);
-    for i in 0..5000 {
-        let bytes = arbitrary_bytes(&mut rng, 300);
-        if let Err(e) = check(&format!("random case {i}"), &bytes) {
-            panic!("{e}");
-        }
-    }
+    random_cases(0x7061_7261_6d01, 5000, 300, &check);
 }
 
 #[test]
 fn mutated_files_are_parsed_or_refused_with_a_line_or_a_key() {
-    let mut rng = Rng::new(0x7061_7261_6d02);
     let seeds: Vec<&str> = VALID.iter().copied().chain([OTHER_KIND]).collect();
-    let (n, mut accepted) = (12_000, 0);
-    for i in 0..n {
-        let bytes = mutate(&mut rng, seeds[i % seeds.len()].as_bytes(), &KEYS);
-        match check(&format!("mutation case {i}"), &bytes) {
-            Ok(ok) => accepted += usize::from(ok),
-            Err(e) => panic!("{e}"),
-        }
-    }
+    let n = 12_000;
+    let accepted = mutation_cases(0x7061_7261_6d02, n, &seeds, &KEYS, &check);
     assert!(
         accepted > 0 && accepted < n / 2,
         "{accepted} of {n} accepted"

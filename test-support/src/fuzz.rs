@@ -272,3 +272,40 @@ pub fn names_line_or_key(message: &str) -> bool {
 pub fn show(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).escape_debug().to_string()
 }
+
+/// What a fuzz test checks of one input: `Ok(true)` accepted, `Ok(false)` refused properly,
+/// `Err` a description of what is wrong (the test fails with it).
+pub type Check<'a> = &'a dyn Fn(&str, &[u8]) -> Result<bool, String>;
+
+/// Runs `check` on `n` random byte strings of at most `max_len` bytes from `seed`; panics
+/// with the first failure.
+pub fn random_cases(seed: u64, n: usize, max_len: usize, check: Check<'_>) {
+    let mut rng = Rng::new(seed);
+    for i in 0..n {
+        let bytes = arbitrary_bytes(&mut rng, max_len);
+        if let Err(e) = check(&format!("random case {i}"), &bytes) {
+            panic!("{e}");
+        }
+    }
+}
+
+/// Runs `check` on `n` mutations (by [`mutate`] with `keys`) of the `valid` texts, taken in
+/// turn, from `seed`; panics with the first failure and returns how many were accepted.
+pub fn mutation_cases(
+    seed: u64,
+    n: usize,
+    valid: &[&str],
+    keys: &[&str],
+    check: Check<'_>,
+) -> usize {
+    let mut rng = Rng::new(seed);
+    let mut accepted = 0;
+    for i in 0..n {
+        let bytes = mutate(&mut rng, valid[i % valid.len()].as_bytes(), keys);
+        match check(&format!("mutation case {i}"), &bytes) {
+            Ok(ok) => accepted += usize::from(ok),
+            Err(e) => panic!("{e}"),
+        }
+    }
+    accepted
+}
