@@ -15,7 +15,6 @@ use biped_sim::output::AnimationOptions;
 use biped_sim::{Metrics, Walk, WalkConfig, Walker};
 use indicatif::ProgressBar;
 use serde_json::json;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -472,7 +471,7 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         cot: a.cot_weight,
         ..SearchSettings::default()
     };
-    let hidden = a.quiet || a.common.output.json || !std::io::stderr().is_terminal();
+    let hidden = a.quiet || a.common.output.json;
     let bar = crate::progress::bar(
         hidden,
         "{spinner} {prefix} [{elapsed_precise}] {pos} evaluations, {msg}",

@@ -10,7 +10,6 @@ use biped_dynamics::DefaultModel as M;
 use biped_sim::{Metrics, WalkConfig, WalkParams, Walker};
 use indicatif::ProgressBar;
 use serde_json::json;
-use std::io::IsTerminal;
 use std::path::Path;
 
 /// Standard controllers tuned by `biped tune` to the steady velocity of an iLQR preset:
@@ -128,7 +127,7 @@ pub fn run(a: Args) -> Result<()> {
     for (i, s) in pairs(&a) {
         inputs.push((i.clone(), s.clone(), ilqr_params(&i)?, standard_params(&s)?));
     }
-    let hidden = a.quiet || a.json || !std::io::stderr().is_terminal();
+    let hidden = a.quiet || a.json;
     let bar = crate::progress::bar(hidden, "{spinner} {prefix} [{elapsed_precise}] {pos} walks");
     let mut results = Vec::new();
     for (iname, sname, ilqr, standard) in &inputs {
