@@ -305,6 +305,84 @@ impl Model for HeavyTorso {
             -1.265625,
         )
     }
+    /// ∂(A₋(q) q̇)/∂q: the q-dependence of the pre-impact momenta H⁻ = A₋ q̇ at fixed q̇ (eqs 22–24).
+    #[inline]
+    fn impact_minus_partial(tr: &Trig, dq: &Vector3<f64>) -> Matrix3<f64> {
+        let s1 = tr.s[0];
+        let s2 = tr.s[1];
+        let s3 = tr.s[2];
+        let c1 = tr.c[0];
+        let c2 = tr.c[1];
+        let c3 = tr.c[2];
+        let dq1 = dq[0];
+        let dq3 = dq[2];
+        let t2 = s1 * c2;
+        let t4 = s1 * c3;
+        let t7 = s2 * c1;
+        let t9 = s3 * c1;
+        let t10 = t2 + 0.3515625 * t4 - t7 - 0.3515625 * t9;
+        let t12 = t10 * dq1;
+        let t13 = t2 - t7;
+        let t14 = t13 * dq1;
+        let t15 = s2 * c3;
+        let t16 = s3 * c2;
+        let t17 = t15 - t16;
+        let t19 = t17 * dq3;
+        let t20 = t14 - 0.3515625 * t19;
+        let t21 = t4 - t9;
+        let t22 = t21 * dq1;
+        let t23 = t22 + t19;
+        Matrix3::new(
+            8.0 * t12,
+            -8.0 * t20,
+            -2.8125 * t23,
+            0.0,
+            0.0,
+            0.0,
+            2.8125 * t22,
+            0.0,
+            -2.8125 * t22,
+        )
+    }
+    /// ∂(A₊(q) q̇)/∂q: the q-dependence of the post-impact momenta H⁺ = A₊ q̇ at fixed q̇ (eqs 25–27).
+    #[inline]
+    fn impact_plus_partial(tr: &Trig, dq: &Vector3<f64>) -> Matrix3<f64> {
+        let s1 = tr.s[0];
+        let s2 = tr.s[1];
+        let s3 = tr.s[2];
+        let c1 = tr.c[0];
+        let c2 = tr.c[1];
+        let c3 = tr.c[2];
+        let dq1 = dq[0];
+        let dq2 = dq[1];
+        let dq3 = dq[2];
+        let t2 = s1 * c2;
+        let t4 = s1 * c3;
+        let t7 = s2 * c1;
+        let t9 = s3 * c1;
+        let t10 = t2 - 3.2142857142857144 * t4 - t7 + 3.2142857142857144 * t9;
+        let t12 = t10 * dq1;
+        let t13 = t2 - t7;
+        let t15 = t13 * dq2;
+        let t16 = t4 - t9;
+        let t18 = t16 * dq3;
+        let t19 = t12 + t15 - 3.2142857142857144 * t18;
+        let t20 = t13 * dq1;
+        let t21 = t20 + t15;
+        let t22 = t16 * dq1;
+        let t23 = t22 + t18;
+        Matrix3::new(
+            -0.875 * t19,
+            0.875 * t21,
+            -2.8125 * t23,
+            -0.875 * t20,
+            0.875 * t20,
+            0.0,
+            2.8125 * t22,
+            0.0,
+            -2.8125 * t22,
+        )
+    }
     /// Points of eqs 1–12: r1, r2, r3, hip, torso, swing foot (stance foot at the origin).
     #[inline]
     fn points(tr: &Trig) -> [Vector2<f64>; 6] {

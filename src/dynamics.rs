@@ -5,7 +5,7 @@ use crate::ldlt::Ldlt3;
 use crate::model::Model;
 use crate::sym3::SymInverse3;
 use crate::trig::Trig;
-use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector2, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix3x2, Matrix6, SMatrix, Vector2, Vector3, Vector6};
 
 /// The state `x = (q1, q2, q3, q̇1, q̇2, q̇3)` of the swing phase.
 pub type State = Vector6<f64>;
@@ -140,6 +140,55 @@ pub fn impact<M: Model>(q_minus: &Vector3<f64>, dq_minus: &Vector3<f64>) -> Opti
         dq_plus,
         a_minus,
         a_plus,
+    })
+}
+
+/// The impact map with its Jacobian with respect to the pre-impact state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpactJacobian {
+    /// The impact itself.
+    pub impact: Impact,
+    /// DΔ = ∂x⁺/∂x⁻ of Δ(x⁻) = (relabel(q⁻), A₊⁻¹ A₋ q̇⁻), 6×6.
+    pub jacobian: Matrix6<f64>,
+}
+
+/// The impact map (eqs 19–28) and its exact Jacobian DΔ. Differentiating
+/// A₊(q⁺) q̇⁺ = A₋(q⁻) q̇⁻ with q⁺ = R q⁻ (R the relabelling) gives
+///
+/// `∂q̇⁺/∂q⁻ = A₊⁻¹ (∂(A₋ q̇⁻)/∂q⁻ − ∂(A₊ q̇⁺)/∂q⁺ · R)`, `∂q̇⁺/∂q̇⁻ = A₊⁻¹ A₋`,
+///
+/// with the momentum partials generated ([`Model::impact_minus_partial`],
+/// [`Model::impact_plus_partial`]). `None` where [`impact`] is `None`.
+pub fn impact_jacobian<M: Model>(
+    q_minus: &Vector3<f64>,
+    dq_minus: &Vector3<f64>,
+) -> Option<ImpactJacobian> {
+    let tr = Trig::new(q_minus);
+    let a_minus = M::impact_minus(&tr);
+    let tr_plus = tr.relabelled();
+    let a_plus = M::impact_plus(&tr_plus);
+    let lu = a_plus.lu();
+    let dq_plus = lu.solve(&(a_minus * dq_minus))?;
+    let d_minus = M::impact_minus_partial(&tr, dq_minus);
+    let mut d_plus = M::impact_plus_partial(&tr_plus, &dq_plus);
+    d_plus.swap_columns(0, 1); // · R: ∂q⁺/∂q⁻ swaps q1 and q2.
+    let dv_dq = lu.solve(&(d_minus - d_plus))?;
+    let dv_ddq = lu.solve(&a_minus)?;
+    let mut jacobian = Matrix6::zeros();
+    jacobian[(0, 1)] = 1.0;
+    jacobian[(1, 0)] = 1.0;
+    jacobian[(2, 2)] = 1.0;
+    jacobian.fixed_view_mut::<3, 3>(3, 0).copy_from(&dv_dq);
+    jacobian.fixed_view_mut::<3, 3>(3, 3).copy_from(&dv_ddq);
+    let finite = dq_plus.iter().chain(jacobian.iter()).all(|x| x.is_finite());
+    finite.then_some(ImpactJacobian {
+        impact: Impact {
+            q_plus: relabel(q_minus),
+            dq_plus,
+            a_minus,
+            a_plus,
+        },
+        jacobian,
     })
 }
 

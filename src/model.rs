@@ -46,6 +46,12 @@ pub trait Model: Copy + Default + Send + Sync + std::fmt::Debug + 'static {
     fn impact_minus(tr: &Trig) -> Matrix3<f64>;
     /// A₊(q⁺) of eqs 25–27: angular momenta after impact, H⁺ = A₊ q̇⁺.
     fn impact_plus(tr: &Trig) -> Matrix3<f64>;
+    /// ∂(A₋(q) q̇)/∂q: the q-dependence of the pre-impact momenta H⁻ = A₋ q̇ at fixed q̇
+    /// (eqs 22–24); entry (i, j) is ∂H⁻ᵢ/∂qⱼ.
+    fn impact_minus_partial(tr: &Trig, dq: &Vector3<f64>) -> Matrix3<f64>;
+    /// ∂(A₊(q) q̇)/∂q: the q-dependence of the post-impact momenta H⁺ = A₊ q̇ at fixed q̇
+    /// (eqs 25–27); entry (i, j) is ∂H⁺ᵢ/∂qⱼ.
+    fn impact_plus_partial(tr: &Trig, dq: &Vector3<f64>) -> Matrix3<f64>;
     /// Points of eqs 1–12: r1, r2, r3, hip, torso, swing foot (stance foot at the origin),
     /// indexed by [`point`].
     fn points(tr: &Trig) -> [Vector2<f64>; 6];

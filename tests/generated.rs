@@ -165,7 +165,7 @@ fn common_subexpressions_keep_the_operation_counts_low() {
             (model == "three_link").then(|| (f.to_owned(), n.parse().unwrap()))
         })
         .collect();
-    assert_eq!(flops.len(), 15, "{flops:?}");
+    assert_eq!(flops.len(), 17, "{flops:?}");
     // Fusing M and h never costs more than computing them apart.
     assert!(
         flops["mass_and_bias"] <= flops["mass_matrix"] + flops["bias"],

@@ -41,10 +41,14 @@ enum Command {
     IlqrWalk(cmd::ilqr::WalkArgs),
     /// The limit-cycle search of the iLQR controller (report §3.4, eq 45), then its walk.
     IlqrTune(cmd::ilqr::TuneArgs),
+    /// Walk with model-predictive control: the report's problem re-solved at every tick (1 kHz) over a horizon that crosses the impact; outputs as `ilqr-walk` plus per-tick solve times.
+    MpcWalk(cmd::mpc::Args),
     /// Standard vs iLQR controller at matched speed: cost of transport and the largest joint-state noise and hip force survived (report §3.5.1).
     Robustness(cmd::robustness::Args),
     /// A gait as a periodic orbit: fixed point of the step map, Floquet multipliers, gait sensitivity norm and basin estimate, for the standard or the iLQR controller.
     Cycle(cmd::cycle::Args),
+    /// The report reproduced: runs its experiments and writes one self-contained web page (report/index.html) and its numbers (report.json).
+    Report(cmd::report::Args),
     /// Tune the standard controller with Nelder–Mead (report §2.6, eq 35): one target, a sweep of targets (sharded), or a merge of shards.
     Tune(cmd::tune::Args),
 }
@@ -78,8 +82,10 @@ fn main() -> ExitCode {
         Command::Tune(a) => cmd::tune::run(a),
         Command::IlqrWalk(a) => cmd::ilqr::run_walk(a),
         Command::IlqrTune(a) => cmd::ilqr::run_tune(a),
+        Command::MpcWalk(a) => cmd::mpc::run(a),
         Command::Robustness(a) => cmd::robustness::run(a),
         Command::Cycle(a) => cmd::cycle::run(a),
+        Command::Report(a) => cmd::report::run(a),
     };
     let result = result.and_then(|()| Ok(out::flush()?));
     let Err(e) = result else {

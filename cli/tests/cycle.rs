@@ -40,8 +40,15 @@ fn cycle_json_has_the_keys_and_writes_its_files() {
             "{key} missing: {j}"
         );
     }
-    // The analytic spectral radius is not computed here, so not reported.
-    assert!(j.get("spectral_radius").is_none());
+    // The analytic spectral radius (variational equations and saltation matrix) agrees with
+    // the finite-difference one.
+    let (an, fd) = (
+        j["spectral_radius"].as_f64().unwrap(),
+        j["spectral_radius_fd"].as_f64().unwrap(),
+    );
+    assert!((an - fd).abs() < 1e-4, "{an} vs {fd}");
+    assert_eq!(j["multipliers_analytic"].as_array().unwrap().len(), 6);
+    assert_eq!(j["jacobian"].as_array().unwrap().len(), 6);
     assert_eq!(j["fixed_point"].as_array().unwrap().len(), 6);
     let m = j["multipliers"].as_array().unwrap();
     assert_eq!(m.len(), 6);
@@ -82,6 +89,7 @@ fn cycle_text_names_the_gait_and_its_multipliers() {
         "fixed point x*",
         "Floquet multipliers",
         "spectral radius (finite differences)",
+        "spectral radius (analytic",
         "gait sensitivity norm",
     ] {
         assert!(out.contains(needle), "no `{needle}` in:\n{out}");

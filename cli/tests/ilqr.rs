@@ -12,12 +12,35 @@ fn the_limit_cycle_preset_walks_30_steps_at_0_88() {
     assert_eq!(j["steps"].as_array().unwrap().len(), 30);
     let v = j["steady"]["velocity"].as_f64().unwrap();
     assert!((v - 0.88).abs() < 0.01, "velocity {v}");
-    // A limit cycle: every step ends where the first one started.
+    assert!(j["plan"]["converged"].as_bool().unwrap());
+    assert!(j["cot"].as_f64().unwrap() > 0.0);
+    // The default gains are the periodic ones; their closed-loop cycle lies a few 1e-3 from
+    // the plan's x0 (which is the fixed point of the plan's own gains), and the walk settles
+    // on it: the distance from x0 stops changing.
+    assert_eq!(j["impact_policy"], "periodic");
+    let res: Vec<f64> = j["cycle_residuals"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_f64().unwrap())
+        .collect();
+    let last = res[29];
+    assert!(last < 1e-2, "||x0 - x+|| = {last}");
+    let drift = res[20..]
+        .iter()
+        .map(|r| (r - last).abs())
+        .fold(0.0, f64::max);
+    assert!(drift < 1e-6, "the walk has not settled: {res:?}");
+    // With the plan's own gains (hold), x0 is the fixed point: every step ends where the
+    // first one started.
+    let j = json(
+        &["ilqr-walk", "--impact", "hold", "--json", "--no-files"],
+        dir.path(),
+    );
+    assert_eq!(j["outcome"]["kind"], "completed", "{}", j["outcome"]);
     let res = j["cycle_residuals"].as_array().unwrap();
     let worst = res.iter().map(|r| r.as_f64().unwrap()).fold(0.0, f64::max);
     assert!(worst < 1e-4, "largest ||x0 - x+|| {worst}");
-    assert!(j["plan"]["converged"].as_bool().unwrap());
-    assert!(j["cot"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

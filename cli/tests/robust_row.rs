@@ -47,8 +47,28 @@ fn ilqr_walk_plays_the_report_numbers_and_walks_backwards_in_step_6() {
     // Its first step is the report's gait near 0.8 m/s …
     let v1 = j["steps"][0]["velocity"].as_f64().unwrap();
     assert!((0.75..0.85).contains(&v1), "first-step velocity {v1}");
-    // … but the plan alone is no limit cycle: with the default policy (hold, phase) the walk
-    // slows down step by step and walks backwards in step 6.
+    // … and with the default, periodic gains the walk settles on a cycle a little slower
+    // than the report's 0.8 m/s and completes its 30 steps …
+    assert_eq!(j["impact_policy"], "periodic");
+    assert_eq!(j["outcome"]["kind"], "completed", "{}", j["outcome"]);
+    let v = j["steady"]["velocity"].as_f64().unwrap();
+    assert!((0.7..0.8).contains(&v), "steady velocity {v}");
+    // … but the plan alone is no limit cycle: with the plan's own gains (hold, phase) the
+    // walk slows down step by step and walks backwards in step 6.
+    let j = json(
+        &[
+            "ilqr-walk",
+            "--row",
+            "robust-0.8",
+            "--impact",
+            "hold",
+            "--steps",
+            "30",
+            "--json",
+            "--no-files",
+        ],
+        dir.path(),
+    );
     assert_eq!(j["outcome"]["kind"], "backward", "{}", j["outcome"]);
     assert_eq!(j["outcome"]["step"], 6);
     assert_eq!(j["steps_walked"], 5);
@@ -88,7 +108,7 @@ fn ocp_solves_the_row() {
 }
 
 #[test]
-fn robustness_takes_the_row_and_says_it_does_not_walk_30_steps() {
+fn robustness_takes_the_row_and_says_when_it_does_not_walk_30_steps() {
     let dir = tempfile::tempdir().unwrap();
     let j = json(
         &[
@@ -109,9 +129,17 @@ fn robustness_takes_the_row_and_says_it_does_not_walk_30_steps() {
     assert_eq!(pairs.len(), 1);
     assert_eq!(pairs[0]["ilqr"]["name"], "robust-0.8");
     assert_eq!(pairs[0]["standard"]["name"], "matched-0.88");
-    // Unperturbed it walks backwards in step 6, so 30 steps are refused with the reason.
+    // Unperturbed with the plan's own gains it walks backwards in step 6, so 30 steps are
+    // refused with the reason.
     fails_with(
-        &["robustness", "--ilqr", "robust-0.8", "--quiet"],
+        &[
+            "robustness",
+            "--ilqr",
+            "robust-0.8",
+            "--impact",
+            "hold",
+            "--quiet",
+        ],
         &[
             "robust-0.8 does not complete 30 steps",
             "backwards in step 6",

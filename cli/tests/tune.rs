@@ -4,12 +4,15 @@
 mod common;
 use common::{fails_with, run};
 
+/// A tune judged by its transient (report eq 35, `--transient`): the replay of the file
+/// for the same steps reports exactly the tuned value.
 #[test]
 fn a_small_tune_writes_a_file_that_walk_replays() {
     let dir = tempfile::tempdir().unwrap();
     let (ok, out, err) = run(
         &[
             "tune",
+            "--transient",
             "--criterion",
             "velocity",
             "--target",
@@ -63,6 +66,66 @@ fn a_small_tune_writes_a_file_that_walk_replays() {
     assert_eq!(w["steps_walked"], 6);
     assert_eq!(w["steady"]["velocity"].as_f64().unwrap(), achieved);
     assert_eq!(w["cot"].as_f64().unwrap(), j["cot"].as_f64().unwrap());
+    assert_eq!(j["fixed_point"], false);
+}
+
+/// The default tune judges the gait at its fixed point and writes x* = P(x*) as q0, q̇0: the
+/// replay walks at the tuned value from its first step.
+#[test]
+fn a_default_tune_writes_the_fixed_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, out, err) = run(
+        &[
+            "tune",
+            "--criterion",
+            "velocity",
+            "--target",
+            "0.85",
+            "--from",
+            "velocity-0.9",
+            "--steps",
+            "6",
+            "--starts",
+            "1",
+            "--max-evals",
+            "120",
+            "--continuation",
+            "0",
+            "--json",
+            "--out",
+            "v.toml",
+        ],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["fixed_point"], true);
+    let residual = j["fixed_point_residual"].as_f64().unwrap();
+    assert!(residual < 1e-9, "{out}");
+    // One start of at most 120 walks, the probe of the start and the walk from x*.
+    assert!(j["evaluations"].as_u64().unwrap() <= 120 + 2, "{out}");
+    let achieved = j["achieved"].as_f64().unwrap();
+    let (ok, out, err) = run(
+        &["walk", "--params", "v.toml", "--no-files", "--json"],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+    let w: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(w["outcome"]["kind"], "completed");
+    for s in w["steps"].as_array().unwrap() {
+        let v = s["velocity"].as_f64().unwrap();
+        assert!(
+            (v - achieved).abs() < 1e-7,
+            "step velocity {v}, tuned {achieved}"
+        );
+    }
+    let step = &w["steps"][0];
+    let (x0, x1) = (&step["x_start"], &step["x_plus"]);
+    let r: f64 = (0..6)
+        .map(|i| (x0[i].as_f64().unwrap() - x1[i].as_f64().unwrap()).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(r < 1e-8, "||P(x0) - x0|| = {r:e}");
 }
 
 #[test]

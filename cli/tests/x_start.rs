@@ -138,8 +138,9 @@ fn ilqr_walk_starts_elsewhere_with_the_same_plan() {
     assert_ne!(moved["cycle_residuals"], plain["cycle_residuals"]);
     // With re-planning at impacts, the first step still plays the plan of the row's x0 (no
     // re-plan at the start): the same first step as under hold.
+    let hold = ilqr(&["--x-start", &arg(&off), "--impact", "hold"]);
     let replan = ilqr(&["--x-start", &arg(&off), "--impact", "replan"]);
-    assert_eq!(replan["steps"][0], moved["steps"][0]);
+    assert_eq!(replan["steps"][0], hold["steps"][0]);
     assert_eq!(replan["ilqr"]["replans"], 1);
 }
 

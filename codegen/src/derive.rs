@@ -240,6 +240,17 @@ impl Derivation {
                 .collect()
         };
 
+        // ∂(A q̇)/∂q = ∂H/∂q at fixed q̇: the q-dependence of the impact map (eq 28).
+        let qs = sym.q;
+        let d_momenta = |h: &[Atom; 3]| -> Vec<Atom> {
+            h.iter()
+                .flat_map(|row| {
+                    let row = row.expand();
+                    (0..3).map(move |j| row.derivative(qs[j]))
+                })
+                .collect()
+        };
+
         let points = [&r1, &r2, &r3, &rh, &rt, &rswf];
         let point_names = ["r1", "r2", "r3", "r_hip", "r_torso", "r_swf"];
         let swf_jac = jac(&rswf);
@@ -265,6 +276,16 @@ impl Derivation {
                 labels_mat("A_minus", 3, 3),
             ),
             ("impact_plus", coeffs(&h_plus), labels_mat("A_plus", 3, 3)),
+            (
+                "impact_minus_partial",
+                d_momenta(&h_minus),
+                labels_mat("dHminus_dq", 3, 3),
+            ),
+            (
+                "impact_plus_partial",
+                d_momenta(&h_plus),
+                labels_mat("dHplus_dq", 3, 3),
+            ),
             (
                 "points",
                 points.iter().flat_map(|p| p.iter().cloned()).collect(),

@@ -50,6 +50,8 @@ mod generate {
             FnSpec { name: "inverse_dynamics_partials", doc: " ∂ID/∂q and ∂ID/∂q̇ of the inverse dynamics ID = M(q) q̈ + C(q, q̇) q̇ + G(q).", inputs: &[Trig, Dq, Ddq], ret: Ret::Tuple(vec![Ret::Mat3, Ret::Mat3]) },
             FnSpec { name: "impact_minus", doc: " A₋(q⁻) of eqs 22–24: angular momenta before impact, H⁻ = A₋ q̇⁻.", inputs: &[Trig], ret: Ret::Mat3 },
             FnSpec { name: "impact_plus", doc: " A₊(q⁺) of eqs 25–27: angular momenta after impact, H⁺ = A₊ q̇⁺.", inputs: &[Trig], ret: Ret::Mat3 },
+            FnSpec { name: "impact_minus_partial", doc: " ∂(A₋(q) q̇)/∂q: the q-dependence of the pre-impact momenta H⁻ = A₋ q̇ at fixed q̇ (eqs 22–24).", inputs: &[Trig, Dq], ret: Ret::Mat3 },
+            FnSpec { name: "impact_plus_partial", doc: " ∂(A₊(q) q̇)/∂q: the q-dependence of the post-impact momenta H⁺ = A₊ q̇ at fixed q̇ (eqs 25–27).", inputs: &[Trig, Dq], ret: Ret::Mat3 },
             FnSpec { name: "points", doc: " Points of eqs 1–12: r1, r2, r3, hip, torso, swing foot (stance foot at the origin).", inputs: &[Trig], ret: arr(Ret::Vec2, 6) },
             FnSpec { name: "point_jacobians", doc: " ∂r/∂q of the points of eqs 1–12 (eq 13), in the order of `points`.", inputs: &[Trig], ret: arr(Ret::Mat2x3, 6) },
             FnSpec { name: "swing_foot", doc: " Swing-foot position (x_swf, z_swf) of eqs 9–10.", inputs: &[Trig], ret: Ret::Vec2 },

@@ -6,17 +6,24 @@
 //! Modules:
 //! * [`ocp`] — the biped's optimal-control problem and its solver wrapper;
 //! * [`walking`] — the iLQR walking controller (eq 40) and its parameters `Φ`;
+//! * [`periodic`] — orbit-stabilising gains: the Riccati recursion closed through the impact;
 //! * [`limit_cycle`] — the limit-cycle search of §3.4;
+//! * [`estimator`] — an extended Kalman filter between the sensors and any controller;
+//! * [`mpc`] — model-predictive control: the problem re-solved at every tick over a
+//!   receding horizon that crosses the impact;
 //! * [`poincare`] — a gait as a periodic orbit: fixed point, Floquet multipliers, gait
 //!   sensitivity norm and basin of the step map of any controller;
 //! * [`robustness`] — the perturbation tests of §3.5.1;
 //! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
 //! * [`limits`] — the bounds of the inputs, shared by the library, the files and the flags.
 
+pub mod estimator;
 pub mod limit_cycle;
 pub mod limits;
+pub mod mpc;
 pub mod nelder_mead;
 pub mod ocp;
+pub mod periodic;
 pub mod poincare;
 pub mod robustness;
 pub mod tune;

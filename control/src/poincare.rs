@@ -7,13 +7,15 @@
 //! hybrid simulator, a closure is a map too). On it:
 //!
 //! * [`fixed_point`]: `x* = P(x*)` by Newton's method on `g(x) = P(x) − x` with a
-//!   backtracking line search on `‖g‖`, the Jacobian of `P` by central finite differences
-//!   ([`linearise`]);
+//!   backtracking line search on `‖g‖`, the Jacobian of `P` from [`StepMap::jacobian`]:
+//!   analytic for a [`WalkerMap`] ([`analytic_linearisation`]: the variational equations
+//!   along the swing flow and the impact's Jacobian with its event-time term, the saltation
+//!   matrix on the section), central finite differences ([`linearise`]) for other maps;
 //! * [`multipliers`] and [`spectral_radius`]: the eigenvalues of `A = ∂P/∂x` at `x*` (the
-//!   Floquet multipliers; Schur decomposition of the 6×6 matrix) and their largest modulus.
-//!   `A` here comes from finite differences of the simulated map, not from the variational
-//!   equations and the saltation matrix. Post-impact states lie on the 5-dimensional image of
-//!   the guard under the impact map, so one multiplier is (numerically) zero;
+//!   Floquet multipliers; Schur decomposition of the 6×6 matrix) and their largest modulus,
+//!   from the analytic `A` and, as a cross-check, from finite differences of the simulated
+//!   map. Post-impact states lie on the 5-dimensional image of the guard under the impact
+//!   map, so one multiplier is zero;
 //! * [`gait_sensitivity_norm`]: Hobbelen & Wisse's (2007) gait sensitivity norm, see there;
 //! * [`basin`]: the largest perturbation of `x*` along given directions from which the walk
 //!   returns to the cycle;
@@ -22,10 +24,13 @@
 //! Failures (a fall, a backward step, …) are values ([`StepFailure`], [`NewtonStop`]), never
 //! panics.
 
-use biped_dynamics::Model;
-use biped_sim::control::Controller;
-use biped_sim::{Walk, WalkConfig, WalkError, Walker};
-use nalgebra::{Matrix2x6, Matrix6, SMatrix, SVector, Vector2, Vector6};
+use biped_dynamics::dynamics::impact_jacobian;
+use biped_dynamics::{Model, Trig};
+use biped_sim::control::{saturate, Controller};
+use biped_sim::impact::guard_gradient;
+use biped_sim::variational::{swing_field, swing_flow};
+use biped_sim::{Integrator, Walk, WalkConfig, WalkError, Walker};
+use nalgebra::{Matrix2x6, Matrix6, RowVector6, SMatrix, SVector, Vector2, Vector3, Vector6};
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -84,6 +89,18 @@ pub struct StepFailure(pub String);
 pub trait StepMap {
     /// One step from the post-impact state `x`.
     fn step(&mut self, x: &Vector6<f64>) -> Result<Step, StepFailure>;
+
+    /// `P(x)` with `∂P/∂x` and the indicators' Jacobian at `x`, as exactly as the map can
+    /// give them: by default central differences of relative step `rel_step` ([`linearise`]);
+    /// [`WalkerMap`] integrates the variational equations instead (and ignores `rel_step`).
+    fn jacobian(&mut self, x: &Vector6<f64>, rel_step: f64) -> Result<Linearisation, StepFailure> {
+        linearise(self, x, rel_step)
+    }
+
+    /// Whether [`jacobian`](Self::jacobian) is analytic rather than finite differences.
+    fn analytic(&self) -> bool {
+        false
+    }
 }
 
 impl<F: FnMut(&Vector6<f64>) -> Result<Step, StepFailure>> StepMap for F {
@@ -154,6 +171,74 @@ impl<M: Model, C: Controller> StepMap for WalkerMap<M, C> {
             ))),
         }
     }
+
+    /// The analytic linearisation ([`analytic_linearisation`]), with `P(x)` from the walker.
+    fn jacobian(&mut self, x: &Vector6<f64>, _rel_step: f64) -> Result<Linearisation, StepFailure> {
+        let step = self.step(x)?;
+        let cfg = *self.walker.config();
+        let (a, c) = analytic_linearisation::<M, C>(&cfg, &mut self.controller, x)?;
+        Ok(Linearisation { step, a, c })
+    }
+
+    fn analytic(&self) -> bool {
+        true
+    }
+}
+
+/// `∂P/∂x` and `C = ∂(step length, step time)/∂x` of a controller's step map at `x` from the
+/// variational equations along the swing flow and the impact's Jacobian:
+///
+/// * `Φ = ∂x⁻/∂x` at the fixed event time τ, from `Φ̇ = J(t) Φ` with the closed-loop
+///   Jacobian `J = ∂f/∂x + ∂f/∂u ∂u/∂x` ([`swing_flow`]; the controller's
+///   [`Controller::control_jacobian`]), integrated with the adaptive method at the walker's
+///   tolerances (at [`ANALYSIS_RTOL`], [`ANALYSIS_ATOL`] for a fixed-step walker), the
+///   error control covering `Φ` too (a controller read piecewise in phase makes `J` jump at
+///   its nodes, which the state alone does not see: with `Φ` as quadratures the iLQR gaits'
+///   ρ is off by up to 1e-3 at rtol 1e-11, with it by 1e-7);
+/// * the event time moves with the start: `∂τ/∂x = −∂g Φ / (∂g · f⁻)` (guard
+///   `g = z_swf − ground`, `f⁻` the closed-loop field at `x⁻`);
+/// * `∂P/∂x = DΔ (Φ + f⁻ ∂τ/∂x) = (Ξ − f⁺ ∂g/(∂g · f⁻)) Φ`: the saltation matrix Ξ without its
+///   term along the post-impact flow, since the section is the post-impact state itself
+///   (the step duration is free). So `∂P/∂x` has the multiplier 0 where the monodromy
+///   matrix `Ξ Φ` of the orbit has its trivial 1, and the same others;
+/// * the step length `x_swf(q⁻)` and the step time τ: `C = (∂x_swf (Φ + f⁻ ∂τ/∂x), ∂τ/∂x)`.
+///
+/// The controller is [`reset`](Controller::reset) at `x` and driven as the step's first
+/// (`step` 0). Impact noise of `cfg` is not part of the linearisation.
+pub fn analytic_linearisation<M: Model, C: Controller>(
+    cfg: &WalkConfig,
+    controller: &mut C,
+    x: &Vector6<f64>,
+) -> Result<(Matrix6<f64>, Matrix2x6<f64>), StepFailure> {
+    let (rtol, atol) = match cfg.integrator {
+        Integrator::Dopri { rtol, atol } => (rtol, atol),
+        _ => (ANALYSIS_RTOL, ANALYSIS_ATOL),
+    };
+    controller.reset(0, x);
+    let flow = swing_flow::<M, C>(cfg, x, controller, 0, rtol, atol, true)
+        .map_err(|e| StepFailure(e.to_string()))?;
+    let x_minus = flow.x;
+    let u_minus = saturate(controller.control(flow.t, &x_minus, 0), cfg.u_max);
+    let f_minus = swing_field::<M>(&x_minus, &u_minus, cfg.hip_force);
+    let grad = guard_gradient::<M>(&x_minus);
+    let q_minus = Vector3::new(x_minus[0], x_minus[1], x_minus[2]);
+    let dq_minus = Vector3::new(x_minus[3], x_minus[4], x_minus[5]);
+    let imp = impact_jacobian::<M>(&q_minus, &dq_minus)
+        .ok_or_else(|| StepFailure("singular impact map".into()))?;
+    let rate = (grad * f_minus)[0];
+    let dtau: RowVector6<f64> = -(grad * flow.phi) / rate;
+    let dx_minus = flow.phi + f_minus * dtau;
+    let a = imp.jacobian * dx_minus;
+    let j_swf = M::swing_foot_jacobian(&Trig::new(&q_minus));
+    let d_length = RowVector6::new(j_swf[(0, 0)], j_swf[(0, 1)], j_swf[(0, 2)], 0.0, 0.0, 0.0);
+    let mut c = Matrix2x6::zeros();
+    c.set_row(0, &(d_length * dx_minus));
+    c.set_row(1, &dtau);
+    let finite = a.iter().chain(c.iter()).all(|v| v.is_finite());
+    if !finite {
+        return Err(StepFailure("the linearisation is not finite".into()));
+    }
+    Ok((a, c))
 }
 
 /// A finite-difference scheme.
@@ -380,7 +465,7 @@ pub struct FixedPoint {
 }
 
 /// Solves `P(x) = x` by Newton's method from `start`: at each iterate the Jacobian `A` of `P`
-/// by central differences ([`linearise`]), the step `δ = −(A − I)⁻¹ (P(x) − x)`, then the
+/// ([`StepMap::jacobian`]: analytic for a [`WalkerMap`], else central differences), the step `δ = −(A − I)⁻¹ (P(x) − x)`, then the
 /// largest fraction `t ∈ {1, ½, ¼, …}` (down to [`NewtonSettings::min_fraction`]) with
 /// `‖g(x + tδ)‖ < (1 − 10⁻⁴ t) ‖g(x)‖` (a trial step that fails counts as no decrease).
 /// The error is the failure of the step from `start` itself.
@@ -401,7 +486,7 @@ pub fn fixed_point<S: StepMap + ?Sized>(
         if iterations >= s.max_iterations {
             break NewtonStop::MaxIterations;
         }
-        let lin = match linearise(&mut *map, &x, s.rel_step) {
+        let lin = match map.jacobian(&x, s.rel_step) {
             Ok(l) => l,
             Err(e) => break NewtonStop::StepFailed { reason: e.0 },
         };
@@ -564,14 +649,22 @@ pub struct Cycle {
     pub multipliers: Vec<Multiplier>,
     /// Their largest modulus, from the finite-difference Jacobian.
     pub spectral_radius_fd: Option<f64>,
+    /// `∂P/∂x` and the indicators' Jacobian at `x*` from [`StepMap::jacobian`] when the map
+    /// has an analytic one (variational equations and the impact's Jacobian).
+    pub linearisation_analytic: Option<Linearisation>,
+    /// The eigenvalues of the analytic `∂P/∂x`, largest modulus first (empty without it).
+    pub multipliers_analytic: Vec<Multiplier>,
+    /// Their largest modulus, the spectral radius ρ from the analytic Jacobian.
+    pub spectral_radius: Option<f64>,
     /// The gait sensitivity norm for the disturbance `B = diag(σ)` and the indicators (step
     /// length in m, step time in s); `None` also when the cycle is unstable.
     pub gait_sensitivity: Option<GaitSensitivity>,
 }
 
-/// Finds the fixed point from `start` and, when Newton converges, linearises the map there:
-/// multipliers, spectral radius, gait and gait sensitivity norm. The error is the failure of
-/// the step from `start`.
+/// Finds the fixed point from `start` and, when Newton converges, linearises the map there
+/// by central differences (multipliers, `spectral_radius_fd`, gait and gait sensitivity
+/// norm) and, when the map has one, analytically ([`StepMap::jacobian`]: the analytic
+/// multipliers and `spectral_radius`). The error is the failure of the step from `start`.
 pub fn analyse<S: StepMap + ?Sized>(
     map: &mut S,
     start: &Vector6<f64>,
@@ -585,6 +678,9 @@ pub fn analyse<S: StepMap + ?Sized>(
         linearisation: None,
         multipliers: Vec::new(),
         spectral_radius_fd: None,
+        linearisation_analytic: None,
+        multipliers_analytic: Vec::new(),
+        spectral_radius: None,
         gait_sensitivity: None,
     };
     if !cycle.newton.converged {
@@ -611,6 +707,18 @@ pub fn analyse<S: StepMap + ?Sized>(
         s.max_terms,
     );
     cycle.linearisation = Some(lin);
+    if map.analytic() {
+        match map.jacobian(&cycle.newton.x, s.newton.rel_step) {
+            Ok(l) => {
+                cycle.multipliers_analytic = multipliers(&l.a);
+                cycle.spectral_radius = cycle.multipliers_analytic.first().map(Multiplier::norm);
+                cycle.linearisation_analytic = Some(l);
+            }
+            Err(e) => {
+                cycle.failure = Some(format!("the analytic linearisation failed: {e}"));
+            }
+        }
+    }
     Ok(cycle)
 }
 

@@ -30,32 +30,39 @@ use std::str::FromStr;
 use biped_dynamics::{DefaultModel, Model};
 use biped_sim::control::{Controller, State as SimState};
 use biped_sim::params::{self, ParamsError};
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{Matrix2x6, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::limits::{MAX_HORIZON, MIN_HORIZON};
-use crate::ocp::{find_report_row, BipedOcp, Control, OcpError, OcpParams, OcpReport, State};
+use crate::ocp::{find_report_row, BipedOcp, Control, Gain, OcpError, OcpParams, OcpReport, State};
+use crate::periodic::{periodic_gains, PeriodicError, PeriodicGains, PeriodicWeights};
 
 /// What the controller does at an impact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ImpactPolicy {
-    /// Keep the plan: every step replays it from node 0 (the report's controller).
-    #[default]
+    /// Keep the plan and its gains: every step replays them from node 0 (the report's
+    /// controller).
     Hold,
     /// Re-solve the optimal-control problem from the post-impact state (warm start).
     Replan,
+    /// Keep the plan, with the orbit-stabilising gains of the periodic Riccati recursion
+    /// closed through the impact ([`crate::periodic`]) instead of the finite-horizon ones.
+    /// The default.
+    #[default]
+    Periodic,
 }
 
 impl ImpactPolicy {
     /// Names as on the command line.
-    pub const NAMES: [&'static str; 2] = ["hold", "replan"];
+    pub const NAMES: [&'static str; 3] = ["periodic", "hold", "replan"];
 
     /// The name.
     pub fn name(self) -> &'static str {
         match self {
             ImpactPolicy::Hold => "hold",
             ImpactPolicy::Replan => "replan",
+            ImpactPolicy::Periodic => "periodic",
         }
     }
 }
@@ -66,7 +73,10 @@ impl FromStr for ImpactPolicy {
         match s {
             "hold" => Ok(ImpactPolicy::Hold),
             "replan" => Ok(ImpactPolicy::Replan),
-            _ => Err(format!("`{s}` is not an impact policy (hold, replan)")),
+            "periodic" => Ok(ImpactPolicy::Periodic),
+            _ => Err(format!(
+                "`{s}` is not an impact policy (periodic, hold, replan)"
+            )),
         }
     }
 }
@@ -322,6 +332,8 @@ pub struct IlqrController<M: Model = DefaultModel> {
     interpolation: PlanInterpolation,
     first: OcpReport,
     stats: IlqrStats,
+    // The periodic gains ([`ImpactPolicy::Periodic`]), or why there are none.
+    periodic: Option<Result<PeriodicGains, PeriodicError>>,
     // Scratch of the warm start and of the plan kept when a re-plan fails.
     guess_xs: Vec<State>,
     guess_us: Vec<Control>,
@@ -338,6 +350,7 @@ impl<M: Model> IlqrController<M> {
         let mut ocp = BipedOcp::<M>::new(params)?;
         let first = ocp.solve();
         let n = params.nodes();
+        let periodic = Self::periodic_for(policy, &ocp);
         Ok(IlqrController {
             ocp,
             params,
@@ -345,6 +358,7 @@ impl<M: Model> IlqrController<M> {
             interpolation: p.interpolation.unwrap_or_default(),
             first,
             stats: IlqrStats::default(),
+            periodic,
             guess_xs: vec![State::zeros(); n + 1],
             guess_us: vec![Control::zeros(); n],
             inv_dt: 1.0 / params.dt,
@@ -359,11 +373,41 @@ impl<M: Model> IlqrController<M> {
         self.params = params;
         self.interpolation = p.interpolation.unwrap_or_default();
         self.first = self.ocp.solve();
+        self.periodic = Self::periodic_for(self.policy, &self.ocp);
         self.n = params.nodes();
         self.guess_xs.resize(self.n + 1, State::zeros());
         self.guess_us.resize(self.n, Control::zeros());
         self.stats = IlqrStats::default();
         Ok(&self.first)
+    }
+
+    fn periodic_for(
+        policy: ImpactPolicy,
+        ocp: &BipedOcp<M>,
+    ) -> Option<Result<PeriodicGains, PeriodicError>> {
+        (policy == ImpactPolicy::Periodic).then(|| {
+            periodic_gains::<M>(
+                ocp.params(),
+                ocp.xs(),
+                ocp.us(),
+                &PeriodicWeights::default(),
+            )
+        })
+    }
+
+    /// With [`ImpactPolicy::Periodic`], the periodic gains, or why the recursion failed (the
+    /// controller then plays the plan's own gains, as [`ImpactPolicy::Hold`]).
+    pub fn periodic(&self) -> Option<&Result<PeriodicGains, PeriodicError>> {
+        self.periodic.as_ref()
+    }
+
+    /// The gains the controller plays: the periodic ones when there are, else the plan's.
+    #[inline]
+    fn gains(&self) -> &[Gain] {
+        match &self.periodic {
+            Some(Ok(g)) => &g.gains,
+            _ => self.ocp.feedback_gains(),
+        }
     }
 
     /// The report of the first (cold) solve.
@@ -489,19 +533,69 @@ impl<M: Model> Controller for IlqrController<M> {
         };
         // `as usize` saturates: a negative or NaN time gives node 0.
         let k = s as usize;
+        let m = self.params.u_max;
+        let (xs, us, kk) = (self.ocp.xs(), self.ocp.us(), self.gains());
         if self.interpolation == PlanInterpolation::Zoh || k + 1 >= self.n {
-            return self.ocp.policy(k.min(self.n - 1), x);
+            let k = k.min(self.n - 1);
+            return match &self.periodic {
+                Some(Ok(_)) => {
+                    let u = us[k] - kk[k] * (x - xs[k]);
+                    Vector2::new(u[0].clamp(-m, m), u[1].clamp(-m, m))
+                }
+                _ => self.ocp.policy(k, x),
+            };
         }
         let th = s - k as f64;
-        let (xs, us, kk) = (self.ocp.xs(), self.ocp.us(), self.ocp.feedback_gains());
         let lerp = |a: &State, b: &State| a + (b - a) * th;
         let x_ref = lerp(&xs[k], &xs[k + 1]);
         let u_ref = us[k] + (us[k + 1] - us[k]) * th;
         let gain = kk[k] + (kk[k + 1] - kk[k]) * th;
         // Crocoddyl's sign: u = u* − K_croc (x − x*).
         let u = u_ref - gain * (x - x_ref);
-        let m = self.params.u_max;
         Vector2::new(u[0].clamp(-m, m), u[1].clamp(-m, m))
+    }
+
+    /// `∂u/∂x` of [`control`](Self::control): `−K(s)`, plus with the phase reading the
+    /// derivative of the plan's `u*`, `x*` and `K` in the node `s(q1)` times `∂s/∂q1`; zero
+    /// rows where the torque saturates.
+    fn control_jacobian(&mut self, t: f64, x: &SimState, _step: usize) -> Matrix2x6<f64> {
+        let phase = self.interpolation == PlanInterpolation::Phase;
+        let (xs, us, kk) = (self.ocp.xs(), self.ocp.us(), self.gains());
+        let n = self.n;
+        let s = if phase {
+            phase_node(xs, x[0])
+        } else {
+            t * self.inv_dt
+        };
+        let k = s as usize;
+        let (u, mut j) = if self.interpolation == PlanInterpolation::Zoh || k + 1 >= n {
+            let k = k.min(n - 1);
+            (us[k] - kk[k] * (x - xs[k]), -kk[k])
+        } else {
+            let th = s - k as f64;
+            let dx = xs[k + 1] - xs[k];
+            let x_ref = xs[k] + dx * th;
+            let u_ref = us[k] + (us[k + 1] - us[k]) * th;
+            let gain = kk[k] + (kk[k + 1] - kk[k]) * th;
+            let e = x - x_ref;
+            let mut j = -gain;
+            let inside = x[0] > xs[0][0] && x[0] < xs[n][0];
+            if phase && inside && dx[0] > 0.0 {
+                // ∂u/∂s = Δu* + K Δx* − ΔK e, and ∂s/∂q1 = 1 / Δq1*.
+                let du_ds = (us[k + 1] - us[k]) + gain * dx - (kk[k + 1] - kk[k]) * e;
+                for r in 0..2 {
+                    j[(r, 0)] += du_ds[r] / dx[0];
+                }
+            }
+            (u_ref - gain * e, j)
+        };
+        let m = self.params.u_max;
+        for r in 0..2 {
+            if u[r].is_nan() || u[r].abs() > m {
+                j.row_mut(r).fill(0.0);
+            }
+        }
+        j
     }
 
     fn on_impact(&mut self, _step: usize, x_plus: &SimState) {
@@ -531,5 +625,8 @@ impl<C: Controller> Controller for KeptPlan<C> {
     }
     fn on_impact(&mut self, step: usize, x_plus: &SimState) {
         self.inner.on_impact(step, x_plus)
+    }
+    fn control_jacobian(&mut self, t: f64, x: &SimState, step: usize) -> Matrix2x6<f64> {
+        self.inner.control_jacobian(t, x, step)
     }
 }

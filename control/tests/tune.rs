@@ -277,3 +277,87 @@ fn sharded_sweep_merges() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// At the fixed point (the default of `biped tune`): the tuned file starts on its limit cycle,
+/// `‖P(x*) − x*‖ < 1e-8` under the replay's integrator, so every step of a 30-step replay walks
+/// at the tuned ε, and that ε is within 0.5 % of the target.
+#[test]
+fn a_tune_at_the_fixed_point_writes_a_start_on_the_cycle() {
+    let spec = ObjectiveSpec {
+        fixed_point: true,
+        ..ObjectiveSpec::new(Criterion::Velocity, 0.85)
+    };
+    let start = row("velocity-0.9").unwrap().params();
+    let t = tune_target::<M>(
+        &spec,
+        &start,
+        &Bounds::default(),
+        &settings(1, 1, 250),
+        &Monitor::new(),
+    )
+    .unwrap();
+    let f = t.fixed_point.as_ref().expect("a fixed point");
+    assert!(f.converged, "{f:?}");
+    let x0 = t.params.x0();
+    assert_eq!(x0.as_slice(), f.x.as_slice());
+    let walker = biped_sim::Walker::<M>::new(biped_sim::WalkConfig {
+        steps: 30,
+        ..biped_sim::WalkConfig::default()
+    })
+    .unwrap();
+    let w = walker.run(&x0, &mut t.params.controller.build());
+    assert!(w.outcome.is_completed(), "{:?}", w.outcome);
+    let residual = (0..6)
+        .map(|i| (w.steps[0].x_plus[i] - x0[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(residual < 1e-8, "||P(x*) - x*|| = {residual:e}");
+    let e = t.eval();
+    assert!(
+        e.relative_error(0.85).abs() < 0.005,
+        "achieved {}",
+        e.achieved
+    );
+    for s in &w.steps {
+        assert!(
+            (s.velocity - e.achieved).abs() < 1e-6,
+            "step {} walks at {} against the tuned {}",
+            s.step,
+            s.velocity,
+            e.achieved
+        );
+    }
+}
+
+/// The ρ weight adds `w_ρ·ρ` to the objective, with ρ the step map's spectral radius at the
+/// walk's end (`biped cycle` measures 0.52 for velocity-0.9's gait).
+#[test]
+fn the_rho_weight_scores_the_spectral_radius() {
+    let start = row("velocity-0.9").unwrap().params();
+    let plain = ObjectiveSpec {
+        fixed_point: true,
+        ..ObjectiveSpec::new(Criterion::Velocity, 0.88)
+    };
+    let weighted = ObjectiveSpec {
+        rho_weight: 1.0,
+        ..plain
+    };
+    let a = Objective::<M>::new(plain).unwrap().evaluate_params(&start);
+    let b = Objective::<M>::new(weighted)
+        .unwrap()
+        .evaluate_params(&start);
+    assert!(a.spectral_radius.is_nan());
+    // velocity-0.9's ρ is about 0.52 (`biped cycle`).
+    assert!(
+        (b.spectral_radius - 0.52).abs() < 0.05,
+        "{}",
+        b.spectral_radius
+    );
+    assert!((b.value - a.value - b.spectral_radius).abs() < 1e-12);
+    // Without the fixed point there is no ρ term.
+    let bad = ObjectiveSpec {
+        fixed_point: false,
+        ..weighted
+    };
+    assert!(Objective::<M>::new(bad).is_err());
+}

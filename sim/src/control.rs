@@ -20,7 +20,7 @@
 //! re-evaluated from the controller at the sample states after each step. State that changes
 //! (a plan, a schedule) must change only in `reset` and `on_impact`.
 
-use nalgebra::Vector2;
+use nalgebra::{Matrix2x6, Vector2};
 use serde::{Deserialize, Serialize};
 
 pub use biped_dynamics::State;
@@ -41,6 +41,37 @@ pub trait Controller {
     /// post-impact state `x_plus` (relabelled, so `q1` is the new stance leg). The place to
     /// re-plan. Called after every impact, the last one of a run included.
     fn on_impact(&mut self, _step: usize, _x_plus: &State) {}
+
+    /// `∂u/∂x` of [`control`](Self::control) at the same arguments, 2×6: the feedback the
+    /// variational equations of the closed loop need. By default central differences of
+    /// `control` in `x` ([`fd_control_jacobian`]); controllers with a closed form override it.
+    /// Components the controller saturates itself have zero derivative.
+    fn control_jacobian(&mut self, t: f64, x: &State, step: usize) -> Matrix2x6<f64> {
+        fd_control_jacobian(self, t, x, step)
+    }
+}
+
+/// Relative step of [`fd_control_jacobian`]: `h_j = FD_CONTROL_STEP · max(1, |x_j|)`.
+pub const FD_CONTROL_STEP: f64 = 1e-7;
+
+/// `∂u/∂x` of `c.control(t, ·, step)` at `x` by central differences of step
+/// [`FD_CONTROL_STEP`]` · max(1, |x_j|)` (12 evaluations).
+pub fn fd_control_jacobian<C: Controller + ?Sized>(
+    c: &mut C,
+    t: f64,
+    x: &State,
+    step: usize,
+) -> Matrix2x6<f64> {
+    let mut jac = Matrix2x6::zeros();
+    for j in 0..6 {
+        let h = FD_CONTROL_STEP * x[j].abs().max(1.0);
+        let (mut a, mut b) = (*x, *x);
+        a[j] += h;
+        b[j] -= h;
+        let d = (c.control(t, &a, step) - c.control(t, &b, step)) / (a[j] - b[j]);
+        jac.set_column(j, &d);
+    }
+    jac
 }
 
 impl<C: Controller + ?Sized> Controller for &mut C {
@@ -54,6 +85,9 @@ impl<C: Controller + ?Sized> Controller for &mut C {
     fn on_impact(&mut self, step: usize, x_plus: &State) {
         (**self).on_impact(step, x_plus)
     }
+    fn control_jacobian(&mut self, t: f64, x: &State, step: usize) -> Matrix2x6<f64> {
+        (**self).control_jacobian(t, x, step)
+    }
 }
 
 impl<C: Controller + ?Sized> Controller for Box<C> {
@@ -66,6 +100,9 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
     }
     fn on_impact(&mut self, step: usize, x_plus: &State) {
         (**self).on_impact(step, x_plus)
+    }
+    fn control_jacobian(&mut self, t: f64, x: &State, step: usize) -> Matrix2x6<f64> {
+        (**self).control_jacobian(t, x, step)
     }
 }
 
@@ -139,12 +176,27 @@ impl StandardController {
         let dy2 = -x[4] - x[3];
         Vector2::new(g.kp1 * y1 + g.kd1 * dy1, g.kp2 * y2 + g.kd2 * dy2)
     }
+
+    /// `∂u/∂x` of the saturated law: the PD gains of eqs 33–34 on the rows whose torque is
+    /// within `±u_max`, zero on a saturated row.
+    pub fn pd_jacobian(&self, x: &State) -> Matrix2x6<f64> {
+        let g = &self.gains;
+        let u = self.pd(x);
+        let row = |i: usize, r: [f64; 6]| if u[i].abs() > self.u_max { [0.0; 6] } else { r };
+        let r0 = row(0, [0.0, 0.0, g.kp1, 0.0, 0.0, g.kd1]);
+        let r1 = row(1, [-g.kp2, -g.kp2, 0.0, -g.kd2, -g.kd2, 0.0]);
+        Matrix2x6::from_fn(|i, j| if i == 0 { r0[j] } else { r1[j] })
+    }
 }
 
 impl Controller for StandardController {
     #[inline(always)]
     fn control(&mut self, _t: f64, x: &State, _step: usize) -> Vector2<f64> {
         saturate(self.pd(x), self.u_max)
+    }
+
+    fn control_jacobian(&mut self, _t: f64, x: &State, _step: usize) -> Matrix2x6<f64> {
+        self.pd_jacobian(x)
     }
 }
 
@@ -189,5 +241,22 @@ mod tests {
             StandardGains::from_table([1.0, 2.0, 3.0, 4.0, 5.0]).to_table(),
             [1.0, 2.0, 3.0, 4.0, 5.0]
         );
+    }
+
+    #[test]
+    fn standard_jacobian_matches_finite_differences_and_vanishes_when_saturated() {
+        let mut c =
+            StandardController::new(StandardGains::from_table([100.0, 50.0, 10.0, 5.0, 0.1]));
+        let x = State::from([0.1, -0.05, 0.2, 0.3, 0.2, -0.1]);
+        let a = c.control_jacobian(0.0, &x, 0);
+        let n = fd_control_jacobian(&mut c, 0.0, &x, 0);
+        assert!((a - n).abs().max() < 1e-6, "{a} vs {n}");
+        assert!(a.abs().max() > 1.0);
+        // Torso far from α: u1 saturates, its row is zero; u2 is not saturated.
+        let big = State::from([0.0, 0.0, 3.0, 0.0, 0.0, 0.0]);
+        let a = c.control_jacobian(0.0, &big, 0);
+        assert_eq!(a.row(0).abs().max(), 0.0);
+        assert!((a.row(1) - n.row(1)).abs().max() < 1e-6);
+        assert!(a.row(1).abs().max() > 1.0);
     }
 }

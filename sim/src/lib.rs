@@ -7,6 +7,9 @@
 //!   §2.6;
 //! * [`walk`](mod@walk): hybrid walking — swing phases, impacts, stance-foot advance, failure outcomes
 //!   (and a constant horizontal hip force, [`WalkConfig::hip_force`]);
+//! * [`impact`]: the impact as a differentiable map — guard gradient, DΔ and the saltation
+//!   matrix; [`variational`]: the closed-loop Jacobian and the variational equations of a
+//!   swing phase;
 //! * [`disturbance`]: measurement noise on the joint state (report §3.5.1);
 //! * [`metrics`]: step length, step time, frequency, velocity, steady state, cost of transport;
 //! * [`params`]: Table 1's rows as presets and the TOML parameters file;
@@ -28,12 +31,14 @@
 
 pub mod control;
 pub mod disturbance;
+pub mod impact;
 pub mod integrate;
 pub mod limits;
 pub mod metrics;
 pub mod output;
 pub mod params;
 pub mod study;
+pub mod variational;
 pub mod walk;
 
 pub use control::{Controller, StandardController, StandardGains, State, ZeroController, U_MAX};

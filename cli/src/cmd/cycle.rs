@@ -1,6 +1,7 @@
 //! `biped cycle`: a gait as a periodic orbit on the Poincaré section just after impact — the
 //! fixed point of the step map by Newton's method, the Floquet multipliers and spectral
-//! radius of its finite-difference Jacobian, the gait sensitivity norm and a basin estimate,
+//! radius of its finite-difference Jacobian and of its analytic one (variational equations
+//! and saltation matrix, `spectral_radius`), the gait sensitivity norm and a basin estimate,
 //! for the standard controller (Table 1 rows, parameters files) and the iLQR controller
 //! (plan solved once from the parameters' x0 and kept).
 
@@ -30,9 +31,14 @@ pub struct Args {
     params: Option<PathBuf>,
     /// The iLQR controller: a parameters file, a Table 2 row, the report's §3.5.1 row
     /// robust-0.8 or a limit-cycle preset (vel-0.877-cycle, freq-1.7-cycle). Its plan is
-    /// solved once from the parameters' x0 and kept at every step (impacts: hold).
+    /// solved once from the parameters' x0 and kept at every step.
     #[arg(long, value_name = "FILE|NAME")]
     ilqr: Option<String>,
+    /// With --ilqr, the gains played along the kept plan: `periodic` (the orbit-stabilising
+    /// ones) or `hold` (the plan's own) [default: the file's policy; periodic for replan,
+    /// which is not a fixed controller].
+    #[arg(long, value_parser = ["periodic", "hold"], requires = "ilqr")]
+    impact: Option<String>,
     /// Walk this many steps from x0 first and start Newton's method at the post-impact state.
     #[arg(long, value_name = "N", default_value_t = 0, value_parser = whole_in(0, 1000), allow_hyphen_values = true)]
     warmup: u64,
@@ -251,8 +257,32 @@ pub fn run(a: Args) -> Result<()> {
             label,
             is_file,
         } => {
-            let ctrl = IlqrController::<DefaultModel>::new(&params, ImpactPolicy::Hold)
+            let policy = match (&a.impact, params.impact) {
+                (Some(name), _) => name
+                    .parse()
+                    .map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?,
+                (None, Some(ImpactPolicy::Hold)) => ImpactPolicy::Hold,
+                _ => ImpactPolicy::Periodic,
+            };
+            let ctrl = IlqrController::<DefaultModel>::new(&params, policy)
                 .map_err(|e| anyhow::anyhow!("--ilqr: iLQR parameters: {e}"))?;
+            match ctrl.periodic() {
+                Some(Err(e)) => job.details.push(format!(
+                    "  periodic gains: {e}; the plan's own gains are played (hold)"
+                )),
+                Some(Ok(g)) => {
+                    let predicted = biped_control::poincare::spectral_radius(&g.monodromy);
+                    job.details.push(format!(
+                        "  periodic gains: Riccati settled in {} sweeps; spectral radius {predicted:.4} as the plan's discrete model predicts it",
+                        g.sweeps
+                    ));
+                    job.fields.insert(
+                        "periodic_gains".into(),
+                        json!({"sweeps": g.sweeps, "predicted_spectral_radius": predicted}),
+                    );
+                }
+                None => {}
+            }
             let plan = *ctrl.plan_report();
             let kind = if is_file {
                 "parameters file"
@@ -263,7 +293,7 @@ pub fn run(a: Args) -> Result<()> {
             };
             let interpolation = params.interpolation.unwrap_or_default();
             job.heading = format!(
-                "iLQR {kind} {label} (plan kept at every impact: hold; plan read: {interpolation})"
+                "iLQR {kind} {label} (plan kept at every impact, gains: {policy}; plan read: {interpolation})"
             );
             job.details.push(format!(
                 "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
@@ -282,7 +312,7 @@ pub fn run(a: Args) -> Result<()> {
             if params.impact == Some(ImpactPolicy::Replan) {
                 job.details.push(
                     "  (the file's impact policy replan is not a fixed controller: the step map \
-                     analysed is that of the kept plan, hold)"
+                     analysed is that of the kept plan)"
                         .into(),
                 );
             }
@@ -293,8 +323,7 @@ pub fn run(a: Args) -> Result<()> {
             job.fields
                 .insert("params_file".into(), json!(is_file.then_some(&label)));
             job.fields.insert("params".into(), json!(params));
-            job.fields
-                .insert("impact_policy".into(), json!(ImpactPolicy::Hold));
+            job.fields.insert("impact_policy".into(), json!(policy));
             job.fields.insert(
                 "plan".into(),
                 json!({
@@ -435,6 +464,10 @@ fn summary<M: Model>(
         "step_time": gait.map(|g| g.step_time),
         "frequency": gait.map(|g| g.frequency),
         "multipliers": analysed.map(|c| json!(c.multipliers)),
+        "spectral_radius": analysed.and_then(|c| c.spectral_radius),
+        "multipliers_analytic": analysed.map(|c| json!(c.multipliers_analytic)),
+        "jacobian": analysed.and_then(|c| c.linearisation_analytic.as_ref()).map(|l| crate::output::rows(&l.a)),
+        "indicator_jacobian": analysed.and_then(|c| c.linearisation_analytic.as_ref()).map(|l| crate::output::rows(&l.c)),
         "spectral_radius_fd": analysed.and_then(|c| c.spectral_radius_fd),
         "stable": analysed.and_then(|c| c.spectral_radius_fd).map(|r| r < 1.0),
         "jacobian_fd": lin.map(|l| crate::output::rows(&l.a)),
@@ -537,6 +570,19 @@ fn print_text<M: Model>(
             }
         )?;
     }
+    if let Some(rho) = c.spectral_radius {
+        let differ = c
+            .linearisation
+            .as_ref()
+            .zip(c.linearisation_analytic.as_ref())
+            .map(|(f, a)| (f.a - a.a).abs().max() / f.a.abs().max());
+        outln!(
+            "spectral radius (analytic: variational equations and saltation matrix) {rho:.4}{}",
+            differ.map_or(String::new(), |d| format!(
+                "; the Jacobians differ by {d:.1e} (relative, largest entry)"
+            ))
+        )?;
+    }
     let sigma = job.settings.sigma;
     match c.gait_sensitivity {
         Some(g) => outln!(
@@ -582,7 +628,7 @@ fn print_text<M: Model>(
 }
 
 /// The multipliers in the complex plane with the unit circle, as SVG, written atomically.
-fn plot(path: &Path, title: &str, cycle: Option<&Cycle>) -> Result<()> {
+pub(crate) fn plot(path: &Path, title: &str, cycle: Option<&Cycle>) -> Result<()> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (640, 640)).into_drawing_area();

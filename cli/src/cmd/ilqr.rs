@@ -323,7 +323,7 @@ fn walk_and_report(
 }
 
 /// Impact times against the plan's `T`: mean, earliest and latest `duration − T` (s).
-fn impact_timing(walk: &Walk, horizon: f64) -> serde_json::Value {
+pub(crate) fn impact_timing(walk: &Walk, horizon: f64) -> serde_json::Value {
     let d: Vec<f64> = walk.steps.iter().map(|s| s.duration - horizon).collect();
     if d.is_empty() {
         return serde_json::Value::Null;
@@ -336,7 +336,7 @@ fn impact_timing(walk: &Walk, horizon: f64) -> serde_json::Value {
 }
 
 /// `‖x0 − x⁺ₖ‖₂` after every completed step (eq 45 per step).
-fn residuals(p: &IlqrParams, walk: &Walk) -> Vec<f64> {
+pub(crate) fn residuals(p: &IlqrParams, walk: &Walk) -> Vec<f64> {
     let x0 = p.x0();
     walk.steps
         .iter()
@@ -349,7 +349,7 @@ fn residuals(p: &IlqrParams, walk: &Walk) -> Vec<f64> {
         .collect()
 }
 
-fn footer(
+pub(crate) fn footer(
     timing: &serde_json::Value,
     res: &[f64],
     stats: &IlqrStats,

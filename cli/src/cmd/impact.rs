@@ -55,7 +55,7 @@ pub fn run(a: Args) -> Result<()> {
 }
 
 /// Kinetic energy lost at impact, in percent.
-fn loss<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>) -> Option<(f64, f64, f64)> {
+pub(crate) fn loss<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>) -> Option<(f64, f64, f64)> {
     let i = impact::<M>(q, dq)?;
     let before = kinetic_energy::<M>(q, dq);
     let after = kinetic_energy::<M>(&i.q_plus, &i.dq_plus);
@@ -128,7 +128,7 @@ fn sweep<M: Model>(out: &Path, as_json: bool) -> Result<()> {
 }
 
 /// The sweep's SVG plot, written atomically.
-fn plot(path: &Path, rows: &[(f64, f64, f64)]) -> Result<()> {
+pub(crate) fn plot(path: &Path, rows: &[(f64, f64, f64)]) -> Result<()> {
     let mut svg = String::new();
     draw(
         SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area(),

@@ -28,7 +28,7 @@ pub const STANDARD_PRESETS: [(&str, &str, &str); 2] = [
 ];
 
 /// The default pairs at matched speed: (iLQR preset, standard preset).
-const PAIRS: [(&str, &str); 2] = [
+pub(crate) const PAIRS: [(&str, &str); 2] = [
     ("vel-0.877-cycle", "matched-0.88"),
     ("freq-1.7-cycle", "matched-0.63"),
 ];
@@ -55,7 +55,7 @@ pub struct Args {
     #[arg(long, default_value_t = 10, value_parser = crate::args::whole_in(1, 60), allow_hyphen_values = true)]
     iterations: u64,
     /// iLQR impact policy.
-    #[arg(long, default_value = "hold", value_parser = ImpactPolicy::NAMES)]
+    #[arg(long, default_value = "periodic", value_parser = ImpactPolicy::NAMES)]
     impact: String,
     /// No progress bar.
     #[arg(long)]
@@ -65,7 +65,7 @@ pub struct Args {
     json: bool,
 }
 
-fn ilqr_params(arg: &str) -> Result<IlqrParams> {
+pub(crate) fn ilqr_params(arg: &str) -> Result<IlqrParams> {
     let path = Path::new(arg);
     if path.exists() || arg.ends_with(".toml") {
         return crate::args::ilqr_params("--ilqr", "biped robustness --ilqr", path);
@@ -73,7 +73,7 @@ fn ilqr_params(arg: &str) -> Result<IlqrParams> {
     crate::cmd::ilqr::row_params("--ilqr", arg)
 }
 
-fn standard_params(arg: &str) -> Result<WalkParams> {
+pub(crate) fn standard_params(arg: &str) -> Result<WalkParams> {
     if let Some((_, file, text)) = STANDARD_PRESETS.iter().find(|p| p.0 == arg) {
         return Ok(WalkParams::from_toml(text, Path::new(file))?);
     }
@@ -167,7 +167,7 @@ pub fn run(a: Args) -> Result<()> {
 }
 
 /// Both controllers at matched speed: their walks and perturbation limits.
-fn compare(
+pub(crate) fn compare(
     iname: &str,
     sname: &str,
     ilqr: &IlqrParams,

@@ -19,7 +19,8 @@ pub struct DynamicsCache {
 }
 
 impl DynamicsCache {
-    pub(super) fn empty() -> Self {
+    /// A cache that holds no point yet (`calc_diff` recomputes it).
+    pub fn empty() -> Self {
         Self {
             x: State::zeros(),
             u: Control::zeros(),

@@ -43,8 +43,8 @@ pub use monitor::Monitor;
 pub use multistart::{multistart, start_rng, MultistartResult, MultistartSettings};
 pub use nelder_mead::{nelder_mead, NmSettings, RunResult, StopReason};
 pub use objective::{
-    criterion_from_name, params_of, phi_of, Evaluation, Objective, ObjectiveError, ObjectiveSpec,
-    Phi, CRITERION_NAMES, FAILURE, N_PHI, PHI_NAMES,
+    criterion_from_name, fixed_point_of, params_of, phi_of, Evaluation, Objective, ObjectiveError,
+    ObjectiveSpec, Phi, CRITERION_NAMES, FAILURE, N_PHI, PERIODICITY_WEIGHT, PHI_NAMES,
 };
 pub use sweep::{
     best_row, chain_order, continuation_targets, report_span, sweep, tune_target, tuned_params,

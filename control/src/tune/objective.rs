@@ -11,6 +11,17 @@
 //! Optionally a limit-cycle term `w_c·‖x0 − x⁺₁‖` (the Euclidean norm of the difference
 //! between the initial state and the state after the first impact) pulls x0 onto the periodic
 //! gait, so that the walk is steady from the first step.
+//!
+//! **At the fixed point** ([`ObjectiveSpec::fixed_point`], the default of `biped tune`): a
+//! gait is judged by its limit cycle, not by its transient. The walk from x0 serves to reach
+//! the cycle; ε and the CoT are those of its **last** step, and the periodicity residual
+//! `‖x⁺_N − x⁺_{N−1}‖` (zero on a period-1 cycle) is added with weight
+//! [`PERIODICITY_WEIGHT`], so the optimum is a gait that has settled on its cycle by step N.
+//! [`fixed_point_of`] then solves `x* = P(x*)` for the tuned gains by Newton's method, and the
+//! tuner writes x* as the file's q0, q̇0: the replay walks at the tuned ε from its first step.
+//! With [`ObjectiveSpec::rho_weight`] `w_ρ > 0` the term `w_ρ·ρ` (ρ the spectral radius of
+//! the step map's Jacobian at the walk's end, the report's suggestion) asks for a gait that
+//! is stable with margin.
 
 use std::cell::RefCell;
 
@@ -23,10 +34,17 @@ use biped_sim::{
 use serde::{Deserialize, Serialize};
 
 use crate::limits::MAX_TUNE_STEPS;
+use crate::poincare::{
+    fixed_point, spectral_radius, FixedPoint, NewtonSettings, StepMap, WalkerMap,
+};
 
 /// The objective value of a failed walk (fall, backward walk, timeout, non-finite state, …),
 /// as in the report (§2.6.1).
 pub const FAILURE: f64 = 1000.0;
+
+/// Weight of the periodicity residual `‖x⁺_N − x⁺_{N−1}‖` at the fixed point (per unit of
+/// the state's Euclidean norm; 1e-3 of residual weighs as 1e-3/3 of |ε − ε_d|).
+pub const PERIODICITY_WEIGHT: f64 = 1.0;
 
 /// Number of tuned parameters.
 pub const N_PHI: usize = 11;
@@ -92,6 +110,14 @@ pub struct ObjectiveSpec {
     pub w2: f64,
     /// Weight of the first-step limit-cycle residual `‖x0 − x⁺₁‖` (0: not used).
     pub cycle_weight: f64,
+    /// Judge the gait at its fixed point: ε and CoT of the last step plus the periodicity
+    /// residual (module docs). Needs at least 2 steps.
+    #[serde(default)]
+    pub fixed_point: bool,
+    /// Weight `w_ρ` of the step map's spectral radius at the walk's end (0: not used; needs
+    /// `fixed_point`).
+    #[serde(default)]
+    pub rho_weight: f64,
     /// Steps of the walk.
     pub steps: usize,
     /// Integrator of the walk (default: `biped walk`'s, dopri rtol 1e-8, atol 1e-10).
@@ -107,6 +133,8 @@ impl ObjectiveSpec {
             w1: 3.0,
             w2: 0.001,
             cycle_weight: 0.0,
+            fixed_point: false,
+            rho_weight: 0.0,
             steps: 10,
             integrator: Integrator::default(),
         }
@@ -130,6 +158,7 @@ impl ObjectiveSpec {
             ("w1", self.w1),
             ("w2", self.w2),
             ("cycle_weight", self.cycle_weight),
+            ("rho_weight", self.rho_weight),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err((name, format!("must be a finite number >= 0, got {v}")));
@@ -140,6 +169,20 @@ impl ObjectiveSpec {
         }
         if self.steps > MAX_TUNE_STEPS {
             return Err(("steps", format!("must be at most {MAX_TUNE_STEPS}")));
+        }
+        if self.fixed_point && self.steps < 2 {
+            return Err((
+                "steps",
+                "must be at least 2 at the fixed point (the periodicity residual compares the \
+                 last two steps)"
+                    .into(),
+            ));
+        }
+        if self.rho_weight > 0.0 && !self.fixed_point {
+            return Err((
+                "rho_weight",
+                "needs the evaluation at the fixed point".into(),
+            ));
         }
         Ok(())
     }
@@ -156,6 +199,11 @@ pub struct Evaluation {
     pub cot: f64,
     /// ‖x0 − x⁺₁‖ (NaN when the first step failed).
     pub cycle_residual: f64,
+    /// `‖x⁺_N − x⁺_{N−1}‖`, the last step's distance from a period-1 cycle (NaN for fewer
+    /// than 2 steps).
+    pub periodicity_residual: f64,
+    /// Spectral radius of the step map at the walk's end (NaN unless `rho_weight > 0`).
+    pub spectral_radius: f64,
     /// How the walk ended.
     pub outcome: Outcome,
     /// The state at the end of the walk: after its last impact when it completed. A walk
@@ -243,7 +291,26 @@ impl<M: Model> Objective<M> {
         let mut walk = self.buffer.borrow_mut();
         let mut ctrl = p.controller.build();
         self.walker.run_into(&p.x0(), &mut ctrl, &mut walk);
-        self.score(&p, &walk)
+        let mut e = self.score(&p, &walk);
+        if self.spec.rho_weight > 0.0 && e.value < FAILURE {
+            let rho = self.spectral_radius_at(&p, &walk.x_end);
+            e.spectral_radius = rho;
+            e.value += self.spec.rho_weight * rho;
+            if !e.value.is_finite() {
+                e.value = FAILURE;
+            }
+        }
+        e
+    }
+
+    /// ρ of the step map of `p`'s gains at `x` (NaN when a step of the Jacobian fails).
+    fn spectral_radius_at(&self, p: &WalkParams, x: &nalgebra::Vector6<f64>) -> f64 {
+        let cfg = *self.walker.config();
+        let Ok(mut map) = WalkerMap::<M, _>::new(cfg, p.controller.build()) else {
+            return f64::NAN;
+        };
+        map.jacobian(x, crate::poincare::REL_STEP)
+            .map_or(f64::NAN, |l| spectral_radius(&l.a))
     }
 
     /// Walk with a parameter set (its q0, q̇0 and gains; its own steps and integrator are
@@ -262,8 +329,18 @@ impl<M: Model> Objective<M> {
                 .sum::<f64>()
                 .sqrt()
         });
+        let n = walk.steps.len();
+        let periodicity_residual = if n >= 2 {
+            let (a, b) = (&walk.steps[n - 1].x_plus, &walk.steps[n - 2].x_plus);
+            (0..6).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+        } else {
+            f64::NAN
+        };
         let (achieved, cot) = if walk.steps.is_empty() {
             (f64::NAN, f64::NAN)
+        } else if s.fixed_point {
+            let m = Metrics::with_window(walk, 1);
+            (s.criterion.measure(&m), m.steady.cot)
         } else {
             let m = Metrics::of(walk);
             (s.criterion.measure(&m), m.cot)
@@ -271,6 +348,9 @@ impl<M: Model> Objective<M> {
         let mut value = s.w1 * (achieved - s.target).abs() + s.w2 * cot;
         if s.cycle_weight > 0.0 {
             value += s.cycle_weight * cycle_residual;
+        }
+        if s.fixed_point {
+            value += PERIODICITY_WEIGHT * periodicity_residual;
         }
         if !walk.outcome.is_completed() || !value.is_finite() {
             value = FAILURE;
@@ -280,8 +360,33 @@ impl<M: Model> Objective<M> {
             achieved,
             cot,
             cycle_residual,
+            periodicity_residual,
+            spectral_radius: f64::NAN,
             outcome: walk.outcome,
             x_end: std::array::from_fn(|i| walk.x_end[i]),
         }
     }
+}
+
+/// The fixed point `x* = P(x*)` of the step map of `phi`'s gains under `spec`'s integrator,
+/// by Newton's method from `start` (e.g. a tuned walk's last post-impact state); `None` when
+/// a step of the map fails. The result's [`FixedPoint::converged`] says whether
+/// `‖P(x*) − x*‖ ≤ 1e-9`.
+pub fn fixed_point_of<M: Model>(
+    spec: &ObjectiveSpec,
+    phi: &Phi,
+    start: &[f64; 6],
+) -> Option<FixedPoint> {
+    let p = params_of(phi);
+    let cfg = WalkConfig {
+        integrator: spec.integrator,
+        ..WalkConfig::default()
+    };
+    let mut map = WalkerMap::<M, _>::new(cfg, p.controller.build()).ok()?;
+    fixed_point(
+        &mut map,
+        &nalgebra::Vector6::from(*start),
+        &NewtonSettings::default(),
+    )
+    .ok()
 }

@@ -29,7 +29,10 @@ use super::bounds::Bounds;
 use super::monitor::Monitor;
 use super::multistart::{multistart, MultistartResult, MultistartSettings};
 use super::nan_as_null;
-use super::objective::{params_of, phi_of, Evaluation, Objective, ObjectiveError, ObjectiveSpec};
+use super::objective::{
+    fixed_point_of, params_of, phi_of, Evaluation, Objective, ObjectiveError, ObjectiveSpec,
+};
+use crate::poincare::FixedPoint;
 
 /// Default relative tolerance within which a target counts as reached (2 %).
 pub const DEFAULT_TOLERANCE: f64 = 0.02;
@@ -311,6 +314,10 @@ pub struct Tuned {
     pub params: WalkParams,
     /// Wall-clock time (s).
     pub seconds: f64,
+    /// With [`ObjectiveSpec::fixed_point`]: the Newton solve of `x* = P(x*)` for the best
+    /// gains, from the best walk's end (`None` when a step of it failed). When it converged,
+    /// `result.best` holds Φ with x* as q0, q̇0 and its evaluation, and `params` starts at x*.
+    pub fixed_point: Option<FixedPoint>,
 }
 
 impl Tuned {
@@ -425,8 +432,22 @@ pub fn tune_target<M: Model>(
             }
         }
     }
-    let result = multistart::<M>(spec, bounds, &x, settings, monitor)?;
+    let mut result = multistart::<M>(spec, bounds, &x, settings, monitor)?;
     evaluations += result.evaluations;
+    let mut fixed = None;
+    if spec.fixed_point && result.best.eval.completed() {
+        fixed = fixed_point_of::<M>(spec, &result.best.phi, &result.best.eval.x_end);
+        if let Some(f) = fixed.as_ref().filter(|f| f.converged) {
+            let mut phi = result.best.phi;
+            phi[..6].copy_from_slice(f.x.as_slice());
+            let e = Objective::<M>::new(*spec)?.evaluate(&phi);
+            evaluations += 1;
+            if e.completed() {
+                result.best.phi = phi;
+                result.best.eval = e;
+            }
+        }
+    }
     let params = tuned_params::<M>(spec, &result.best.phi, &result.best.eval);
     Ok(Tuned {
         stages,
@@ -434,6 +455,7 @@ pub fn tune_target<M: Model>(
         evaluations,
         params,
         seconds: t0.elapsed().as_secs_f64(),
+        fixed_point: fixed,
     })
 }
 

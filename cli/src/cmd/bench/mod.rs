@@ -1,6 +1,7 @@
 //! `biped bench …`: timings as JSON, medians over repeated measured loops.
 
 pub mod dynamics;
+pub mod mpc;
 pub mod ocp;
 pub mod walk;
 
@@ -20,6 +21,8 @@ enum What {
     Dynamics(dynamics::Args),
     /// Cold solves of the report's OCP: median ms, ms per iteration and the profile split.
     Ocp(ocp::Args),
+    /// MPC ticks over a 30-step walk at 1 kHz: p50/p99/max solve ms, iterations, nodes, walk time.
+    Mpc(mpc::Args),
     /// The 30-step walk of Table 1's velocity-0.9 row (dopri, rtol 1e-8): ms and real-time factor.
     Walk(walk::Args),
 }
@@ -28,6 +31,7 @@ pub fn run(a: Args) -> Result<()> {
     match a.what {
         What::Dynamics(a) => dynamics::run(a),
         What::Ocp(a) => ocp::run(a),
+        What::Mpc(a) => mpc::run(a),
         What::Walk(a) => walk::run(a),
     }
 }

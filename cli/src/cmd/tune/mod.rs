@@ -141,6 +141,21 @@ pub struct Args {
         conflicts_with = "merge"
     )]
     cycle_weight: f64,
+    /// Judge each candidate by its transient, as report eq 35 does (ε the mean of the walk's
+    /// last 10 steps, x0 kept as tuned), instead of at its fixed point (ε of the last step,
+    /// plus the periodicity residual; the file gets the fixed point x* = P(x*) as q0, q̇0).
+    #[arg(long, conflicts_with = "merge")]
+    transient: bool,
+    /// Weight w_ρ of the step map's spectral radius ρ at the walk's end (0: off): a larger
+    /// weight asks for a more stable gait (not with --transient).
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        conflicts_with_all = ["merge", "transient"]
+    )]
+    rho_weight: f64,
     /// Approach a target farther than this (relative) from what the start walks at through
     /// intermediate targets spaced by this ratio (0: straight at it).
     #[arg(

@@ -89,10 +89,14 @@ pub(super) fn single_summary(
         "completed": e.completed(),
         "outcome": e.outcome,
         "cycle_residual": e.cycle_residual,
+        "fixed_point": spec.fixed_point,
+        "periodicity_residual": e.periodicity_residual,
+        "fixed_point_residual": t.fixed_point.as_ref().map(|f| f.residual),
+        "spectral_radius": (spec.rho_weight > 0.0).then_some(e.spectral_radius),
         "interrupted": t.interrupted(),
         "from": from,
         "steps": spec.steps,
-        "weights": {"w1": spec.w1, "w2": spec.w2, "cycle": spec.cycle_weight},
+        "weights": {"w1": spec.w1, "w2": spec.w2, "cycle": spec.cycle_weight, "rho": spec.rho_weight},
         "seed": ms.seed,
         "starts": ms.starts,
         "max_evals_per_start": ms.nm.max_evals,
@@ -120,13 +124,27 @@ pub(super) fn print_single(
 ) -> Result<()> {
     let (c, e, r) = (spec.criterion, t.eval(), &t.result);
     outln!(
-        "tuned the standard controller for steady {c} {} {} (F = {}·|ε − ε_d| + {}·CoT{}, {} steps)",
+        "tuned the standard controller for {} {c} {} {} (F = {}·|ε − ε_d| + {}·CoT{}{}{}, {} steps)",
+        if spec.fixed_point { "limit-cycle" } else { "steady" },
         spec.target,
         c.unit(),
         spec.w1,
         spec.w2,
         if spec.cycle_weight > 0.0 {
             format!(" + {}·‖x0 − x⁺‖", spec.cycle_weight)
+        } else {
+            String::new()
+        },
+        if spec.fixed_point {
+            format!(
+                " + {}·‖x⁺_N − x⁺_N−1‖; ε, CoT of the last step",
+                biped_control::tune::PERIODICITY_WEIGHT
+            )
+        } else {
+            String::new()
+        },
+        if spec.rho_weight > 0.0 {
+            format!(" + {}·ρ", spec.rho_weight)
         } else {
             String::new()
         },
@@ -176,6 +194,28 @@ pub(super) fn print_single(
         e.outcome
     )?;
     outln!("  {}", fmt_phi(&t.params))?;
+    if spec.fixed_point {
+        match &t.fixed_point {
+            Some(f) if f.converged => outln!(
+                "  q0, dq0 are the fixed point x* = P(x*) of these gains (Newton: ||P(x*) - x*|| = {:.1e}){}",
+                f.residual,
+                if spec.rho_weight > 0.0 {
+                    format!("; ρ at the walk's end {:.4}", e.spectral_radius)
+                } else {
+                    String::new()
+                }
+            )?,
+            Some(f) => outln!(
+                "  no fixed point to 1e-9 for these gains (Newton stopped at ||P(x) - x|| = {:.1e}, {}): q0, dq0 as tuned",
+                f.residual,
+                f.stop
+            )?,
+            None if e.completed() => outln!(
+                "  no fixed point for these gains (a step of Newton's method failed): q0, dq0 as tuned"
+            )?,
+            None => {}
+        }
+    }
     outln!(
         "evaluations {} in {:.2} s ({:.0} walks/s){}",
         t.evaluations,

@@ -55,6 +55,12 @@ pub(super) fn common(a: &Args, criterion: Criterion, target: f64) -> Result<Comm
         bail!("--starts: at most {}, got {starts}", limits::MAX_STARTS);
     }
     let steps = whole("--steps", &a.steps, 1)?;
+    if steps < 2 && !a.transient {
+        bail!(
+            "--steps: at least 2 when the gait is judged at its fixed point (the periodicity \
+             residual compares the last two steps), got {steps}; or add --transient"
+        );
+    }
     if steps > limits::MAX_TUNE_STEPS as u64 {
         bail!("--steps: at most {}, got {steps}", limits::MAX_TUNE_STEPS);
     }
@@ -82,6 +88,8 @@ pub(super) fn common(a: &Args, criterion: Criterion, target: f64) -> Result<Comm
         w1: nonneg("--w1", a.w1)?,
         w2: nonneg("--w2", a.w2)?,
         cycle_weight: nonneg("--cycle-weight", a.cycle_weight)?,
+        fixed_point: !a.transient,
+        rho_weight: nonneg("--rho-weight", a.rho_weight)?,
         ..ObjectiveSpec::new(criterion, target).with_steps(steps as usize)
     };
     if !(a.tolerance.is_finite() && a.tolerance > 0.0) {

@@ -1,0 +1,350 @@
+//! `biped mpc-walk`: walking with the model-predictive controller (the report's problem
+//! re-solved at every tick over a receding horizon that crosses the impact) on the hybrid
+//! simulator, with the outputs of `ilqr-walk` plus the per-tick solve times and iterations.
+
+use crate::cmd::ilqr::{self, CYCLE_PRESETS, CYCLE_ROW};
+use crate::cmd::walk::{self, Described, Output, OutputArgs};
+use anyhow::{bail, Result};
+use biped_control::estimator::{Ekf, EkfSettings};
+use biped_control::mpc::{
+    MpcController, MpcError, MpcSettings, PlanIndex, DEFAULT_HORIZON_MARGIN, DEFAULT_ITERATIONS,
+    DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS, MAX_SUBSTEPS,
+};
+use biped_control::ocp::ROBUST_ROW_NAME;
+use biped_control::walking::{IlqrParams, IlqrStats, ImpactPolicy};
+use biped_dynamics::{DefaultModel as M, Model};
+use biped_sim::control::{Controller, State as SimState, U_MAX};
+use biped_sim::disturbance::{NoisyController, StateNoise};
+use biped_sim::limits::MIN_DT;
+use biped_sim::{Metrics, WalkConfig, Walker};
+use indicatif::ProgressBar;
+use nalgebra::Vector2;
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A row of the report's Table 2 (vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117,
+    /// step-0.372), the report's §3.5.1 parameter set (robust-0.8), or a limit cycle
+    /// `ilqr-tune` found: vel-0.877-cycle (0.88 m/s), freq-1.7-cycle (0.63 m/s)
+    /// [default: vel-0.877-cycle].
+    #[arg(long, value_name = "NAME", conflicts_with = "params")]
+    row: Option<String>,
+    /// An iLQR parameters file (TOML: q0, dq0, alpha, step, horizon; optional steps), as
+    /// `biped ilqr-tune` writes it: the one-step problem whose plan the horizon follows.
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Steps (impacts) to walk [default: the file's `steps`, else 30].
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    steps: Option<String>,
+    /// Horizon of every tick's problem, s (whole 1 ms nodes; it crosses the impact when it
+    /// reaches past the planned touchdown) [default: the plan's T + 0.03 s, so that it always
+    /// does].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    horizon: Option<f64>,
+    /// Control ticks per second (the tick must be a whole number of 1 ms nodes: 1000, 500,
+    /// 250, 200, … Hz).
+    #[arg(long, value_name = "HZ", default_value_t = DEFAULT_RATE, allow_hyphen_values = true)]
+    rate: f64,
+    /// Box-FDDP iterations per tick (at most; see --time-budget).
+    #[arg(long, value_name = "K", default_value_t = DEFAULT_ITERATIONS as u64, value_parser = crate::args::whole_in(1, MAX_ITERATIONS as u64), allow_hyphen_values = true)]
+    iterations: u64,
+    /// Time budget of a tick's solve, ms: a tick runs no more iterations than the measured
+    /// time per iteration allows (at least one).
+    #[arg(long, value_name = "MS", default_value_t = DEFAULT_TIME_BUDGET * 1e3, allow_hyphen_values = true)]
+    time_budget: f64,
+    /// How a tick finds its place in the plan: `time` (since the step started) or `phase`
+    /// (the stance-leg angle q1).
+    #[arg(long, value_parser = PlanIndex::NAMES, default_value = "time")]
+    index: String,
+    /// Plant integrator steps per tick (semi-implicit Euler, so that the controller measures
+    /// the state at each tick's start).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_SUBSTEPS as u64, value_parser = crate::args::whole_in(1, MAX_SUBSTEPS as u64), allow_hyphen_values = true)]
+    substeps: u64,
+    /// Start the run at this state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) instead of the
+    /// parameters' x0 (the plan stays the one solved from x0).
+    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3,D1,D2,D3")]
+    x_start: Option<String>,
+    /// Joint-angle measurement noise σ_q, rad (per joint; clipped at ±3σ, sampled at 1 kHz;
+    /// the report's: 0.1,0.15,0.1).
+    #[arg(long, allow_hyphen_values = true, value_name = "S1,S2,S3")]
+    noise_q: Option<String>,
+    /// Joint-velocity measurement noise σ_q̇, rad/s (the report's: 3,2,1.2).
+    #[arg(long, allow_hyphen_values = true, value_name = "S1,S2,S3")]
+    noise_dq: Option<String>,
+    /// State estimator between the sensors and the MPC: `none` (the raw measurement) or
+    /// `ekf` (an extended Kalman filter on the model and the impact map, with R from
+    /// --noise-q/--noise-dq).
+    #[arg(long, value_parser = ["none", "ekf"], default_value = "none")]
+    estimator: String,
+    /// Seed of the measurement noise.
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = crate::args::whole_in(0, u64::MAX), allow_hyphen_values = true)]
+    noise_seed: u64,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+/// The controller behind a progress bar that advances at every impact.
+struct Progressed<'a, C> {
+    inner: C,
+    bar: &'a ProgressBar,
+}
+
+impl<C: Controller> Controller for Progressed<'_, C> {
+    fn reset(&mut self, step: usize, x0: &SimState) {
+        self.inner.reset(step, x0)
+    }
+    #[inline(always)]
+    fn control(&mut self, t: f64, x: &SimState, step: usize) -> Vector2<f64> {
+        self.inner.control(t, x, step)
+    }
+    fn on_impact(&mut self, step: usize, x_plus: &SimState) {
+        self.bar.set_position(step as u64);
+        self.inner.on_impact(step, x_plus)
+    }
+}
+
+/// The noise of `--noise-q`, `--noise-dq`, `--noise-seed` (none without the first two).
+fn noise(a: &Args) -> Result<Option<StateNoise>> {
+    let sigma = |flag: &str, text: &Option<String>| -> Result<[f64; 3]> {
+        let Some(t) = text else {
+            return Ok([0.0; 3]);
+        };
+        let v = crate::args::vector::<3>(flag, t)?;
+        if v.iter().any(|s| *s < 0.0) {
+            bail!("{flag}: standard deviations must be >= 0, got {t}");
+        }
+        Ok([v[0], v[1], v[2]])
+    };
+    if a.noise_q.is_none() && a.noise_dq.is_none() {
+        return Ok(None);
+    }
+    let n = StateNoise::new(
+        sigma("--noise-q", &a.noise_q)?,
+        sigma("--noise-dq", &a.noise_dq)?,
+        a.noise_seed,
+    );
+    n.check()
+        .map_err(|e| anyhow::anyhow!("--noise-q/--noise-dq: {e}"))?;
+    Ok(Some(n))
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let x_start = a
+        .x_start
+        .as_deref()
+        .map(|s| walk::x_start("--x-start", s))
+        .transpose()?;
+    let (params, label, is_row): (IlqrParams, String, bool) = match &a.params {
+        Some(path) => {
+            let p = crate::args::ilqr_params("--params", "biped mpc-walk --params", path)?;
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "params".into());
+            (p, stem, false)
+        }
+        None => {
+            let name = a.row.as_deref().unwrap_or(CYCLE_ROW);
+            (ilqr::row_params("--row", name)?, name.to_string(), true)
+        }
+    };
+    if !(a.time_budget.is_finite() && a.time_budget > 0.0) {
+        bail!(
+            "--time-budget: must be a finite number of ms > 0, got {}",
+            a.time_budget
+        );
+    }
+    let settings = MpcSettings {
+        horizon: a.horizon.unwrap_or(params.horizon + DEFAULT_HORIZON_MARGIN),
+        rate: a.rate,
+        iterations: a.iterations as usize,
+        time_budget: a.time_budget * 1e-3,
+        index: a
+            .index
+            .parse()
+            .map_err(|e: String| anyhow::anyhow!("--index: {e}"))?,
+    };
+    let dt = params.ocp().dt;
+    if let Err((key, msg)) = settings.check(dt) {
+        let flag = match key {
+            "time_budget" => "time-budget",
+            k => k,
+        };
+        bail!("--{flag}: {msg}");
+    }
+    let plant = settings.plant_integrator(a.substeps as usize);
+    if plant.dt().unwrap_or(0.0) < MIN_DT {
+        bail!(
+            "--substeps: {} steps per {} ms tick give a plant step below {MIN_DT:e} s",
+            a.substeps,
+            settings.tick() * 1e3
+        );
+    }
+    let noise = noise(&a)?;
+    let steps = walk::steps(&a.steps, params.steps)?;
+    let mut cfg = WalkConfig {
+        steps,
+        integrator: plant,
+        ..WalkConfig::default()
+    };
+    let (out_dir, anim) = a.output.resolve(
+        format!("out/mpc-walk-{label}"),
+        format!("{label} (MPC, {})", M::NAME),
+        &mut cfg,
+    )?;
+
+    let mut ctrl = MpcController::<M>::new(&params, settings).map_err(|e| match e {
+        MpcError::Ocp(e) => anyhow::anyhow!("iLQR parameters: {e}"),
+        e => anyhow::anyhow!("{e}"),
+    })?;
+    let plan = *ctrl.plan_report();
+    let walker = Walker::<M>::new(cfg)?;
+    let bar = crate::progress::bar(
+        a.quiet || a.output.json,
+        "{spinner} [{elapsed_precise}] step {pos}/{len} {msg}",
+    );
+    bar.set_length(steps as u64);
+    bar.set_message("(MPC)");
+    let x0 = x_start.unwrap_or_else(|| params.x0());
+    let start = Instant::now();
+    let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
+    let ekf = (a.estimator == "ekf").then(|| EkfSettings {
+        period: settings.tick(),
+        ..EkfSettings::for_sensors(sq, sdq, U_MAX)
+    });
+    let ocp = params.ocp();
+    let walk = {
+        let estimated: Box<dyn Controller + '_> = match ekf {
+            Some(e) => Box::new(Ekf::<_, M>::new(&mut ctrl, &ocp, e)),
+            None => Box::new(&mut ctrl),
+        };
+        let inner: Box<dyn Controller + '_> = match noise {
+            Some(n) => Box::new(NoisyController::new(estimated, n)),
+            None => estimated,
+        };
+        let mut c = Progressed { inner, bar: &bar };
+        walker.run(&x0, &mut c)
+    };
+    let wall = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let metrics = Metrics::of(&walk);
+    let ticks = ctrl.stats().summary();
+    let timing = ilqr::impact_timing(&walk, params.horizon);
+    let residuals = ilqr::residuals(&params, &walk);
+
+    let mut fields = serde_json::Map::new();
+    fields.insert("controller".into(), json!("mpc"));
+    fields.insert("row".into(), json!(is_row.then_some(&label)));
+    fields.insert("params_file".into(), json!((!is_row).then_some(&label)));
+    let mut saved = params.clone();
+    saved.steps = Some(steps);
+    fields.insert("params".into(), json!(saved));
+    if let Some(x) = &x_start {
+        fields.insert("x_start".into(), json!(x.as_slice()));
+    }
+    fields.insert(
+        "plan".into(),
+        json!({
+            "iterations": plan.summary.iterations, "converged": plan.summary.converged,
+            "cost": plan.summary.cost, "solve_ms": plan.solve_time.as_secs_f64() * 1e3,
+            "foot_landing": [plan.foot_landing[0], plan.foot_landing[1]],
+            "horizon": params.horizon,
+        }),
+    );
+    fields.insert(
+        "mpc".into(),
+        json!({
+            "settings": settings, "horizon_nodes": ctrl.horizon_nodes(),
+            "substeps": a.substeps, "plant_dt": plant.dt(),
+            "failed_ticks": ctrl.failures(),
+        }),
+    );
+    fields.insert("ticks".into(), json!(ticks));
+    fields.insert("noise".into(), json!(noise));
+    fields.insert("estimator".into(), json!({"kind": a.estimator, "ekf": ekf}));
+    fields.insert("impact_timing".into(), json!(timing));
+    fields.insert("cycle_residuals".into(), json!(residuals));
+
+    let kind = if !is_row {
+        "parameters file"
+    } else if CYCLE_PRESETS.iter().any(|p| p.0 == label) {
+        "preset"
+    } else if label == ROBUST_ROW_NAME {
+        "report §3.5.1 row"
+    } else {
+        "Table 2 row"
+    };
+    let p = &params;
+    let mut footer = ilqr::footer(
+        &timing,
+        &residuals,
+        &IlqrStats::default(),
+        ImpactPolicy::Hold,
+    );
+    footer.push(format!(
+        "MPC ticks: {} solves, p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms, {:.2} iterations per tick ({} over the {} ms budget, {} failed)",
+        ticks.ticks,
+        ticks.tick_ms_p50,
+        ticks.tick_ms_p99,
+        ticks.tick_ms_max,
+        ticks.iterations_mean,
+        ticks.over_budget,
+        a.time_budget,
+        ctrl.failures()
+    ));
+    let described = Described {
+        heading: format!(
+            "{kind} {label} (MPC controller, {} Hz, horizon {} s = {} nodes, {} iterations per tick, plan read by {})",
+            settings.rate,
+            settings.horizon,
+            ctrl.horizon_nodes(),
+            settings.iterations,
+            settings.index
+        ),
+        details: [format!(
+            "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
+            p.q0, p.dq0, p.alpha, p.step, p.horizon
+        )]
+        .into_iter()
+        .chain(x_start.as_ref().map(walk::x_start_line))
+        .chain(noise.map(|n| {
+            format!(
+                "  measurement noise: sigma_q = {:?} rad, sigma_dq = {:?} rad/s (clipped at ±3σ, seed {}); estimator: {}",
+                n.sigma_q, n.sigma_dq, n.seed, a.estimator
+            )
+        }))
+        .chain([format!(
+            "  plan: {} iterations, cost {:.6}, {}, {:.2} ms; swing foot at T = ({:.4}, {:.4}) m; plant: semi-implicit Euler, {} steps per tick",
+            plan.summary.iterations,
+            plan.summary.cost,
+            if plan.summary.converged {
+                "converged"
+            } else {
+                "not converged"
+            },
+            plan.solve_time.as_secs_f64() * 1e3,
+            plan.foot_landing[0],
+            plan.foot_landing[1],
+            a.substeps
+        )])
+        .collect(),
+        fields,
+        footer,
+    };
+    let out = Output {
+        cfg: &cfg,
+        out_dir: out_dir.as_deref(),
+        anim: &anim,
+        json: a.output.json,
+    };
+    walk::report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
+        let path = dir.join("ilqr_params.toml");
+        saved.write(&path)?;
+        Ok(path)
+    })
+}

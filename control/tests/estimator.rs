@@ -1,0 +1,68 @@
+//! The extended Kalman filter: from a wrong initial estimate it converges to the true state
+//! of a noiseless walk, and a tick does not allocate.
+
+use std::cell::RefCell;
+
+use biped_control::estimator::{Ekf, EkfSettings};
+use biped_control::ocp::{BipedOcp, Control, State};
+use biped_dynamics::DefaultModel as M;
+use biped_sim::control::{Controller, FnController};
+use nalgebra::Vector2;
+use test_support::count_allocations;
+
+#[global_allocator]
+static GLOBAL: test_support::CountingAllocator = test_support::CountingAllocator;
+
+/// The filter fed the plan's own states (noiseless measurements of a walk on the model's
+/// discretisation) and its controls: the estimate error shrinks from 0.05 rad and 0.5 rad/s
+/// to below 1e-3 of that within 100 ticks, and the controller is handed the estimate.
+#[test]
+fn converges_from_a_wrong_initial_state_on_a_noiseless_walk() {
+    let mut ocp = BipedOcp::<M>::from_row("vel-0.877").unwrap();
+    ocp.solve();
+    let (xs, us): (Vec<State>, Vec<Control>) = (ocp.xs().to_vec(), ocp.us().to_vec());
+    let seen = RefCell::new(Vec::new());
+    let inner = FnController(|t: f64, x: &State, _s: usize| {
+        let k = (t * 1e3).round() as usize;
+        seen.borrow_mut().push((x - xs[k]).amax());
+        let u = us[k];
+        Vector2::new(u[0], u[1])
+    });
+    // Sensors of 1 % of the report's noise (the filter's R); the measurements are exact.
+    let s = EkfSettings::for_sensors([1e-3, 1.5e-3, 1e-3], [3e-2, 2e-2, 1.2e-2], 30.0);
+    let wrong = xs[0] + State::new(0.05, -0.05, 0.05, 0.5, -0.5, 0.5);
+    let mut ekf = Ekf::<_, M>::new(inner, ocp.params(), s).with_initial_estimate(wrong);
+    ekf.reset(0, &xs[0]);
+    for (k, x) in xs.iter().enumerate().take(150) {
+        let _ = ekf.control(k as f64 * 1e-3, x, 0);
+        // A second call in the same tick returns the same torque without a new update.
+        let _ = ekf.control(k as f64 * 1e-3 + 5e-4, x, 0);
+    }
+    drop(ekf);
+    let e = seen.into_inner();
+    assert_eq!(e.len(), 150, "one estimate per tick");
+    assert!(e[0] > 0.1, "the first estimate is not the truth: {}", e[0]);
+    assert!(e[100] < 5e-4, "error after 100 ticks {}", e[100]);
+    assert!(e[149] < 5e-4, "error after 150 ticks {}", e[149]);
+}
+
+#[test]
+fn a_tick_does_not_allocate() {
+    let mut ocp = BipedOcp::<M>::from_row("vel-0.877").unwrap();
+    ocp.solve();
+    let xs = ocp.xs().to_vec();
+    let s = EkfSettings::for_sensors([0.1, 0.15, 0.1], [3.0, 2.0, 1.2], 30.0);
+    let inner = FnController(|_t: f64, _x: &State, _s: usize| Vector2::new(1.0, -1.0));
+    let mut ekf = Ekf::<_, M>::new(inner, ocp.params(), s);
+    ekf.reset(0, &xs[0]);
+    let _ = ekf.control(0.0, &xs[0], 0);
+    let n = count_allocations(|| {
+        for k in 1..50 {
+            let _ = ekf.control(k as f64 * 1e-3, &xs[k], 0);
+        }
+        ekf.on_impact(1, &xs[0]);
+        let _ = ekf.control(0.0, &xs[0], 1);
+    });
+    assert_eq!(n, 0);
+    assert!(ekf.covariance().iter().all(|v| v.is_finite()));
+}

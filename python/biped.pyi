@@ -1,0 +1,368 @@
+"""The three-link planar biped: its generated dynamics, hybrid walking with the standard
+controller, the controller's tuning, the report's optimal-control problem and the
+limit-cycle analysis of a gait, from Python and NumPy.
+
+Arguments are checked as the ``biped`` tool checks its flags, and bad input raises
+``ValueError`` with the tool's message (``--steps: must be at least 1, got 0``): a keyword
+``steps`` is the flag ``--steps``, ``params`` is ``--params``, ``start`` is ``--from``.
+"""
+
+import os
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, overload
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+MODELS: List[str]
+"""The generated models: ``heavy_torso``, ``three_link``."""
+ROWS: List[str]
+"""Table 1's rows (standard controller): ``velocity-0.2``, ``velocity-0.9``, …"""
+OCP_ROWS: List[str]
+"""Table 2's rows and ``robust-0.8`` (optimal control)."""
+
+ArrayLike = npt.ArrayLike
+Array = npt.NDArray[np.float64]
+PathLike = Union[str, "os.PathLike[str]"]
+
+class Model:
+    """A generated model: ``Model("three_link")`` (the default), ``Model("heavy_torso")``,
+    or a model file whose numbers match one.
+
+    Every function takes one state — q ``(3,)``, x = (q, q̇) ``(6,)``, u ``(2,)`` — or a
+    batch, ``(n, 3)``, ``(n, 6)``, ``(n, 2)`` (a single row is used for every state of a
+    batch), and returns the result or the n results stacked along a first axis. A batch is
+    evaluated in one call with the GIL released. Angles in rad (absolute, from the vertical),
+    velocities in rad/s, torques in N·m.
+    """
+
+    point_names: List[str]
+    """Rows of :meth:`points`: r1, r2, r3, hip, torso, swing_foot."""
+
+    def __init__(self, name: Optional[str] = None) -> None: ...
+    @property
+    def name(self) -> str:
+        """The model's name, its file stem under ``model/``."""
+    @property
+    def source(self) -> str:
+        """The model file the code was generated from."""
+    @property
+    def masses(self) -> Tuple[float, float, float]:
+        """Stance-leg, swing-leg and torso point masses (kg)."""
+    @property
+    def lengths(self) -> Tuple[float, float, float]:
+        """Stance-leg, swing-leg and torso lengths (m)."""
+    @property
+    def gravity_constant(self) -> float:
+        """Gravitational acceleration (m/s²)."""
+    def mass_matrix(self, q: ArrayLike) -> Array:
+        """M(q) of eq 18: ``(3, 3)`` or ``(n, 3, 3)``."""
+    def coriolis(self, q: ArrayLike, dq: ArrayLike) -> Array:
+        """C(q, q̇) of eq 18 in Christoffel form: ``(3, 3)`` or ``(n, 3, 3)``."""
+    def gravity(self, q: ArrayLike) -> Array:
+        """G(q) = ∂V/∂q: ``(3,)`` or ``(n, 3)``."""
+    def forward_dynamics(self, x: ArrayLike, u: Optional[ArrayLike] = None) -> Array:
+        """q̈ = M⁻¹(B u − C q̇ − G) (eq 18), u = 0 by default: ``(3,)`` or ``(n, 3)``."""
+    def forward_dynamics_derivatives(
+        self, x: ArrayLike, u: Optional[ArrayLike] = None
+    ) -> Tuple[Array, Array, Array]:
+        """``(q̈, ∂q̈/∂x, ∂q̈/∂u)`` of shapes ``(3,)``, ``(3, 6)``, ``(3, 2)`` (analytic),
+        or with a first axis n."""
+    def impact(self, x: ArrayLike) -> Array:
+        """x⁺ = (relabel(q⁻), A₊⁻¹ A₋ q̇⁻) of eqs 19–28: ``(6,)`` or ``(n, 6)``. A singular
+        map raises ValueError for one state and gives a row of NaN in a batch."""
+    def points(self, q: ArrayLike) -> Array:
+        """Points of eqs 1–12 as (x, z) rows (stance foot at the origin): ``(6, 2)`` or
+        ``(n, 6, 2)``, rows named by :attr:`point_names`."""
+    @overload
+    def kinetic_energy(self, q: Sequence[float], dq: Sequence[float]) -> float: ...
+    @overload
+    def kinetic_energy(self, q: ArrayLike, dq: ArrayLike) -> Union[float, Array]:
+        """T of eq 14: a float, or ``(n,)``."""
+    @overload
+    def potential_energy(self, q: Sequence[float]) -> float: ...
+    @overload
+    def potential_energy(self, q: ArrayLike) -> Union[float, Array]:
+        """V of eq 15 (zero at the stance foot's height): a float, or ``(n,)``."""
+
+class Walk:
+    """The result of :func:`walk`."""
+
+    @property
+    def model(self) -> str: ...
+    @property
+    def integrator(self) -> str:
+        """The integrator as ``biped walk`` describes it."""
+    @property
+    def outcome(self) -> str:
+        """How the run ended: ``completed 30 steps``, ``fell in step 3 at t = …``."""
+    @property
+    def outcome_details(self) -> Dict[str, Any]:
+        """The outcome as in ``biped walk --json`` (``kind``, ``step``, ``t``, …)."""
+    @property
+    def completed(self) -> bool: ...
+    @property
+    def failed_step(self) -> Optional[int]: ...
+    @property
+    def steps(self) -> Dict[str, np.ndarray]:
+        """The per-step table as columns: ``step``, ``t_start``, ``duration``, ``length``,
+        ``velocity``, ``frequency``, ``r0``, ``work``, ``ke_minus``, ``ke_plus``,
+        ``impact_loss``, ``integrator_steps`` ``(steps,)``; ``x_start``, ``x_minus``,
+        ``x_plus`` ``(steps, 6)``."""
+    @property
+    def step_records(self) -> List[Dict[str, Any]]:
+        """The steps as in ``biped walk --json``."""
+    @property
+    def trajectory(self) -> Dict[str, np.ndarray]:
+        """Samples every ``sample_dt`` of each step plus each pre-impact state: ``t``,
+        ``t_step``, ``step``, ``work``, ``pre_impact`` ``(samples,)``, ``x``
+        ``(samples, 6)`` (in each step's stance frame), ``u`` ``(samples, 2)``."""
+    @property
+    def metrics(self) -> Dict[str, Any]:
+        """``steps_walked``, ``distance``, ``time``, ``work``, ``cot`` and ``steady`` (mean of
+        the last steps: ``steps``, ``velocity``, ``frequency``, ``step_length``,
+        ``step_time``, ``cot``)."""
+    @property
+    def table_1_label(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def x_end(self) -> Array: ...
+    @property
+    def stats(self) -> Dict[str, Union[int, float]]: ...
+    @property
+    def params(self) -> Dict[str, Any]:
+        """The parameters that walked, in the parameters file's layout."""
+    def params_toml(self) -> str:
+        """The parameters file (``params.toml`` of ``biped walk``)."""
+
+def walk(
+    row: Optional[str] = None,
+    *,
+    params: Union[PathLike, "Tuned", None] = None,
+    steps: Optional[int] = None,
+    integrator: Optional[str] = None,
+    dt: Optional[float] = None,
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
+    q0: Optional[ArrayLike] = None,
+    dq0: Optional[ArrayLike] = None,
+    gains: Optional[ArrayLike] = None,
+    x_start: Optional[ArrayLike] = None,
+    model: Optional[str] = None,
+    hip_force: float = 0.0,
+    sample_dt: Optional[float] = 0.002,
+) -> Walk:
+    """Walks with the standard controller (report §2.4–2.6) as ``biped walk`` does.
+
+    ``row``: a Table 1 row (default ``velocity-0.9``), or ``params``: a parameters file (or a
+    :class:`Tuned` result). ``steps`` (default: the file's, else 30), ``integrator``
+    (``dopri``, ``rk4``, ``semi-implicit``, ``euler``; ``dt`` for the fixed-step ones,
+    ``rtol``/``atol`` for dopri), ``q0``, ``dq0`` and ``gains`` = (k1P, k2P, k1D, k2D, α)
+    override the parameters; ``x_start`` starts at that state instead; ``hip_force`` pushes
+    the hip (N); ``sample_dt`` (s) is the trajectory's period (None: no trajectory).
+    """
+
+class Tuned:
+    """The result of :func:`tune`."""
+
+    @property
+    def criterion(self) -> str: ...
+    @property
+    def target(self) -> float: ...
+    @property
+    def achieved(self) -> float: ...
+    @property
+    def cot(self) -> float: ...
+    @property
+    def objective(self) -> float:
+        """F of eq 35 at the best parameters."""
+    @property
+    def start_objective(self) -> float: ...
+    @property
+    def relative_error(self) -> float: ...
+    @property
+    def completed(self) -> bool: ...
+    @property
+    def outcome(self) -> Dict[str, Any]: ...
+    @property
+    def fixed_point_residual(self) -> Optional[float]:
+        """‖P(x*) − x*‖ of the fixed point of the best gains (None if not solved)."""
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def interrupted(self) -> bool:
+        """Whether the search was stopped (Ctrl-C); the best so far is kept."""
+    @property
+    def start(self) -> str: ...
+    @property
+    def seconds(self) -> float: ...
+    @property
+    def parameters(self) -> Dict[str, float]:
+        """The best Φ = (q0, q̇0, k1P, k2P, k1D, k2D, α) by name."""
+    @property
+    def runs(self) -> List[Dict[str, Any]]: ...
+    @property
+    def stages(self) -> List[Dict[str, float]]: ...
+    @property
+    def settings(self) -> Dict[str, Any]: ...
+    @property
+    def params(self) -> Dict[str, Any]: ...
+    def params_toml(self) -> str:
+        """The parameters file ``biped tune --out FILE`` writes."""
+    def save(self, path: PathLike) -> None:
+        """Writes the parameters file (``biped walk --params FILE`` replays it)."""
+
+def tune(
+    criterion: str,
+    target: float,
+    *,
+    start: Union[str, PathLike, Tuned, None] = None,
+    starts: int = 4,
+    steps: int = 10,
+    seed: int = 1,
+    max_evals: int = 2000,
+    w1: float = 3.0,
+    w2: float = 0.001,
+    cycle_weight: float = 0.0,
+    transient: bool = False,
+    rho_weight: float = 0.0,
+    continuation: float = 0.15,
+    threads: Optional[int] = None,
+    model: Optional[str] = None,
+) -> Tuned:
+    """Tunes the standard controller by Nelder–Mead on eq 35 as ``biped tune --criterion C
+    --target X`` does: ``criterion`` ``velocity`` (m/s), ``frequency`` (Hz) or
+    ``step-length`` (m); ``start`` a Table 1 row or parameters file (``--from``; default:
+    the row of lowest F). Each candidate is judged at its fixed point x* = P(x*) (the file
+    starts at x*), or by its transient as eq 35 does (``transient=True``); ``rho_weight``
+    weighs the step map's spectral radius. The same seed gives the same result on any number
+    of threads.
+    Ctrl-C stops the search and keeps the best found so far."""
+
+class Ocp:
+    """The solved problem of :func:`ocp`."""
+
+    @property
+    def row(self) -> str: ...
+    @property
+    def xs(self) -> Array:
+        """States x₀ … x_N, ``(N + 1, 6)``."""
+    @property
+    def us(self) -> Array:
+        """Controls u₀ … u_{N−1}, ``(N, 2)``."""
+    @property
+    def gains(self) -> Array:
+        """Feedback gains of eq 40, u = u*ₜ + Kₜ(x − x*ₜ): ``(N, 2, 6)``."""
+    @property
+    def foot(self) -> Array:
+        """Swing foot (x, z) at every node, ``(N + 1, 2)``."""
+    @property
+    def foot_reference(self) -> Array:
+        """The height reference z*ₜ of the running nodes, ``(N,)``."""
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def cost(self) -> float: ...
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def status(self) -> str: ...
+    @property
+    def stop(self) -> float: ...
+    @property
+    def foot_landing(self) -> Tuple[float, float]: ...
+    @property
+    def max_torque(self) -> float: ...
+    @property
+    def nodes(self) -> int:
+        """Running nodes N = T/dt."""
+    @property
+    def solve_ms(self) -> float: ...
+    @property
+    def cost_terms(self) -> Dict[str, float]: ...
+    @property
+    def params(self) -> Dict[str, Any]: ...
+    @property
+    def records(self) -> List[Dict[str, Any]]: ...
+
+def ocp(
+    row: Optional[str] = None,
+    *,
+    params: Optional[PathLike] = None,
+    q0: Optional[ArrayLike] = None,
+    dq0: Optional[ArrayLike] = None,
+    alpha: Optional[float] = None,
+    step: Optional[float] = None,
+    horizon: Optional[float] = None,
+    dt: float = 1e-3,
+    convention: str = "spec",
+    reference: str = "intervals",
+    crocoddyl_qp: bool = False,
+    max_iter: int = 100,
+) -> Ocp:
+    """Solves the report's optimal-control problem (§3.3) with box-FDDP as ``biped ocp``
+    does: ``row`` a Table 2 row or ``robust-0.8`` (default ``vel-0.877``), or ``params`` an
+    iLQR parameters file (q0, dq0, alpha, step, horizon); the keywords override."""
+
+class Cycle:
+    """The result of :func:`cycle`."""
+
+    @property
+    def converged(self) -> bool: ...
+    @property
+    def failure(self) -> Optional[str]: ...
+    @property
+    def start(self) -> Array: ...
+    @property
+    def fixed_point(self) -> Optional[Array]:
+        """x* = P(x*), ``(6,)``; None without convergence."""
+    @property
+    def best_iterate(self) -> Array: ...
+    @property
+    def residual(self) -> Optional[float]: ...
+    @property
+    def start_residual(self) -> Optional[float]: ...
+    @property
+    def newton_iterations(self) -> Optional[int]: ...
+    @property
+    def newton_stop(self) -> Optional[str]: ...
+    @property
+    def gait(self) -> Optional[Dict[str, float]]:
+        """``velocity``, ``step_length``, ``step_time``, ``frequency`` at x*."""
+    @property
+    def multipliers(self) -> Optional[npt.NDArray[np.complex128]]:
+        """Floquet multipliers (eigenvalues of the finite-difference ∂P/∂x), largest first."""
+    @property
+    def spectral_radius_fd(self) -> Optional[float]: ...
+    @property
+    def stable(self) -> Optional[bool]: ...
+    @property
+    def jacobian_fd(self) -> Optional[Array]:
+        """∂P/∂x at x* by central differences, ``(6, 6)``."""
+    @property
+    def indicator_jacobian_fd(self) -> Optional[Array]:
+        """∂(step length, step time)/∂x⁺ at x*, ``(2, 6)``."""
+    @property
+    def gait_sensitivity_norm(self) -> Optional[float]: ...
+    @property
+    def basin(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def seconds(self) -> float: ...
+
+def cycle(
+    row: Optional[str] = None,
+    *,
+    params: Optional[PathLike] = None,
+    warmup: int = 0,
+    newton_iterations: int = 30,
+    basin_iterations: int = 12,
+    basin_random: int = 8,
+    basin_steps: int = 30,
+    seed: int = 1,
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
+) -> Cycle:
+    """A standard-controller gait as a periodic orbit, as ``biped cycle`` analyses it: the
+    fixed point of the step map by Newton's method, the Floquet multipliers, the gait
+    sensitivity norm and a basin estimate (``basin_iterations=0``: none)."""

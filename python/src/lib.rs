@@ -1,0 +1,35 @@
+//! Python bindings of the three-link biped (`import biped`): the generated dynamics
+//! ([`model`]), hybrid walking with the standard controller ([`walk`]), its tuning
+//! ([`tune`]), the report's optimal-control problem ([`ocp`]) and the limit-cycle analysis of a gait
+//! ([`cycle`]), over the workspace's crates as the `biped` tool calls them, with
+//! its messages as `ValueError`s.
+
+mod arrays;
+mod cycle;
+mod error;
+mod model;
+mod ocp;
+mod params;
+mod tune;
+mod walk;
+
+use pyo3::prelude::*;
+
+/// The three-link planar biped: dynamics, walking, tuning and optimal control.
+#[pymodule]
+fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MODELS", biped_dynamics::MODELS.to_vec())?;
+    m.add("ROWS", biped_sim::params::row_names())?;
+    m.add("OCP_ROWS", biped_control::ocp::REPORT_ROW_NAMES.to_vec())?;
+    m.add_class::<model::PyModel>()?;
+    m.add_class::<walk::PyWalk>()?;
+    m.add_class::<tune::PyTuned>()?;
+    m.add_class::<ocp::PyOcp>()?;
+    m.add_class::<cycle::PyCycle>()?;
+    m.add_function(wrap_pyfunction!(walk::walk, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(ocp::ocp, m)?)?;
+    m.add_function(wrap_pyfunction!(cycle::cycle, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,194 @@
+//! The arguments of `walk`, `tune` and `ocp` checked as the `biped` tool checks its flags,
+//! with the same messages: the keyword `steps` is `--steps`, `params` is `--params`, …
+
+use crate::error::{from_error, value_error};
+use biped_sim::limits::{MAX_DT, MAX_STEPS, MIN_DT};
+use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
+use biped_sim::walk::{DEFAULT_ATOL, DEFAULT_DT, DEFAULT_RTOL};
+use biped_sim::{Integrator, WalkParams};
+use pyo3::prelude::*;
+use std::path::Path;
+
+/// A JSON-serialisable value as the Python object `json.loads` makes of it (floats round-trip).
+pub fn to_py<T: serde::Serialize + ?Sized>(py: Python<'_>, v: &T) -> PyResult<PyObject> {
+    let text = serde_json::to_string(v).map_err(|e| value_error(e.to_string()))?;
+    Ok(py.import("json")?.call_method1("loads", (text,))?.unbind())
+}
+
+/// `v` if it is finite and > 0, else the flag's error.
+pub fn positive(flag: &str, v: f64) -> PyResult<f64> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(value_error(format!(
+            "{flag}: must be a finite number > 0, got {v}"
+        )));
+    }
+    Ok(v)
+}
+
+/// `v` if it is finite.
+pub fn finite(flag: &str, v: f64) -> PyResult<f64> {
+    if !v.is_finite() {
+        return Err(value_error(format!(
+            "{flag}: must be a finite number, got {v}"
+        )));
+    }
+    Ok(v)
+}
+
+/// `v` if it is finite and ≥ 0.
+pub fn nonneg(flag: &str, v: f64) -> PyResult<f64> {
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(value_error(format!(
+            "{flag}: must be a finite number >= 0, got {v}"
+        )));
+    }
+    Ok(v)
+}
+
+/// A whole number ≥ `min` (`biped tune`'s counts).
+pub fn whole(flag: &str, v: i64, min: u64) -> PyResult<u64> {
+    if v < 0 {
+        return Err(value_error(format!(
+            "{flag}: `{v}` is not a whole number >= {min}"
+        )));
+    }
+    if (v as u64) < min {
+        return Err(value_error(format!(
+            "{flag}: must be at least {min}, got {v}"
+        )));
+    }
+    Ok(v as u64)
+}
+
+/// A standard-controller parameters file of `flag` of `command` (`args::standard_params`).
+pub fn standard_params(flag: &str, command: &str, path: &Path) -> PyResult<WalkParams> {
+    WalkParams::read(path).map_err(|e| {
+        if matches!(e, biped_sim::ParamsError::Read { .. })
+            || biped_control::walking::IlqrParams::read(path).is_err()
+        {
+            return from_error(Some(flag), &e);
+        }
+        value_error(format!(
+            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
+             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
+             standard-controller parameters file ([controller] kind = \"standard\"), as \
+             `biped walk` and `biped tune` write it",
+            path.display()
+        ))
+    })
+}
+
+/// An iLQR controller parameters file of `flag` of `command` (`args::ilqr_params`).
+pub fn ilqr_params(
+    flag: &str,
+    command: &str,
+    path: &Path,
+) -> PyResult<biped_control::walking::IlqrParams> {
+    biped_control::walking::IlqrParams::read(path).map_err(|e| {
+        if matches!(e, biped_sim::ParamsError::Read { .. }) || WalkParams::read(path).is_err() {
+            return from_error(Some(flag), &e);
+        }
+        value_error(format!(
+            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
+             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
+             robustness --standard`; `{command}` needs an iLQR controller parameters file \
+             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
+            path.display()
+        ))
+    })
+}
+
+/// A Table 1 row by name (`--row`).
+pub fn table1_row(name: Option<&str>) -> PyResult<&'static Row> {
+    let name = name.unwrap_or(DEFAULT_ROW);
+    row(name).ok_or_else(|| {
+        value_error(format!(
+            "--row: unknown row `{name}`; the rows of Table 1 are {}",
+            row_names().join(", ")
+        ))
+    })
+}
+
+/// `--steps` over the parameters file's `steps`, else 30.
+pub fn steps(flag: Option<i64>, from_file: Option<usize>) -> PyResult<usize> {
+    match flag {
+        Some(n) if n < 1 => Err(value_error(format!("--steps: must be at least 1, got {n}"))),
+        Some(n) if n > MAX_STEPS as i64 => Err(value_error(format!(
+            "--steps: at most {MAX_STEPS}, got {n}"
+        ))),
+        Some(n) => Ok(n as usize),
+        None => Ok(from_file.unwrap_or(30)),
+    }
+}
+
+/// `--integrator`, `--dt`, `--rtol`, `--atol` over the parameters file's integrator.
+pub fn integrator(
+    name: Option<&str>,
+    dt: Option<f64>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    from_file: Option<Integrator>,
+) -> PyResult<Integrator> {
+    let name = match (name, from_file) {
+        (Some(n), _) => n.to_string(),
+        (None, Some(i)) => i.name().to_string(),
+        (None, None) => "dopri".to_string(),
+    };
+    if !Integrator::NAMES.contains(&name.as_str()) {
+        return Err(value_error(format!(
+            "invalid value '{name}' for '--integrator <INTEGRATOR>' [possible values: {}]",
+            Integrator::NAMES.join(", ")
+        )));
+    }
+    let fixed = name != "dopri";
+    if let Some(dt) = dt {
+        positive("--dt", dt)?;
+        if dt < MIN_DT {
+            return Err(value_error(format!(
+                "--dt: must be at least {MIN_DT:e} s, got {dt:e} (a swing phase of up to 2 s would \
+                 take more than 200000 steps)"
+            )));
+        }
+        if dt > MAX_DT {
+            return Err(value_error(format!(
+                "--dt: must be at most {MAX_DT} s, got {dt}"
+            )));
+        }
+        if !fixed {
+            return Err(value_error(
+                "--dt: applies to the fixed-step integrators (--integrator rk4, semi-implicit or \
+                 euler), not dopri",
+            ));
+        }
+    }
+    for (flag, v) in [("--rtol", rtol), ("--atol", atol)] {
+        if let Some(v) = v {
+            if fixed {
+                return Err(value_error(format!(
+                    "{flag}: applies to --integrator dopri only, not {name}"
+                )));
+            }
+            if flag == "--atol" {
+                nonneg("--atol", v)?;
+            } else {
+                positive(flag, v)?;
+            }
+        }
+    }
+    let (mut d, mut r, mut a) = (DEFAULT_DT, DEFAULT_RTOL, DEFAULT_ATOL);
+    if let Some(i) = from_file.filter(|i| i.name() == name) {
+        match i {
+            Integrator::Dopri { rtol, atol } => (r, a) = (rtol, atol),
+            _ => d = i.dt().unwrap_or(d),
+        }
+    }
+    let i = Integrator::from_name(&name, dt.unwrap_or(d), rtol.unwrap_or(r), atol.unwrap_or(a))
+        .expect("checked name");
+    i.validate().map_err(|e| from_error(None, &e))?;
+    Ok(i)
+}
+
+/// A path argument: `str` or `os.PathLike`.
+pub fn path(obj: &Bound<'_, PyAny>) -> PyResult<std::path::PathBuf> {
+    obj.extract::<std::path::PathBuf>()
+}
