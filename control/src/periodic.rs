@@ -129,9 +129,11 @@ fn projection(d: &State) -> Matrix6<f64> {
     p
 }
 
-/// The periodic gains of the plan `xs` (`N + 1` states), `us` (`N` controls) with the
-/// discrete model's `F_x`, `F_u` at each node and the impact's saltation matrix `xi` (module
-/// docs).
+/// The periodic gains of the plan `xs` (`N + 1` states) with the discrete model's `F_x`,
+/// `F_u` at each of its `N` nodes and the impact's saltation matrix `xi` (module docs).
+///
+/// # Panics
+/// When the lengths do not match (`N ≥ 1`, `N + 1` states, `N` of each derivative).
 pub fn periodic_gains_from(
     xs: &[State],
     fx: &[Matrix6<f64>],

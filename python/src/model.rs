@@ -52,6 +52,8 @@ pub struct PyModel {
     name: &'static str,
 }
 
+// The kernels below are inlined into each batch loop (`arrays::Inputs::each`): called
+// through a function boundary per row, q̈ of a batch cost three times the native call.
 #[inline(always)]
 fn v3(s: &[f64]) -> Vector3<f64> {
     Vector3::new(s[0], s[1], s[2])

@@ -299,7 +299,7 @@ pub fn run(a: Args) -> Result<()> {
     ));
     let described = Described {
         heading: format!(
-            "{kind} {label} (MPC controller, {} Hz, horizon {} s = {} nodes, {} iterations per tick, plan read by {})",
+            "{kind} {label} (MPC controller, {} Hz, horizon {:.3} s = {} nodes, at most {} iteration(s) per tick, plan read by {})",
             settings.rate,
             settings.horizon,
             ctrl.horizon_nodes(),

@@ -315,8 +315,11 @@ pub struct Tuned {
     /// Wall-clock time (s).
     pub seconds: f64,
     /// With [`ObjectiveSpec::fixed_point`]: the Newton solve of `x* = P(x*)` for the best
-    /// gains, from the best walk's end (`None` when a step of it failed). When it converged,
-    /// `result.best` holds Φ with x* as q0, q̇0 and its evaluation, and `params` starts at x*.
+    /// gains that have one, from their walk's end — the starts' optima are tried in the order
+    /// of their objective (`None` when a step of it failed). When it converged, `result.best`
+    /// holds that start's Φ with x* as q0, q̇0 and its evaluation (and `best_start` that
+    /// start), and `params` starts at x*; otherwise the best optimum is kept as tuned and this
+    /// is its failed solve.
     pub fixed_point: Option<FixedPoint>,
 }
 
@@ -436,15 +439,37 @@ pub fn tune_target<M: Model>(
     evaluations += result.evaluations;
     let mut fixed = None;
     if spec.fixed_point && result.best.eval.completed() {
-        fixed = fixed_point_of::<M>(spec, &result.best.phi, &result.best.eval.x_end);
-        if let Some(f) = fixed.as_ref().filter(|f| f.converged) {
-            let mut phi = result.best.phi;
-            phi[..6].copy_from_slice(f.x.as_slice());
-            let e = Objective::<M>::new(*spec)?.evaluate(&phi);
+        // The starts' optima in the order of their objective: the first whose gains have a
+        // fixed point (some optima sit on a gait with none nearby, e.g. a period-2 one).
+        let mut order: Vec<usize> = (0..result.runs.len())
+            .filter(|&i| result.runs[i].eval.completed())
+            .collect();
+        order.sort_by(|&a, &b| {
+            result.runs[a]
+                .eval
+                .value
+                .total_cmp(&result.runs[b].eval.value)
+        });
+        let objective = Objective::<M>::new(*spec)?;
+        for i in order {
+            let run = result.runs[i];
+            let f = fixed_point_of::<M>(spec, &run.phi, &run.eval.x_end);
+            let converged = f.as_ref().is_some_and(|f| f.converged);
+            if fixed.is_none() || converged {
+                fixed = f;
+            }
+            if !converged {
+                continue;
+            }
+            let mut phi = run.phi;
+            phi[..6].copy_from_slice(fixed.as_ref().expect("converged").x.as_slice());
+            let e = objective.evaluate(&phi);
             evaluations += 1;
             if e.completed() {
                 result.best.phi = phi;
                 result.best.eval = e;
+                result.best_start = i;
+                break;
             }
         }
     }

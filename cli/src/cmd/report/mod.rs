@@ -4,11 +4,9 @@
 //!
 //! Files: [`sections`] (what a section holds, the budgets of `--quick` and the full run),
 //! [`walking`] (§2.3, §2.5, §2.6), [`optimal`] (§3.3–3.5), [`mpc`] (§3.5's MPC controller),
-//! [`speed`] (the timings),
-//! [`features`] (the figures the library does not compute yet), [`html`] (the page) and
-//! [`svg`] (the plot writers' SVG files inlined).
+//! [`speed`] (the timings), [`html`] (the page) and [`svg`] (the plot writers' SVG files
+//! inlined).
 
-mod features;
 mod html;
 mod mpc;
 mod optimal;
@@ -52,11 +50,11 @@ struct Task {
 const TASKS: [(&str, u64, u64); 8] = [
     ("§2.3 impact", 1, 1),
     ("§2.5 integrators", 1, 1),
-    ("§2.6 Table 1", 60, 2450),
+    ("§2.6 Table 1", 60, 1700),
     ("§3.3 Table 2", 1, 1),
-    ("§3.4 cycles", 15, 800),
-    ("§3.5 robustness", 56, 250),
-    ("§3.5 MPC", 17, 30),
+    ("§3.4 cycles", 15, 530),
+    ("§3.5 robustness", 56, 180),
+    ("§3.5 MPC", 17, 20),
     ("speed", 1, 2),
 ];
 

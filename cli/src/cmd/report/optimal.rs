@@ -2,7 +2,6 @@
 //! Poincaré multipliers (§3.4), and the iLQR controller against the standard one at matched
 //! speed: cost of transport and robustness (§3.5).
 
-use super::features::analytic_spectral_radius;
 use super::html::{Cell, Table};
 use super::sections::{num, Block, Budget, Content, Section};
 use super::svg::inline_file;
@@ -211,7 +210,7 @@ pub fn cycles_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> Resu
         let ok = g.failure.is_none();
         let c = g.cycle.as_ref();
         let rho = c.and_then(|c| c.spectral_radius_fd).filter(|_| ok);
-        let analytic = c.filter(|_| ok).and_then(analytic_spectral_radius);
+        let analytic = c.filter(|_| ok).and_then(|c| c.spectral_radius);
         let moduli: Vec<f64> = c
             .filter(|_| ok)
             .map(|c| c.multipliers.iter().map(|m| m.norm()).collect())
@@ -222,6 +221,13 @@ pub fn cycles_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> Resu
                 (Some(c), true) => Cell::with(
                     format!("converged, {} Newton iterations", c.newton.iterations),
                     "ok",
+                ),
+                (Some(c), false) if !c.newton.converged => Cell::with(
+                    format!(
+                        "none near x0: Newton stalls after {} iterations",
+                        c.newton.iterations
+                    ),
+                    "bad",
                 ),
                 _ => Cell::with(
                     format!("none: {}", g.failure.as_deref().unwrap_or("")),
@@ -271,7 +277,15 @@ pub fn cycles_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> Resu
             ),
         ]);
         if let Some(r) = rho {
-            measured.push(format!("{}: ρ = {}", g.label, num(r, 3)));
+            measured.push(match analytic {
+                Some(a) => format!(
+                    "{}: ρ = {} (finite differences {})",
+                    g.label,
+                    num(a, 3),
+                    num(r, 3)
+                ),
+                None => format!("{}: ρ = {} (finite differences)", g.label, num(r, 3)),
+            });
         }
         if ok {
             let svg = b.figures.join(format!("multipliers-{k}.svg"));
@@ -308,7 +322,7 @@ pub fn cycles_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> Resu
                 &commands,
             )
             .note("The iLQR rows play the plan kept at every impact with its own gains K_t (hold, the report's controller) or with periodic gains (the orbit-stabilising solution of the plan's periodic Riccati recursion).")
-            .note("ρ (analytic) is the spectral radius of the analytic Jacobian (variational equations and the impact's saltation matrix); it shows “not available” until the library computes it."),
+            .note("ρ (analytic): the spectral radius of the analytic Jacobian (variational equations along the swing and the impact's saltation matrix), beside the finite-difference one as a cross-check; “not available” where the step map has no analytic Jacobian."),
             Block::new(
                 "multipliers",
                 "Multipliers in the unit circle",

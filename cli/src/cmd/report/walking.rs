@@ -370,7 +370,7 @@ pub fn table1_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> Resu
             Cell::text(format!("{lo} … {hi} {}", crit.unit())),
         ]);
         sweep_cmds.push(format!(
-            "biped tune --sweep {crit_name} --range {range_text} --steps {} --starts {} --max-evals {} --out out/sweep-{crit_name}",
+            "biped tune --sweep {crit_name} --range {range_text} --steps {} --starts {} --max-evals {} --transient --out out/sweep-{crit_name}",
             b.tune_steps, b.tune_starts, b.tune_evals
         ));
         sweeps_json.push(json!({
@@ -400,7 +400,7 @@ pub fn table1_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> Resu
         Block::new(
             "ranges",
             format!(
-                "Achievable ranges: a tuning sweep (eq 35) per criterion, {} start(s) × ≤ {} walks of {} steps per target{}",
+                "Achievable ranges: a tuning sweep per criterion (eq 35 on the walk as the report evaluates it: ε the mean of its last steps), {} start(s) × ≤ {} walks of {} steps per target{}",
                 b.tune_starts,
                 b.tune_evals,
                 b.tune_steps,
