@@ -1,6 +1,6 @@
 """The three-link planar biped: its generated dynamics, hybrid walking with the standard
-controller, the controller's tuning, the report's optimal-control problem and the
-limit-cycle analysis of a gait, from Python and NumPy.
+controller, the controller's tuning, the report's optimal-control problem, walking with the
+iLQR controller and the MPC, and the limit-cycle analysis of a gait, from Python and NumPy.
 
 Arguments are checked as the ``biped`` tool checks its flags, and bad input raises
 ``ValueError`` with the tool's message (``--steps: must be at least 1, got 0``): a keyword
@@ -20,6 +20,8 @@ ROWS: List[str]
 """Table 1's rows (standard controller): ``velocity-0.2``, ``velocity-0.9``, …"""
 OCP_ROWS: List[str]
 """Table 2's rows and ``robust-0.8`` (optimal control)."""
+ILQR_PRESETS: List[str]
+"""The iLQR limit cycles the tool ships: ``vel-0.877-cycle``, ``freq-1.7-cycle``."""
 
 ArrayLike = npt.ArrayLike
 Array = npt.NDArray[np.float64]
@@ -336,7 +338,37 @@ class Cycle:
     @property
     def spectral_radius_fd(self) -> Optional[float]: ...
     @property
-    def stable(self) -> Optional[bool]: ...
+    def multipliers_analytic(self) -> Optional[npt.NDArray[np.complex128]]:
+        """Eigenvalues of the analytic ∂P/∂x (variational equations and saltation matrix),
+        largest first."""
+    @property
+    def spectral_radius(self) -> Optional[float]:
+        """Their largest modulus (analytic)."""
+    @property
+    def jacobian(self) -> Optional[Array]:
+        """The analytic ∂P/∂x at x*, ``(6, 6)``."""
+    @property
+    def indicator_jacobian(self) -> Optional[Array]:
+        """The analytic ∂(step length, step time)/∂x⁺ at x*, ``(2, 6)``."""
+    @property
+    def stable(self) -> Optional[bool]:
+        """``spectral_radius_fd < 1``."""
+    @property
+    def controller(self) -> str:
+        """``standard`` or ``ilqr``."""
+    @property
+    def impact_policy(self) -> Optional[str]:
+        """With ``ilqr``: the gains along the kept plan, ``periodic`` or ``hold``."""
+    @property
+    def plan(self) -> Optional[Dict[str, Any]]:
+        """With ``ilqr``: the plan's ``iterations``, ``converged``, ``cost``."""
+    @property
+    def periodic_gains(self) -> Optional[Dict[str, Any]]:
+        """With ``ilqr`` and ``periodic``: ``sweeps`` and ``predicted_spectral_radius``, or
+        the ``error`` of the periodic Riccati recursion."""
+    @property
+    def ilqr_params(self) -> Optional[Dict[str, Any]]:
+        """With ``ilqr``: its parameters (``q0``, ``dq0``, ``alpha``, ``step``, ``horizon``, …)."""
     @property
     def jacobian_fd(self) -> Optional[Array]:
         """∂P/∂x at x* by central differences, ``(6, 6)``."""
@@ -354,6 +386,8 @@ def cycle(
     row: Optional[str] = None,
     *,
     params: Optional[PathLike] = None,
+    ilqr: Optional[PathLike] = None,
+    impact: Optional[str] = None,
     warmup: int = 0,
     newton_iterations: int = 30,
     basin_iterations: int = 12,
@@ -363,6 +397,159 @@ def cycle(
     rtol: Optional[float] = None,
     atol: Optional[float] = None,
 ) -> Cycle:
-    """A standard-controller gait as a periodic orbit, as ``biped cycle`` analyses it: the
-    fixed point of the step map by Newton's method, the Floquet multipliers, the gait
-    sensitivity norm and a basin estimate (``basin_iterations=0``: none)."""
+    """A gait as a periodic orbit, as ``biped cycle`` analyses it: the fixed point of the
+    step map by Newton's method, the Floquet multipliers (finite differences and analytic),
+    the gait sensitivity norm and a basin estimate (``basin_iterations=0``: none).
+
+    The standard controller of ``row`` (Table 1, default ``velocity-0.9``) or ``params`` (a
+    parameters file), or the iLQR controller of ``ilqr``: an iLQR parameters file, a Table 2
+    row, ``robust-0.8`` or a preset of :data:`ILQR_PRESETS`, whose plan is solved once from
+    its x0 and kept at every step, with the gains ``impact`` = ``periodic`` (the
+    orbit-stabilising ones) or ``hold`` (the plan's own; default: the file's ``hold``, else
+    ``periodic``)."""
+
+class IlqrWalk(Walk):
+    """The result of :func:`ilqr_walk`: a :class:`Walk` plus the plan and the controller."""
+
+    @property
+    def row(self) -> Optional[str]:
+        """The row or preset, None for a parameters file."""
+    @property
+    def params_file(self) -> Optional[str]:
+        """The parameters file's stem, None for a row."""
+    @property
+    def impact_policy(self) -> str:
+        """``periodic``, ``hold`` or ``replan``."""
+    @property
+    def interpolation(self) -> str:
+        """How the plan was read: ``phase``, ``linear`` or ``zoh``."""
+    @property
+    def plan(self) -> Dict[str, Any]:
+        """The plan's ``iterations``, ``converged``, ``cost``, ``solve_ms``,
+        ``foot_landing``, ``horizon`` (``biped ilqr-walk --json``'s ``plan``)."""
+    @property
+    def xs(self) -> Array:
+        """The plan's states x*₀ … x*_N, ``(N + 1, 6)``."""
+    @property
+    def us(self) -> Array:
+        """The plan's controls u*₀ … u*_{N−1}, ``(N, 2)``."""
+    @property
+    def gains(self) -> Array:
+        """The gains played in eq 40, u = u*ₜ + Kₜ(x − x*ₜ), ``(N, 2, 6)``: the periodic
+        ones with ``impact="periodic"``, else the plan's."""
+    @property
+    def plan_gains(self) -> Array:
+        """The plan's own gains Kₜ of eq 40, ``(N, 2, 6)``."""
+    @property
+    def periodic_gains(self) -> Optional[Dict[str, Any]]:
+        """With ``periodic``: ``sweeps`` and ``predicted_spectral_radius``, or ``error``."""
+    @property
+    def ilqr(self) -> Dict[str, Union[int, float]]:
+        """``replans``, ``replans_not_converged``, ``replans_failed``,
+        ``replan_iterations``, ``replan_seconds``."""
+    @property
+    def impact_timing(self) -> Optional[Dict[str, float]]:
+        """Impacts against the plan's T: ``mean_s``, ``earliest_s``, ``latest_s``,
+        ``early_steps``."""
+    @property
+    def cycle_residuals(self) -> Array:
+        """‖x0 − x⁺ₖ‖ after every step (eq 45), ``(steps,)``."""
+    @property
+    def x_start(self) -> Optional[Array]: ...
+
+def ilqr_walk(
+    row: Optional[str] = None,
+    *,
+    params: Optional[PathLike] = None,
+    steps: Optional[int] = None,
+    impact: Optional[str] = None,
+    interpolation: Optional[str] = None,
+    integrator: Optional[str] = None,
+    dt: Optional[float] = None,
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
+    x_start: Optional[ArrayLike] = None,
+    hip_force: float = 0.0,
+    sample_dt: Optional[float] = 0.002,
+) -> IlqrWalk:
+    """Walks with the report's iLQR controller (§3.2–3.4, eq 40) as ``biped ilqr-walk``
+    does: the plan of ``row`` (a Table 2 row, ``robust-0.8`` or a preset of
+    :data:`ILQR_PRESETS`, default ``vel-0.877-cycle``) or ``params`` (an iLQR parameters
+    file) replayed every step with its feedback.
+
+    ``impact``: ``periodic`` (the plan kept, with the orbit-stabilising periodic gains),
+    ``hold`` (the plan and its own gains, the report's controller) or ``replan`` (re-solved
+    from each post-impact state) [default: the file's, else periodic]; ``interpolation``:
+    ``phase``, ``linear`` or ``zoh`` [default: the file's, else phase]; ``steps``,
+    ``integrator``, ``dt``, ``rtol``, ``atol``, ``hip_force``, ``sample_dt`` as for
+    :func:`walk`; ``x_start`` starts there with the plan solved from x0."""
+
+class MpcWalk(Walk):
+    """The result of :func:`mpc_walk`: a :class:`Walk` plus the MPC's plan, settings and
+    per-tick solves."""
+
+    @property
+    def row(self) -> Optional[str]:
+        """The row or preset, None for a parameters file."""
+    @property
+    def params_file(self) -> Optional[str]:
+        """The parameters file's stem, None for a row."""
+    @property
+    def plan(self) -> Dict[str, Any]:
+        """The one-step plan's ``iterations``, ``converged``, ``cost``, ``solve_ms``,
+        ``foot_landing``, ``horizon``."""
+    @property
+    def mpc(self) -> Dict[str, Any]:
+        """``settings`` (``horizon`` s, ``rate`` Hz, ``iterations``, ``time_budget`` s,
+        ``index``), ``horizon_nodes``, ``substeps``, ``plant_dt``, ``failed_ticks``."""
+    @property
+    def ticks(self) -> Dict[str, Union[int, float]]:
+        """Per-tick solves: ``ticks``, ``tick_ms_p50``, ``tick_ms_p99``, ``tick_ms_max``,
+        ``tick_ms_mean`` (wall time, ms), ``iterations_mean``, ``over_budget``."""
+    @property
+    def noise(self) -> Optional[Dict[str, Any]]:
+        """The measurement noise: ``sigma_q``, ``sigma_dq``, ``clip``, ``period``, ``seed``."""
+    @property
+    def estimator(self) -> Dict[str, Any]:
+        """``kind`` (``none``, ``ekf``) and the filter's settings ``ekf``."""
+    @property
+    def impact_timing(self) -> Optional[Dict[str, float]]:
+        """Impacts against the plan's T: ``mean_s``, ``earliest_s``, ``latest_s``,
+        ``early_steps``."""
+    @property
+    def cycle_residuals(self) -> Array:
+        """‖x0 − x⁺ₖ‖ after every step (eq 45), ``(steps,)``."""
+    @property
+    def x_start(self) -> Optional[Array]: ...
+
+def mpc_walk(
+    row: Optional[str] = None,
+    *,
+    params: Optional[PathLike] = None,
+    steps: Optional[int] = None,
+    horizon: Optional[float] = None,
+    rate: float = 1000.0,
+    iterations: int = 1,
+    time_budget: float = 0.5,
+    index: str = "time",
+    substeps: int = 10,
+    x_start: Optional[ArrayLike] = None,
+    noise_q: Optional[ArrayLike] = None,
+    noise_dq: Optional[ArrayLike] = None,
+    estimator: str = "none",
+    noise_seed: int = 0,
+    hip_force: float = 0.0,
+    sample_dt: Optional[float] = 0.002,
+) -> MpcWalk:
+    """Walks with the model-predictive controller as ``biped mpc-walk`` does: the report's
+    problem re-solved by box-FDDP at every tick from the measured state over a horizon that
+    crosses the impact, following the plan of ``row`` or ``params`` (as for
+    :func:`ilqr_walk`).
+
+    ``horizon`` (s, default the plan's T + 0.03), ``rate`` (ticks per second, a whole number
+    of 1 ms nodes per tick), ``iterations`` per tick (at most; cut to the ``time_budget`` in
+    ms), ``index`` (``time`` or ``phase``: how a tick finds its place in the plan),
+    ``substeps`` (semi-implicit Euler plant steps per tick); ``noise_q`` and ``noise_dq``
+    (σ per joint, rad and rad/s, clipped at ±3σ, seeded by ``noise_seed``) measure the state
+    through noise, ``estimator="ekf"`` filters it. More than one iteration per tick depends
+    on the wall time through the budget."""

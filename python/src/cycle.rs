@@ -3,17 +3,20 @@
 //! multipliers, the gait sensitivity norm and a basin estimate (`biped_control::poincare`).
 
 use crate::error::{from_error, value_error};
-use crate::params::{path, standard_params, to_py};
+use crate::params::{choice, ilqr_params, path, standard_params, to_py};
 use biped_control::poincare::{
     analyse, basin, basin_directions, Basin, BasinSettings, Cycle, CycleSettings, NewtonSettings,
     StepMap, WalkerMap, ANALYSIS_ATOL, ANALYSIS_RTOL,
 };
+use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy, KeptPlan};
 use biped_dynamics::{with_model, DefaultModel, Model};
 use biped_sim::{Integrator, WalkConfig, WalkParams};
 use nalgebra::Vector6;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use serde_json::{json, Value};
+use std::path::Path;
 use std::time::Instant;
 
 /// The analysis of a gait's step map.
@@ -24,6 +27,15 @@ pub struct PyCycle {
     failure: Option<String>,
     basin: Option<(Basin, BasinSettings)>,
     seconds: f64,
+    ilqr: Option<IlqrCycle>,
+}
+
+/// What the analysis of the iLQR controller adds.
+struct IlqrCycle {
+    policy: ImpactPolicy,
+    plan: Value,
+    periodic: Option<Value>,
+    params: IlqrParams,
 }
 
 /// `whole_in(min, max)` of a flag, with clap's message.
@@ -36,15 +48,74 @@ fn whole_in(flag: &str, v: i64, min: i64, max: i64) -> PyResult<usize> {
     Ok(v as usize)
 }
 
-/// Analyses the gait of a Table 1 row or a parameters file (see the stub).
+/// What is analysed: a standard-controller gait or the iLQR controller's.
+enum Source {
+    Standard(WalkParams, &'static str),
+    Ilqr(IlqrParams),
+}
+
+/// The standard controller of `row` or `params`.
+fn standard(row: Option<&str>, params: Option<&Bound<'_, PyAny>>) -> PyResult<Source> {
+    if let Some(f) = params {
+        let path = path(f)?;
+        let p = standard_params("--params", "biped cycle --params", &path)?;
+        let model = match &p.model {
+            None => DefaultModel::NAME,
+            Some(name) => match biped_dynamics::MODELS.iter().find(|m| *m == name) {
+                Some(m) => *m,
+                None => {
+                    return Err(value_error(format!(
+                        "--params: parameters file {}: key `model`: `{name}` is not a \
+                         generated model ({})",
+                        path.display(),
+                        biped_dynamics::MODELS.join(", ")
+                    )))
+                }
+            },
+        };
+        return Ok(Source::Standard(p, model));
+    }
+    let name = row.unwrap_or(biped_sim::params::DEFAULT_ROW);
+    let Some(r) = biped_sim::row(name) else {
+        return Err(value_error(format!(
+            "--row: unknown row `{name}`; the rows of Table 1 are {} (iLQR rows and \
+             presets: --ilqr)",
+            biped_sim::params::row_names().join(", ")
+        )));
+    };
+    Ok(Source::Standard(r.params(), DefaultModel::NAME))
+}
+
+/// The iLQR controller of `--ilqr`: a parameters file (a path, or a string naming an
+/// existing file or ending in `.toml`), else a row or preset.
+fn ilqr(arg: &Bound<'_, PyAny>) -> PyResult<Source> {
+    let text = arg.extract::<String>().ok();
+    let p = match text {
+        Some(name) if !(Path::new(&name).exists() || name.ends_with(".toml")) => {
+            crate::ilqr::row_params("--ilqr", &name)?
+        }
+        _ => ilqr_params("--ilqr", "biped cycle --ilqr", &path(arg)?)?,
+    };
+    Ok(Source::Ilqr(p))
+}
+
+/// Analyses a gait as `biped cycle` does: the fixed point of the step map, its Floquet
+/// multipliers (finite differences and analytic), the gait sensitivity norm and a basin
+/// estimate.
+///
+/// The standard controller of `row` (Table 1) or `params` (a file), or the iLQR controller of
+/// `ilqr` (a file, a Table 2 row, `robust-0.8` or a preset) with the gains `impact`
+/// (`periodic` or `hold`) along its kept plan.
 #[pyfunction]
-#[pyo3(signature = (row = None, *, params = None, warmup = 0, newton_iterations = 30,
-    basin_iterations = 12, basin_random = 8, basin_steps = 30, seed = 1, rtol = None,
-    atol = None))]
+#[pyo3(signature = (row = None, *, params = None, ilqr = None, impact = None, warmup = 0,
+    newton_iterations = 30, basin_iterations = 12, basin_random = 8, basin_steps = 30,
+    seed = 1, rtol = None, atol = None))]
 pub fn cycle(
     py: Python<'_>,
     row: Option<&str>,
     params: Option<&Bound<'_, PyAny>>,
+    ilqr: Option<&Bound<'_, PyAny>>,
+    impact: Option<&str>,
     warmup: i64,
     newton_iterations: i64,
     basin_iterations: i64,
@@ -54,42 +125,25 @@ pub fn cycle(
     rtol: Option<f64>,
     atol: Option<f64>,
 ) -> PyResult<PyCycle> {
-    let (p, model): (WalkParams, &'static str) = match (row, params) {
-        (Some(_), Some(_)) => {
+    let conflict =
+        |a: &str, b: &str| value_error(format!("the argument '{a}' cannot be used with '{b}'"));
+    match (row.is_some(), params.is_some(), ilqr.is_some()) {
+        (true, true, _) => return Err(conflict("--row <NAME>", "--params <FILE>")),
+        (true, _, true) => return Err(conflict("--row <NAME>", "--ilqr <FILE|NAME>")),
+        (_, true, true) => return Err(conflict("--params <FILE>", "--ilqr <FILE|NAME>")),
+        _ => {}
+    }
+    if let Some(i) = impact {
+        choice("--impact <IMPACT>", i, &["periodic", "hold"])?;
+        if ilqr.is_none() {
             return Err(value_error(
-                "the argument '--row <NAME>' cannot be used with '--params <FILE>'",
-            ))
+                "the following required arguments were not provided:\n  --ilqr <FILE|NAME>",
+            ));
         }
-        (_, Some(f)) => {
-            let path = path(f)?;
-            let p = standard_params("--params", "biped cycle --params", &path)?;
-            let model = match &p.model {
-                None => DefaultModel::NAME,
-                Some(name) => match biped_dynamics::MODELS.iter().find(|m| *m == name) {
-                    Some(m) => *m,
-                    None => {
-                        return Err(value_error(format!(
-                            "--params: parameters file {}: key `model`: `{name}` is not a \
-                             generated model ({})",
-                            path.display(),
-                            biped_dynamics::MODELS.join(", ")
-                        )))
-                    }
-                },
-            };
-            (p, model)
-        }
-        (r, None) => {
-            let name = r.unwrap_or(biped_sim::params::DEFAULT_ROW);
-            let Some(r) = biped_sim::row(name) else {
-                return Err(value_error(format!(
-                    "--row: unknown row `{name}`; the rows of Table 1 are {} (iLQR rows and \
-                     presets: --ilqr)",
-                    biped_sim::params::row_names().join(", ")
-                )));
-            };
-            (r.params(), DefaultModel::NAME)
-        }
+    }
+    let src = match ilqr {
+        Some(arg) => self::ilqr(arg)?,
+        None => standard(row, params)?,
     };
     let rtol = rtol.unwrap_or(ANALYSIS_RTOL);
     let atol = atol.unwrap_or(ANALYSIS_ATOL);
@@ -132,14 +186,45 @@ pub fn cycle(
         integrator,
         ..WalkConfig::default()
     };
-    let x0 = p.x0();
-    let controller = p.controller;
-    with_model!(model, M => {
-        let map = WalkerMap::<M, _>::new(cfg, controller.build())
-            .map_err(|e| from_error(None, &e))?;
-        Ok(py.allow_threads(|| run(map, &x0, warmup, &settings, basin_settings)))
+    let (x0, ilqr) = match src {
+        Source::Standard(p, model) => {
+            let x0 = p.x0();
+            let controller = p.controller;
+            let c = with_model!(model, M => {
+                let map = WalkerMap::<M, _>::new(cfg, controller.build())
+                    .map_err(|e| from_error(None, &e))?;
+                py.allow_threads(|| run(map, &x0, warmup, &settings, basin_settings))
+            })
+            .expect("resolved model");
+            return Ok(c);
+        }
+        Source::Ilqr(p) => (p.x0(), p),
+    };
+    let policy = match (impact, ilqr.impact) {
+        (Some(name), _) => name.parse().expect("checked name"),
+        (None, Some(ImpactPolicy::Hold)) => ImpactPolicy::Hold,
+        _ => ImpactPolicy::Periodic,
+    };
+    let ctrl = IlqrController::<DefaultModel>::new(&ilqr, policy)
+        .map_err(|e| value_error(format!("--ilqr: iLQR parameters: {e}")))?;
+    let periodic = crate::ilqr::periodic_json(&ctrl);
+    let plan = ctrl.plan_report();
+    let plan = json!({
+        "iterations": plan.summary.iterations, "converged": plan.summary.converged,
+        "cost": plan.summary.cost,
+    });
+    let map = WalkerMap::<DefaultModel, _>::new(cfg, KeptPlan { inner: ctrl, x0 })
+        .map_err(|e| from_error(None, &e))?;
+    let c = py.allow_threads(|| run(map, &x0, warmup, &settings, basin_settings));
+    Ok(PyCycle {
+        ilqr: Some(IlqrCycle {
+            policy,
+            plan,
+            periodic,
+            params: ilqr,
+        }),
+        ..c
     })
-    .expect("resolved model")
 }
 
 /// `analyse_map` of `biped cycle`: warm-up, Newton, linearisation, basin.
@@ -190,6 +275,7 @@ fn run<S: StepMap>(
         failure,
         basin,
         seconds: t0.elapsed().as_secs_f64(),
+        ilqr: None,
     }
 }
 
@@ -204,6 +290,15 @@ fn matrix<'py, const R: usize, const C: usize>(
         }
     }
     crate::arrays::to_array(py, v, None, &[R, C])
+}
+
+/// Multipliers as a complex array.
+fn complex(py: Python<'_>, ms: &[biped_control::poincare::Multiplier]) -> PyObject {
+    let v: Vec<numpy::Complex64> = ms
+        .iter()
+        .map(|m| numpy::Complex64::new(m.re, m.im))
+        .collect();
+    PyArray1::from_vec(py, v).into_any().unbind()
 }
 
 impl PyCycle {
@@ -287,12 +382,7 @@ impl PyCycle {
         let Some(c) = self.analysed() else {
             return Ok(py.None());
         };
-        let v: Vec<numpy::Complex64> = c
-            .multipliers
-            .iter()
-            .map(|m| numpy::Complex64::new(m.re, m.im))
-            .collect();
-        Ok(PyArray1::from_vec(py, v).into_any().unbind())
+        Ok(complex(py, &c.multipliers))
     }
 
     /// Their largest modulus (finite differences).
@@ -301,7 +391,79 @@ impl PyCycle {
         self.analysed().and_then(|c| c.spectral_radius_fd)
     }
 
-    /// ρ < 1.
+    /// The eigenvalues of the analytic ∂P/∂x at x* (variational equations and saltation
+    /// matrix), largest modulus first, as a complex array `(6,)`; None without it.
+    #[getter]
+    fn multipliers_analytic(&self, py: Python<'_>) -> PyResult<PyObject> {
+        match self.analysed() {
+            Some(c) if c.linearisation_analytic.is_some() => {
+                Ok(complex(py, &c.multipliers_analytic))
+            }
+            _ => Ok(py.None()),
+        }
+    }
+
+    /// Their largest modulus: the spectral radius ρ from the analytic Jacobian.
+    #[getter]
+    fn spectral_radius(&self) -> Option<f64> {
+        self.analysed().and_then(|c| c.spectral_radius)
+    }
+
+    /// The analytic ∂P/∂x at x*, `(6, 6)`.
+    #[getter]
+    fn jacobian<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.analysed()
+            .and_then(|c| c.linearisation_analytic.as_ref())
+            .map(|l| matrix(py, &l.a))
+            .transpose()
+    }
+
+    /// The analytic ∂(step length, step time)/∂x⁺ at x*, `(2, 6)`.
+    #[getter]
+    fn indicator_jacobian<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.analysed()
+            .and_then(|c| c.linearisation_analytic.as_ref())
+            .map(|l| matrix(py, &l.c))
+            .transpose()
+    }
+
+    /// The controller analysed: `standard` or `ilqr`.
+    #[getter]
+    fn controller(&self) -> &'static str {
+        if self.ilqr.is_some() {
+            "ilqr"
+        } else {
+            "standard"
+        }
+    }
+
+    /// With `ilqr`, the gains played along the kept plan: `periodic` or `hold`; else None.
+    #[getter]
+    fn impact_policy(&self) -> Option<&'static str> {
+        self.ilqr.as_ref().map(|i| i.policy.name())
+    }
+
+    /// With `ilqr`, the plan's solve (`iterations`, `converged`, `cost`); else None.
+    #[getter]
+    fn plan(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.ilqr.as_ref().map(|i| &i.plan))
+    }
+
+    /// With `ilqr` and `impact="periodic"`: `sweeps` of the periodic Riccati recursion and
+    /// the `predicted_spectral_radius` of the plan's discrete model, or the `error` that made
+    /// the controller play the plan's own gains; else None.
+    #[getter]
+    fn periodic_gains(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.ilqr.as_ref().and_then(|i| i.periodic.as_ref()))
+    }
+
+    /// With `ilqr`, its parameters (q0, dq0, alpha, step, horizon, …) as a dict; else None.
+    #[getter]
+    fn ilqr_params(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.ilqr.as_ref().map(|i| &i.params))
+    }
+
+    /// ρ < 1 (of the finite-difference multipliers).
     #[getter]
     fn stable(&self) -> Option<bool> {
         self.spectral_radius_fd().map(|r| r < 1.0)

@@ -1,13 +1,16 @@
 //! Python bindings of the three-link biped (`import biped`): the generated dynamics
 //! ([`model`]), hybrid walking with the standard controller ([`walk`]), its tuning
-//! ([`tune`]), the report's optimal-control problem ([`ocp`]) and the limit-cycle analysis of a gait
+//! ([`tune`]), the report's optimal-control problem ([`ocp`]), walking with the iLQR
+//! controller ([`ilqr`]) and the MPC ([`mpc`]) and the limit-cycle analysis of a gait
 //! ([`cycle`]), over the workspace's crates as the `biped` tool calls them, with
 //! its messages as `ValueError`s.
 
 mod arrays;
 mod cycle;
 mod error;
+mod ilqr;
 mod model;
+mod mpc;
 mod ocp;
 mod params;
 mod tune;
@@ -22,14 +25,22 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MODELS", biped_dynamics::MODELS.to_vec())?;
     m.add("ROWS", biped_sim::params::row_names())?;
     m.add("OCP_ROWS", biped_control::ocp::REPORT_ROW_NAMES.to_vec())?;
+    m.add(
+        "ILQR_PRESETS",
+        ilqr::CYCLE_PRESETS.iter().map(|p| p.0).collect::<Vec<_>>(),
+    )?;
     m.add_class::<model::PyModel>()?;
     m.add_class::<walk::PyWalk>()?;
     m.add_class::<tune::PyTuned>()?;
     m.add_class::<ocp::PyOcp>()?;
     m.add_class::<cycle::PyCycle>()?;
+    m.add_class::<ilqr::PyIlqrWalk>()?;
+    m.add_class::<mpc::PyMpcWalk>()?;
     m.add_function(wrap_pyfunction!(walk::walk, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(ocp::ocp, m)?)?;
     m.add_function(wrap_pyfunction!(cycle::cycle, m)?)?;
+    m.add_function(wrap_pyfunction!(ilqr::ilqr_walk, m)?)?;
+    m.add_function(wrap_pyfunction!(mpc::mpc_walk, m)?)?;
     Ok(())
 }

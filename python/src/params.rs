@@ -192,3 +192,31 @@ pub fn integrator(
 pub fn path(obj: &Bound<'_, PyAny>) -> PyResult<std::path::PathBuf> {
     obj.extract::<std::path::PathBuf>()
 }
+
+/// A whole number in `min..=max` given to `arg` (`--iterations <K>`), with the message of the
+/// tool's value parser (`crate::args::whole_in` of the `biped` tool).
+pub fn whole_in(arg: &str, v: i64, min: u64, max: u64) -> PyResult<u64> {
+    if v < 0 || (v as u64) < min || (v as u64) > max {
+        let rule = if max == u64::MAX {
+            format!("a whole number >= {min}")
+        } else {
+            format!("a whole number from {min} to {max}")
+        };
+        return Err(value_error(format!(
+            "invalid value '{v}' for '{arg}': must be {rule}, got {v}"
+        )));
+    }
+    Ok(v as u64)
+}
+
+/// `v` if it is one of `names`, else the tool's message for a value outside the choices of
+/// `arg` (`--impact <IMPACT>`).
+pub fn choice<'a>(arg: &str, v: &'a str, names: &[&str]) -> PyResult<&'a str> {
+    if !names.contains(&v) {
+        return Err(value_error(format!(
+            "invalid value '{v}' for '{arg}' [possible values: {}]",
+            names.join(", ")
+        )));
+    }
+    Ok(v)
+}

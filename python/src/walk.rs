@@ -4,6 +4,7 @@
 use crate::arrays::to_array;
 use crate::error::{from_error, value_error};
 use crate::params::{path, positive, standard_params, table1_row, to_py};
+use biped_control::walking::IlqrParams;
 use biped_dynamics::{with_model, Model};
 use biped_sim::control::State;
 use biped_sim::limits::{gib, MAX_SAMPLE_BYTES};
@@ -15,15 +16,72 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::time::Instant;
 
-/// The result of `biped.walk`: how the run ended, its steps, trajectory and metrics.
-#[pyclass(name = "Walk", module = "biped", frozen)]
+/// The result of `biped.walk`: how the run ended, its steps, trajectory and metrics (the
+/// base of the iLQR and MPC walks' results).
+#[pyclass(name = "Walk", module = "biped", frozen, subclass)]
 pub struct PyWalk {
     walk: Walk,
     metrics: Metrics,
     cfg: WalkConfig,
-    params: WalkParams,
+    params: Walked,
     row: Option<&'static Row>,
     wall: f64,
+}
+
+/// The parameters that walked: the standard controller's or the iLQR controller's.
+pub enum Walked {
+    /// `biped walk`'s.
+    Standard(WalkParams),
+    /// `biped ilqr-walk`'s and `biped mpc-walk`'s.
+    Ilqr(IlqrParams),
+}
+
+impl PyWalk {
+    /// The result of a walk of `params` in `wall` seconds, with the metrics of `walk`.
+    pub fn new(walk: Walk, cfg: WalkConfig, params: Walked, wall: f64) -> Self {
+        let metrics = Metrics::of(&walk);
+        PyWalk {
+            walk,
+            metrics,
+            cfg,
+            params,
+            row: None,
+            wall,
+        }
+    }
+
+    /// How the run ended (`completed 30 steps`, …).
+    pub fn outcome_text(&self) -> String {
+        self.walk.outcome.to_string()
+    }
+}
+
+/// Sets the hip force (`--hip-force`) and the trajectory's period (`--sample-dt`, none with
+/// None) of `cfg` as the tool's output flags do.
+pub fn output(cfg: &mut WalkConfig, hip_force: f64, sample_dt: Option<f64>) -> PyResult<()> {
+    if !hip_force.is_finite() {
+        return Err(value_error(format!(
+            "--hip-force: must be a finite number, got {hip_force}"
+        )));
+    }
+    cfg.hip_force = hip_force;
+    if let Some(s) = sample_dt {
+        positive("--sample-dt", s)?;
+        cfg.output_period = Some(cfg.snap_output_period(s));
+        let bytes = cfg.sample_bytes_bound();
+        if bytes > MAX_SAMPLE_BYTES as f64 {
+            return Err(value_error(format!(
+                "--sample-dt: {s} s over {} steps (each up to the {} s step timeout) may need {} \
+                 of trajectory samples, more than the {} limit; raise --sample-dt, walk fewer \
+                 --steps or use --no-files",
+                cfg.steps,
+                cfg.step_timeout,
+                gib(bytes),
+                gib(MAX_SAMPLE_BYTES as f64)
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Where the parameters of a walk came from: a row, a file, or a `Tuned` result.
@@ -120,28 +178,7 @@ pub fn walk(
         integrator,
         ..WalkConfig::default()
     };
-    if !hip_force.is_finite() {
-        return Err(value_error(format!(
-            "--hip-force: must be a finite number, got {hip_force}"
-        )));
-    }
-    cfg.hip_force = hip_force;
-    if let Some(s) = sample_dt {
-        positive("--sample-dt", s)?;
-        cfg.output_period = Some(cfg.snap_output_period(s));
-        let bytes = cfg.sample_bytes_bound();
-        if bytes > MAX_SAMPLE_BYTES as f64 {
-            return Err(value_error(format!(
-                "--sample-dt: {s} s over {} steps (each up to the {} s step timeout) may need {} \
-                 of trajectory samples, more than the {} limit; raise --sample-dt, walk fewer \
-                 --steps or use --no-files",
-                cfg.steps,
-                cfg.step_timeout,
-                gib(bytes),
-                gib(MAX_SAMPLE_BYTES as f64)
-            )));
-        }
-    }
+    output(&mut cfg, hip_force, sample_dt)?;
     p.steps = Some(steps);
     p.integrator = Some(integrator);
     p.model = Some(model.to_string());
@@ -151,14 +188,9 @@ pub fn walk(
     let controller = p.controller;
     let (walk, wall) =
         with_model!(model, M => run::<M>(py, cfg, &x0, &controller)).expect("resolved model")?;
-    let metrics = Metrics::of(&walk);
     Ok(PyWalk {
-        walk,
-        metrics,
-        cfg,
-        params: p,
         row,
-        wall,
+        ..PyWalk::new(walk, cfg, Walked::Standard(p), wall)
     })
 }
 
@@ -354,12 +386,19 @@ impl PyWalk {
     /// layout of the parameters file.
     #[getter]
     fn params(&self, py: Python<'_>) -> PyResult<PyObject> {
-        to_py(py, &self.params)
+        match &self.params {
+            Walked::Standard(p) => to_py(py, p),
+            Walked::Ilqr(p) => to_py(py, p),
+        }
     }
 
-    /// The parameters file's text (`params.toml` of `biped walk`).
+    /// The parameters file's text (`params.toml` of `biped walk`; `ilqr_params.toml` of
+    /// `biped ilqr-walk` and `biped mpc-walk`).
     fn params_toml(&self) -> String {
-        self.params.to_toml()
+        match &self.params {
+            Walked::Standard(p) => p.to_toml(),
+            Walked::Ilqr(p) => p.to_toml(),
+        }
     }
 
     fn __repr__(&self) -> String {

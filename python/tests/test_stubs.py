@@ -47,14 +47,18 @@ def test_functions_and_methods_match():
                 sig = inspect.signature(attr)
                 got = [p for p in sig.parameters if p != "self"]
                 assert params(item) == got, (node.name, item.name)
-        # Every public attribute of the class is in its stub.
-        stubbed = {i.name for i in node.body if isinstance(i, ast.FunctionDef)} | {
-            i.target.id for i in node.body if isinstance(i, ast.AnnAssign)
+        # Every public attribute of the class is in its stub (or its stubbed base's).
+        classes = {n.name: n for n in stub_items() if isinstance(n, ast.ClassDef)}
+        bodies = [node.body] + [classes[b.id].body for b in node.bases if b.id in classes]
+        stubbed = {i.name for b in bodies for i in b if isinstance(i, ast.FunctionDef)} | {
+            i.target.id for b in bodies for i in b if isinstance(i, ast.AnnAssign)
         }
         assert {a for a in dir(obj) if not a.startswith("_")} - stubbed == set(), node.name
 
 
 def test_docstrings():
-    for name in ("walk", "tune", "ocp", "cycle", "Model", "Walk", "Ocp"):
+    for name in ("walk", "tune", "ocp", "cycle", "ilqr_walk", "mpc_walk", "Model", "Walk", "Ocp",
+                 "IlqrWalk", "MpcWalk"):
         assert getattr(biped, name).__doc__
     assert "eq 18" in biped.Model.forward_dynamics.__doc__
+    assert issubclass(biped.IlqrWalk, biped.Walk) and issubclass(biped.MpcWalk, biped.Walk)
