@@ -14,8 +14,10 @@
 //!   `[k·dt, (k+1)·dt)`, as the discrete problem holds `u_k` (zero-order hold);
 //! * a **late** impact (`t ≥ T`) keeps the last node's law ([`ImpactPolicy`] decides only what
 //!   happens *at* an impact); an **early** one simply starts the next step at node 0;
-//! * [`ImpactPolicy::Hold`] replays the same plan every step (the report's controller: the
-//!   limit-cycle search of [`crate::limit_cycle`] makes `x0` a fixed point of step + impact);
+//! * [`ImpactPolicy::Periodic`] (the default) replays the same plan every step with the
+//!   orbit-stabilising gains of [`crate::periodic`]; [`ImpactPolicy::Hold`] with the plan's own
+//!   gains (the report's controller: the limit-cycle search of [`crate::limit_cycle`] makes
+//!   `x0` a fixed point of step + impact);
 //!   [`ImpactPolicy::Replan`] re-solves the problem from each post-impact state, warm-started
 //!   from the previous plan.
 //!

@@ -85,8 +85,10 @@ pub struct Common {
 pub struct WalkArgs {
     #[command(flatten)]
     common: Common,
-    /// At an impact: `hold` replays the plan from node 0 (the report's controller), `replan`
-    /// re-solves the problem from the post-impact state [default: the file's, else hold].
+    /// At an impact: `periodic` replays the plan from node 0 with the orbit-stabilising gains
+    /// (periodic Riccati through the impact), `hold` with the plan's own gains (the report's
+    /// controller), `replan` re-solves the problem from the post-impact state [default: the
+    /// file's, else periodic].
     #[arg(long, value_parser = ImpactPolicy::NAMES)]
     impact: Option<String>,
     /// Start the run at this state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) instead of the
