@@ -412,6 +412,35 @@ impl<M: Model> IlqrController<M> {
         }
     }
 
+    /// Where eq 40 reads the plan at time `t` of the step and state `x` (see
+    /// [`PlanInterpolation`]): the node `k` and, between two nodes, the fraction `θ` towards
+    /// `k + 1`; `None` when node `k`'s law is held (zero-order hold, or past the last node).
+    #[inline(always)]
+    fn reading(&self, t: f64, x: &SimState) -> (usize, Option<f64>) {
+        let s = match self.interpolation {
+            PlanInterpolation::Phase => phase_node(self.ocp.xs(), x[0]),
+            _ => t * self.inv_dt,
+        };
+        // `as usize` saturates: a negative or NaN time gives node 0.
+        let k = s as usize;
+        if self.interpolation == PlanInterpolation::Zoh || k + 1 >= self.n {
+            (k.min(self.n - 1), None)
+        } else {
+            (k, Some(s - k as f64))
+        }
+    }
+
+    /// `(x*, u*, K)` interpolated linearly at the fraction `th` from node `k` to `k + 1`.
+    #[inline(always)]
+    fn interpolated(&self, k: usize, th: f64) -> (State, Control, Gain) {
+        let (xs, us, kk) = (self.ocp.xs(), self.ocp.us(), self.gains());
+        (
+            xs[k] + (xs[k + 1] - xs[k]) * th,
+            us[k] + (us[k + 1] - us[k]) * th,
+            kk[k] + (kk[k + 1] - kk[k]) * th,
+        )
+    }
+
     /// The report of the first (cold) solve.
     pub fn plan_report(&self) -> &OcpReport {
         &self.first
@@ -529,31 +558,19 @@ impl<M: Model> Controller for IlqrController<M> {
     /// held), saturated.
     #[inline]
     fn control(&mut self, t: f64, x: &SimState, _step: usize) -> Vector2<f64> {
-        let s = match self.interpolation {
-            PlanInterpolation::Phase => phase_node(self.ocp.xs(), x[0]),
-            _ => t * self.inv_dt,
+        let u = match self.reading(t, x) {
+            (k, None) if !matches!(self.periodic, Some(Ok(_))) => return self.ocp.policy(k, x),
+            (k, None) => {
+                let (xs, us, kk) = (self.ocp.xs(), self.ocp.us(), self.gains());
+                us[k] - kk[k] * (x - xs[k])
+            }
+            (k, Some(th)) => {
+                let (x_ref, u_ref, gain) = self.interpolated(k, th);
+                // Crocoddyl's sign: u = u* − K_croc (x − x*).
+                u_ref - gain * (x - x_ref)
+            }
         };
-        // `as usize` saturates: a negative or NaN time gives node 0.
-        let k = s as usize;
         let m = self.params.u_max;
-        let (xs, us, kk) = (self.ocp.xs(), self.ocp.us(), self.gains());
-        if self.interpolation == PlanInterpolation::Zoh || k + 1 >= self.n {
-            let k = k.min(self.n - 1);
-            return match &self.periodic {
-                Some(Ok(_)) => {
-                    let u = us[k] - kk[k] * (x - xs[k]);
-                    Vector2::new(u[0].clamp(-m, m), u[1].clamp(-m, m))
-                }
-                _ => self.ocp.policy(k, x),
-            };
-        }
-        let th = s - k as f64;
-        let lerp = |a: &State, b: &State| a + (b - a) * th;
-        let x_ref = lerp(&xs[k], &xs[k + 1]);
-        let u_ref = us[k] + (us[k + 1] - us[k]) * th;
-        let gain = kk[k] + (kk[k + 1] - kk[k]) * th;
-        // Crocoddyl's sign: u = u* − K_croc (x − x*).
-        let u = u_ref - gain * (x - x_ref);
         Vector2::new(u[0].clamp(-m, m), u[1].clamp(-m, m))
     }
 
@@ -561,35 +578,24 @@ impl<M: Model> Controller for IlqrController<M> {
     /// derivative of the plan's `u*`, `x*` and `K` in the node `s(q1)` times `∂s/∂q1`; zero
     /// rows where the torque saturates.
     fn control_jacobian(&mut self, t: f64, x: &SimState, _step: usize) -> Matrix2x6<f64> {
-        let phase = self.interpolation == PlanInterpolation::Phase;
         let (xs, us, kk) = (self.ocp.xs(), self.ocp.us(), self.gains());
-        let n = self.n;
-        let s = if phase {
-            phase_node(xs, x[0])
-        } else {
-            t * self.inv_dt
-        };
-        let k = s as usize;
-        let (u, mut j) = if self.interpolation == PlanInterpolation::Zoh || k + 1 >= n {
-            let k = k.min(n - 1);
-            (us[k] - kk[k] * (x - xs[k]), -kk[k])
-        } else {
-            let th = s - k as f64;
-            let dx = xs[k + 1] - xs[k];
-            let x_ref = xs[k] + dx * th;
-            let u_ref = us[k] + (us[k + 1] - us[k]) * th;
-            let gain = kk[k] + (kk[k + 1] - kk[k]) * th;
-            let e = x - x_ref;
-            let mut j = -gain;
-            let inside = x[0] > xs[0][0] && x[0] < xs[n][0];
-            if phase && inside && dx[0] > 0.0 {
-                // ∂u/∂s = Δu* + K Δx* − ΔK e, and ∂s/∂q1 = 1 / Δq1*.
-                let du_ds = (us[k + 1] - us[k]) + gain * dx - (kk[k + 1] - kk[k]) * e;
-                for r in 0..2 {
-                    j[(r, 0)] += du_ds[r] / dx[0];
+        let (u, mut j) = match self.reading(t, x) {
+            (k, None) => (us[k] - kk[k] * (x - xs[k]), -kk[k]),
+            (k, Some(th)) => {
+                let (x_ref, u_ref, gain) = self.interpolated(k, th);
+                let e = x - x_ref;
+                let mut j = -gain;
+                let dx = xs[k + 1] - xs[k];
+                let inside = x[0] > xs[0][0] && x[0] < xs[self.n][0];
+                if self.interpolation == PlanInterpolation::Phase && inside && dx[0] > 0.0 {
+                    // ∂u/∂s = Δu* + K Δx* − ΔK e, and ∂s/∂q1 = 1 / Δq1*.
+                    let du_ds = (us[k + 1] - us[k]) + gain * dx - (kk[k + 1] - kk[k]) * e;
+                    for r in 0..2 {
+                        j[(r, 0)] += du_ds[r] / dx[0];
+                    }
                 }
+                (u_ref - gain * e, j)
             }
-            (u_ref - gain * e, j)
         };
         let m = self.params.u_max;
         for r in 0..2 {
