@@ -299,16 +299,8 @@ pub fn run(a: Args) -> Result<()> {
                 "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
                 params.q0, params.dq0, params.alpha, params.step, params.horizon
             ));
-            job.details.push(format!(
-                "  plan: {} iterations, cost {:.6}, {}",
-                plan.summary.iterations,
-                plan.summary.cost,
-                if plan.summary.converged {
-                    "converged"
-                } else {
-                    "not converged"
-                }
-            ));
+            job.details
+                .push(format!("  plan: {}", crate::cmd::ilqr::plan_summary(&plan)));
             if params.impact == Some(ImpactPolicy::Replan) {
                 job.details.push(
                     "  (the file's impact policy replan is not a fixed controller: the step map \

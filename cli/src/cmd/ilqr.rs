@@ -5,7 +5,7 @@ use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
 use anyhow::{bail, Context, Result};
 use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
 use biped_control::limits::MAX_SCHEDULE_STEPS;
-use biped_control::ocp::{REPORT_ROW, ROBUST_ROW_NAME};
+use biped_control::ocp::{OcpReport, REPORT_ROW, ROBUST_ROW_NAME};
 use biped_control::walking::{
     IlqrController, IlqrParams, IlqrStats, ImpactPolicy, KeptPlan, PlanInterpolation,
 };
@@ -256,15 +256,7 @@ fn walk_and_report(
     if let Some(x) = &x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
-    fields.insert(
-        "plan".into(),
-        json!({
-            "iterations": plan.summary.iterations, "converged": plan.summary.converged,
-            "cost": plan.summary.cost, "solve_ms": plan.solve_time.as_secs_f64() * 1e3,
-            "foot_landing": [plan.foot_landing[0], plan.foot_landing[1]],
-            "horizon": r.params.horizon,
-        }),
-    );
+    fields.insert("plan".into(), plan_json(&plan, r.params.horizon));
     fields.insert("impact_policy".into(), json!(policy));
     fields.insert("ilqr".into(), json!(stats));
     fields.insert("impact_timing".into(), json!(timing));
@@ -294,19 +286,7 @@ fn walk_and_report(
         )]
         .into_iter()
         .chain(x_start.as_ref().map(walk::x_start_line))
-        .chain([format!(
-            "  plan: {} iterations, cost {:.6}, {}, {:.2} ms; swing foot at T = ({:.4}, {:.4}) m",
-            plan.summary.iterations,
-            plan.summary.cost,
-            if plan.summary.converged {
-                "converged"
-            } else {
-                "not converged"
-            },
-            plan.solve_time.as_secs_f64() * 1e3,
-            plan.foot_landing[0],
-            plan.foot_landing[1]
-        )])
+        .chain([plan_line(&plan)])
         .collect(),
         fields,
         footer: footer(&timing, &residuals, &stats, policy),
@@ -325,6 +305,42 @@ fn walk_and_report(
 }
 
 /// Impact times against the plan's `T`: mean, earliest and latest `duration − T` (s).
+/// A plan's solve in words: `N iterations, cost C, converged` (or `not converged`).
+pub(crate) fn plan_summary(plan: &OcpReport) -> String {
+    format!(
+        "{} iterations, cost {:.6}, {}",
+        plan.summary.iterations,
+        plan.summary.cost,
+        if plan.summary.converged {
+            "converged"
+        } else {
+            "not converged"
+        }
+    )
+}
+
+/// The text output's plan line of the walking commands: the solve, its time and the swing
+/// foot at `T`.
+pub(crate) fn plan_line(plan: &OcpReport) -> String {
+    format!(
+        "  plan: {}, {:.2} ms; swing foot at T = ({:.4}, {:.4}) m",
+        plan_summary(plan),
+        plan.solve_time.as_secs_f64() * 1e3,
+        plan.foot_landing[0],
+        plan.foot_landing[1]
+    )
+}
+
+/// The JSON `plan` of the walking commands.
+pub(crate) fn plan_json(plan: &OcpReport, horizon: f64) -> serde_json::Value {
+    json!({
+        "iterations": plan.summary.iterations, "converged": plan.summary.converged,
+        "cost": plan.summary.cost, "solve_ms": plan.solve_time.as_secs_f64() * 1e3,
+        "foot_landing": [plan.foot_landing[0], plan.foot_landing[1]],
+        "horizon": horizon,
+    })
+}
+
 pub(crate) fn impact_timing(walk: &Walk, horizon: f64) -> serde_json::Value {
     let d: Vec<f64> = walk.steps.iter().map(|s| s.duration - horizon).collect();
     if d.is_empty() {

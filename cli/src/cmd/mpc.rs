@@ -247,15 +247,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(x) = &x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
-    fields.insert(
-        "plan".into(),
-        json!({
-            "iterations": plan.summary.iterations, "converged": plan.summary.converged,
-            "cost": plan.summary.cost, "solve_ms": plan.solve_time.as_secs_f64() * 1e3,
-            "foot_landing": [plan.foot_landing[0], plan.foot_landing[1]],
-            "horizon": params.horizon,
-        }),
-    );
+    fields.insert("plan".into(), ilqr::plan_json(&plan, params.horizon));
     fields.insert(
         "mpc".into(),
         json!({
@@ -319,17 +311,8 @@ pub fn run(a: Args) -> Result<()> {
             )
         }))
         .chain([format!(
-            "  plan: {} iterations, cost {:.6}, {}, {:.2} ms; swing foot at T = ({:.4}, {:.4}) m; plant: semi-implicit Euler, {} steps per tick",
-            plan.summary.iterations,
-            plan.summary.cost,
-            if plan.summary.converged {
-                "converged"
-            } else {
-                "not converged"
-            },
-            plan.solve_time.as_secs_f64() * 1e3,
-            plan.foot_landing[0],
-            plan.foot_landing[1],
+            "{}; plant: semi-implicit Euler, {} steps per tick",
+            ilqr::plan_line(&plan),
             a.substeps
         )])
         .collect(),
