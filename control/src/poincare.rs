@@ -117,6 +117,7 @@ impl<F: FnMut(&Vector6<f64>) -> Result<Step, StepFailure>> StepMap for F {
 /// iLQR controller holding its plan — wrapped in [`KeptPlan`](crate::walking::KeptPlan) so
 /// that a start away from the plan's `x0` does not re-plan), iterating the map is the same as
 /// walking on.
+#[derive(Debug)]
 pub struct WalkerMap<M: Model, C: Controller> {
     walker: Walker<M>,
     controller: C,
@@ -144,6 +145,11 @@ impl<M: Model, C: Controller> WalkerMap<M, C> {
     /// The controller.
     pub fn controller(&self) -> &C {
         &self.controller
+    }
+
+    /// The controller, to change its parameters between evaluations of the map.
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.controller
     }
 
     /// Steps simulated so far (evaluations of the map).

@@ -29,7 +29,8 @@ use biped_dynamics::Model;
 use biped_sim::params::Criterion;
 use biped_sim::walk::WalkError;
 use biped_sim::{
-    ControllerParams, Integrator, Metrics, Outcome, Walk, WalkConfig, WalkParams, Walker,
+    ControllerParams, Integrator, Metrics, Outcome, StandardController, Walk, WalkConfig,
+    WalkParams, Walker,
 };
 use serde::{Deserialize, Serialize};
 
@@ -230,6 +231,9 @@ pub struct Objective<M: Model> {
     spec: ObjectiveSpec,
     walker: Walker<M>,
     buffer: RefCell<Walk>,
+    // The step map whose Jacobian gives ρ (with `rho_weight > 0`), made at its first use; its
+    // controller is replaced per evaluation.
+    step_map: RefCell<Option<WalkerMap<M, StandardController>>>,
 }
 
 impl<M: Model> Clone for Objective<M> {
@@ -269,6 +273,7 @@ impl<M: Model> Objective<M> {
             spec,
             walker,
             buffer: RefCell::new(Walk::with_capacity(&cfg)),
+            step_map: RefCell::new(None),
         })
     }
 
@@ -305,9 +310,16 @@ impl<M: Model> Objective<M> {
 
     /// ρ of the step map of `p`'s gains at `x` (NaN when a step of the Jacobian fails).
     fn spectral_radius_at(&self, p: &WalkParams, x: &nalgebra::Vector6<f64>) -> f64 {
-        let cfg = *self.walker.config();
-        let Ok(mut map) = WalkerMap::<M, _>::new(cfg, p.controller.build()) else {
-            return f64::NAN;
+        let mut slot = self.step_map.borrow_mut();
+        let map = match slot.as_mut() {
+            Some(map) => {
+                *map.controller_mut() = p.controller.build();
+                map
+            }
+            None => match WalkerMap::<M, _>::new(*self.walker.config(), p.controller.build()) {
+                Ok(map) => slot.insert(map),
+                Err(_) => return f64::NAN,
+            },
         };
         map.jacobian(x, crate::poincare::REL_STEP)
             .map_or(f64::NAN, |l| spectral_radius(&l.a))
