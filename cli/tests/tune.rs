@@ -4,35 +4,37 @@
 mod common;
 use common::{fails_with, run};
 
+/// A tune for velocity 0.85 from velocity-0.9 on a tiny budget (6-step walks, at most 120
+/// per start, no continuation) writing `v.toml` in `dir`, with `extra` flags.
+fn small_tune(dir: &std::path::Path, extra: &[&str]) -> (bool, String, String) {
+    let mut args = vec![
+        "tune",
+        "--criterion",
+        "velocity",
+        "--target",
+        "0.85",
+        "--from",
+        "velocity-0.9",
+        "--steps",
+        "6",
+        "--max-evals",
+        "120",
+        "--continuation",
+        "0",
+        "--json",
+        "--out",
+        "v.toml",
+    ];
+    args.extend(extra);
+    run(&args, dir)
+}
+
 /// A tune judged by its transient (report eq 35, `--transient`): the replay of the file
 /// for the same steps reports exactly the tuned value.
 #[test]
 fn a_small_tune_writes_a_file_that_walk_replays() {
     let dir = tempfile::tempdir().unwrap();
-    let (ok, out, err) = run(
-        &[
-            "tune",
-            "--transient",
-            "--criterion",
-            "velocity",
-            "--target",
-            "0.85",
-            "--from",
-            "velocity-0.9",
-            "--steps",
-            "6",
-            "--starts",
-            "2",
-            "--max-evals",
-            "120",
-            "--continuation",
-            "0",
-            "--json",
-            "--out",
-            "v.toml",
-        ],
-        dir.path(),
-    );
+    let (ok, out, err) = small_tune(dir.path(), &["--transient", "--starts", "2"]);
     assert!(ok, "{err}");
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
     for k in [
@@ -74,29 +76,7 @@ fn a_small_tune_writes_a_file_that_walk_replays() {
 #[test]
 fn a_default_tune_writes_the_fixed_point() {
     let dir = tempfile::tempdir().unwrap();
-    let (ok, out, err) = run(
-        &[
-            "tune",
-            "--criterion",
-            "velocity",
-            "--target",
-            "0.85",
-            "--from",
-            "velocity-0.9",
-            "--steps",
-            "6",
-            "--starts",
-            "1",
-            "--max-evals",
-            "120",
-            "--continuation",
-            "0",
-            "--json",
-            "--out",
-            "v.toml",
-        ],
-        dir.path(),
-    );
+    let (ok, out, err) = small_tune(dir.path(), &["--starts", "1"]);
     assert!(ok, "{err}");
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(j["fixed_point"], true);
