@@ -667,6 +667,53 @@ pub struct Cycle {
     pub gait_sensitivity: Option<GaitSensitivity>,
 }
 
+/// [`analyse`] after a warm-up, as `biped cycle` runs it.
+#[derive(Debug, Clone)]
+pub struct WarmAnalysis {
+    /// Where the analysis started: the state after the warm-up steps.
+    pub start: Vector6<f64>,
+    /// The analysis (`None` when a warm-up step or the step from the start failed).
+    pub cycle: Option<Cycle>,
+    /// The first failure: of a warm-up step, of the step from the start, or the analysis's
+    /// own ([`Cycle::failure`]).
+    pub failure: Option<String>,
+}
+
+/// Walks `warmup` steps of the map from `x0`, then [`analyse`]s from where they end.
+/// Failures are messages in the result, never errors.
+pub fn analyse_after_warmup<S: StepMap + ?Sized>(
+    map: &mut S,
+    x0: &Vector6<f64>,
+    warmup: usize,
+    settings: &CycleSettings,
+) -> WarmAnalysis {
+    let mut start = *x0;
+    for k in 0..warmup {
+        match map.step(&start) {
+            Ok(s) => start = s.x_plus,
+            Err(e) => {
+                return WarmAnalysis {
+                    start,
+                    cycle: None,
+                    failure: Some(format!("the warm-up walk failed in step {}: {e}", k + 1)),
+                }
+            }
+        }
+    }
+    match analyse(map, &start, settings) {
+        Ok(c) => WarmAnalysis {
+            start,
+            failure: c.failure.clone(),
+            cycle: Some(c),
+        },
+        Err(e) => WarmAnalysis {
+            start,
+            cycle: None,
+            failure: Some(format!("the step from the start failed: {e}")),
+        },
+    }
+}
+
 /// Finds the fixed point from `start` and, when Newton converges, linearises the map there
 /// by central differences (multipliers, `spectral_radius_fd`, gait and gait sensitivity
 /// norm) and, when the map has one, analytically ([`StepMap::jacobian`]: the analytic

@@ -5,8 +5,8 @@
 use crate::error::{from_error, value_error};
 use crate::params::{choice, ilqr_params, path, standard_params, to_py};
 use biped_control::poincare::{
-    analyse, basin, basin_directions, Basin, BasinSettings, Cycle, CycleSettings, NewtonSettings,
-    StepMap, WalkerMap, ANALYSIS_ATOL, ANALYSIS_RTOL,
+    analyse_after_warmup, basin, basin_directions, Basin, BasinSettings, Cycle, CycleSettings,
+    NewtonSettings, StepMap, WalkerMap, WarmAnalysis, ANALYSIS_ATOL, ANALYSIS_RTOL,
 };
 use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy, KeptPlan};
 use biped_dynamics::{with_model, DefaultModel, Model};
@@ -236,30 +236,11 @@ fn run<S: StepMap>(
     basin_settings: Option<BasinSettings>,
 ) -> PyCycle {
     let t0 = Instant::now();
-    let mut start = *x0;
-    let mut failure = None;
-    for k in 0..warmup {
-        match map.step(&start) {
-            Ok(s) => start = s.x_plus,
-            Err(e) => {
-                failure = Some(format!("the warm-up walk failed in step {}: {e}", k + 1));
-                break;
-            }
-        }
-    }
-    let cycle = match failure {
-        Some(_) => None,
-        None => match analyse(&mut map, &start, settings) {
-            Ok(c) => Some(c),
-            Err(e) => {
-                failure = Some(format!("the step from the start failed: {e}"));
-                None
-            }
-        },
-    };
-    if let Some(c) = &cycle {
-        failure = failure.or_else(|| c.failure.clone());
-    }
+    let WarmAnalysis {
+        start,
+        cycle,
+        failure,
+    } = analyse_after_warmup(&mut map, x0, warmup, settings);
     let analysed = cycle.as_ref().filter(|c| c.failure.is_none());
     let basin = match (analysed, basin_settings) {
         (Some(c), Some(b)) => {

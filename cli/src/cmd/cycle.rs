@@ -8,8 +8,8 @@
 use crate::args::whole_in;
 use anyhow::{bail, Context, Result};
 use biped_control::poincare::{
-    analyse, basin, basin_directions, basin_walks_bound, Basin, BasinSettings, Cycle,
-    CycleSettings, NewtonSettings, StepMap, WalkerMap, ANALYSIS_ATOL, ANALYSIS_RTOL,
+    analyse_after_warmup, basin, basin_directions, basin_walks_bound, Basin, BasinSettings, Cycle,
+    CycleSettings, NewtonSettings, StepMap, WalkerMap, WarmAnalysis, ANALYSIS_ATOL, ANALYSIS_RTOL,
 };
 use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy, KeptPlan};
 use biped_dynamics::{with_model, DefaultModel, Model};
@@ -333,30 +333,11 @@ pub fn run(a: Args) -> Result<()> {
 /// The analysis proper: warm-up, Newton, linearisation, basin; then the outputs.
 fn analyse_map<M: Model, S: StepMap>(mut map: S, x0: &Vector6<f64>, job: &Job) -> Result<()> {
     let start_time = Instant::now();
-    let mut start = *x0;
-    let mut failure = None;
-    for k in 0..job.warmup {
-        match map.step(&start) {
-            Ok(s) => start = s.x_plus,
-            Err(e) => {
-                failure = Some(format!("the warm-up walk failed in step {}: {e}", k + 1));
-                break;
-            }
-        }
-    }
-    let cycle = match failure {
-        Some(_) => None,
-        None => match analyse(&mut map, &start, &job.settings) {
-            Ok(c) => Some(c),
-            Err(e) => {
-                failure = Some(format!("the step from the start failed: {e}"));
-                None
-            }
-        },
-    };
-    if let Some(c) = &cycle {
-        failure = failure.or_else(|| c.failure.clone());
-    }
+    let WarmAnalysis {
+        start,
+        cycle,
+        failure,
+    } = analyse_after_warmup(&mut map, x0, job.warmup, &job.settings);
     let analysed = cycle.as_ref().filter(|c| c.failure.is_none());
     let basin_result = match (analysed, &job.basin) {
         (Some(c), Some(b)) => {
