@@ -66,20 +66,7 @@ pub fn model_from(origin: &str, arg: Option<&str>) -> Result<&'static str> {
 /// Reads a standard-controller parameters file given to `flag` of `command`; a file of the
 /// iLQR controller's kind is named as such, with the commands that read it.
 pub fn standard_params(flag: &str, command: &str, path: &Path) -> Result<biped_sim::WalkParams> {
-    biped_sim::WalkParams::read(path).map_err(|e| {
-        if matches!(e, biped_sim::ParamsError::Read { .. })
-            || biped_control::walking::IlqrParams::read(path).is_err()
-        {
-            return anyhow::Error::from(e).context(flag.to_string());
-        }
-        anyhow::anyhow!(
-            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
-             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
-             standard-controller parameters file ([controller] kind = \"standard\"), as \
-             `biped walk` and `biped tune` write it",
-            path.display()
-        )
-    })
+    biped_control::files::read_standard(flag, command, path).map_err(|e| kind_error(flag, e))
 }
 
 /// Reads an iLQR controller parameters file given to `flag` of `command`; a file of the
@@ -89,20 +76,16 @@ pub fn ilqr_params(
     command: &str,
     path: &Path,
 ) -> Result<biped_control::walking::IlqrParams> {
-    biped_control::walking::IlqrParams::read(path).map_err(|e| {
-        if matches!(e, biped_sim::ParamsError::Read { .. })
-            || biped_sim::WalkParams::read(path).is_err()
-        {
-            return anyhow::Error::from(e).context(flag.to_string());
+    biped_control::files::read_ilqr(flag, command, path).map_err(|e| kind_error(flag, e))
+}
+
+fn kind_error(flag: &str, e: biped_control::files::KindError) -> anyhow::Error {
+    match e {
+        biped_control::files::KindError::Params(e) => {
+            anyhow::Error::from(e).context(flag.to_string())
         }
-        anyhow::anyhow!(
-            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
-             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
-             robustness --standard`; `{command}` needs an iLQR controller parameters file \
-             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
-            path.display()
-        )
-    })
+        biped_control::files::KindError::OtherKind(message) => anyhow::anyhow!(message),
+    }
 }
 
 /// A clap value parser of whole numbers in `min..=max`, whose errors state the rule (clap's

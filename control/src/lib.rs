@@ -15,9 +15,11 @@
 //!   sensitivity norm and basin of the step map of any controller;
 //! * [`robustness`] — the perturbation tests of §3.5.1;
 //! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
+//! * [`files`] — reading a controller's parameters file as the kind a command needs;
 //! * [`limits`] — the bounds of the inputs, shared by the library, the files and the flags.
 
 pub mod estimator;
+pub mod files;
 pub mod limit_cycle;
 pub mod limits;
 pub mod mpc;

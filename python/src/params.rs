@@ -62,20 +62,7 @@ pub fn whole(flag: &str, v: i64, min: u64) -> PyResult<u64> {
 
 /// A standard-controller parameters file of `flag` of `command` (`args::standard_params`).
 pub fn standard_params(flag: &str, command: &str, path: &Path) -> PyResult<WalkParams> {
-    WalkParams::read(path).map_err(|e| {
-        if matches!(e, biped_sim::ParamsError::Read { .. })
-            || biped_control::walking::IlqrParams::read(path).is_err()
-        {
-            return from_error(Some(flag), &e);
-        }
-        value_error(format!(
-            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
-             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
-             standard-controller parameters file ([controller] kind = \"standard\"), as \
-             `biped walk` and `biped tune` write it",
-            path.display()
-        ))
-    })
+    biped_control::files::read_standard(flag, command, path).map_err(|e| kind_error(flag, e))
 }
 
 /// An iLQR controller parameters file of `flag` of `command` (`args::ilqr_params`).
@@ -84,18 +71,14 @@ pub fn ilqr_params(
     command: &str,
     path: &Path,
 ) -> PyResult<biped_control::walking::IlqrParams> {
-    biped_control::walking::IlqrParams::read(path).map_err(|e| {
-        if matches!(e, biped_sim::ParamsError::Read { .. }) || WalkParams::read(path).is_err() {
-            return from_error(Some(flag), &e);
-        }
-        value_error(format!(
-            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
-             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
-             robustness --standard`; `{command}` needs an iLQR controller parameters file \
-             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
-            path.display()
-        ))
-    })
+    biped_control::files::read_ilqr(flag, command, path).map_err(|e| kind_error(flag, e))
+}
+
+fn kind_error(flag: &str, e: biped_control::files::KindError) -> PyErr {
+    match e {
+        biped_control::files::KindError::Params(e) => from_error(Some(flag), &e),
+        biped_control::files::KindError::OtherKind(message) => value_error(message),
+    }
 }
 
 /// A Table 1 row by name (`--row`).
