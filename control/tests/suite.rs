@@ -1,0 +1,10 @@
+//! The integration tests of biped-control that need no allocation counting, in one binary: one
+//! link and one set of the walker's and solver's instantiations instead of one per file.
+
+mod bounds;
+mod params_fuzz;
+mod periodic;
+mod poincare;
+mod step_jacobian;
+mod tune;
+mod walking;
