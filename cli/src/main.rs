@@ -6,6 +6,7 @@ mod args;
 mod cmd;
 mod files;
 mod output;
+mod perturb;
 mod progress;
 
 use clap::{Parser, Subcommand};

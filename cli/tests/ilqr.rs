@@ -139,6 +139,63 @@ fn robustness_reports_both_controllers() {
 }
 
 #[test]
+fn the_robustness_suite_reports_every_limit_with_a_chart_and_is_reproducible() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "robustness",
+        "--controllers",
+        "standard,ilqr-periodic",
+        "--gaits",
+        "0.88",
+        "--estimator",
+        "ekf",
+        "--steps",
+        "3",
+        "--seeds",
+        "1",
+        "--iterations",
+        "2",
+        "--out",
+        "suite",
+        "--json",
+    ];
+    let j = json(&args, dir.path());
+    let rows = j["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for (r, c) in rows.iter().zip(["standard", "ilqr-periodic"]) {
+        assert_eq!(r["controller"], c);
+        assert_eq!(r["estimator"], "ekf");
+        assert!(r["plant"].as_str().unwrap().starts_with("semi-implicit"));
+        let l = &r["limits"];
+        assert_eq!(l["nominal"], true, "{r}");
+        for k in ["noise_scale", "hip_force_max", "push_max", "terrain_max"] {
+            assert!(l[k].as_f64().unwrap() >= 0.0, "{k}: {l}");
+        }
+        assert!(l["hip_force_min"].as_f64().unwrap() <= 0.0);
+        assert!(r["cot"].as_f64().unwrap() > 0.0);
+        assert_eq!(r["mismatch"]["plant"], "heavy_torso");
+    }
+    let svg = std::fs::read_to_string(dir.path().join("suite/robustness.svg")).unwrap();
+    for title in [
+        "noise",
+        "backward hip force",
+        "forward hip force",
+        "push",
+        "terrain",
+    ] {
+        assert!(svg.contains(title), "{title}");
+    }
+    assert!(svg.contains("ilqr-periodic+ekf"));
+    let saved: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("suite/robustness.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(saved, j);
+    // Seeded: the same command gives the same limits.
+    assert_eq!(json(&args, dir.path())["results"], j["results"]);
+}
+
+#[test]
 fn bad_input_is_named() {
     fails_with(
         &["ilqr-walk", "--row", "vel-9"],
@@ -166,6 +223,31 @@ fn bad_input_is_named() {
         &["bad.toml", "q0"],
     );
     fails_with(&["robustness", "--ilqr", "missing.toml"], &["missing.toml"]);
+    fails_with(
+        &["robustness", "--controllers", "standard,lqr"],
+        &["--controllers", "`lqr`", "ilqr-periodic"],
+    );
+    fails_with(
+        &["robustness", "--controllers", "mpc", "--gaits", "0.5"],
+        &["--gaits", "`0.5`", "0.88"],
+    );
+    fails_with(
+        &[
+            "robustness",
+            "--controllers",
+            "mpc",
+            "--mismatch",
+            "four_link",
+        ],
+        &["--mismatch", "four_link", "heavy_torso"],
+    );
+    fails_with(&["robustness", "--gaits", "0.88"], &["--controllers"]);
+    fails_with(
+        &["ilqr-walk", "--push", "1", "--push-at", "2.5,0.1"],
+        &["--push-at"],
+    );
+    fails_with(&["ilqr-walk", "--terrain", "-0.01"], &["--terrain"]);
+    fails_with(&["walk", "--noise-q", "0.1,-0.1,0.1"], &["--noise-q"]);
     fails_with(
         &["robustness", "--standard", "walk-fast"],
         &["--standard", "walk-fast", "matched-0.88"],

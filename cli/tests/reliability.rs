@@ -779,6 +779,7 @@ const EVAL: &[&str] = &["eval", "--q", "0.1,0.2,0.3", "--dq", "0,0,0", "--u", "0
 const IMPACT: &[&str] = &["impact"];
 const OCP: &[&str] = &["ocp", "--max-iter", "2"];
 const WALK: &[&str] = &["walk", "--no-files", "--steps", "2"];
+const WALK_PUSH: &[&str] = &["walk", "--no-files", "--steps", "2", "--push", "1"];
 const WALK_RK4: &[&str] = &["walk", "--no-files", "--steps", "2", "--integrator", "rk4"];
 const WALK_FILES: &[&str] = &["walk", "--steps", "2", "--out", "o"];
 const ILQR_WALK: &[&str] = &["ilqr-walk", "--no-files", "--steps", "1"];
@@ -909,6 +910,10 @@ const FLAGS: &[Flag] = &[
     flag("--rtol", Kind::Number, WALK),
     flag("--atol", Kind::Number, WALK),
     flag("--hip-force", Kind::Number, WALK),
+    flag("--push", Kind::Number, WALK),
+    flag("--push-at", Kind::Vector(2), WALK_PUSH),
+    flag("--terrain", Kind::Number, WALK),
+    flag("--noise-dq", Kind::Vector(3), WALK),
     flag("--dt", Kind::Number, WALK_RK4),
     flag("--sample-dt", Kind::Number, WALK_FILES),
     flag("--realtime-factor", Kind::Number, WALK_FILES),

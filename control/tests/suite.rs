@@ -5,6 +5,7 @@ mod bounds;
 mod params_fuzz;
 mod periodic;
 mod poincare;
+mod robustness_suite;
 mod step_jacobian;
 mod tune;
 mod walking;

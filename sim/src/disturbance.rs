@@ -11,6 +11,10 @@
 //!
 //! [`StateNoise::impact_sample`] is one draw per step, which the walker adds to the true
 //! post-impact state when [`WalkConfig::impact_noise`](crate::WalkConfig::impact_noise) is set.
+//!
+//! External perturbations of the plant, beside the constant hip force of §3.5.1
+//! ([`WalkConfig::hip_force`](crate::WalkConfig::hip_force)): an impulsive [`Push`] at the hip
+//! and [`Terrain`] whose height changes at every footfall.
 
 use nalgebra::Vector2;
 use rand::SeedableRng;
@@ -89,6 +93,110 @@ impl StateNoise {
             return Err(format!(
                 "noise period {} must be finite and > 0",
                 self.period
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// An impulsive horizontal push at the hip: the force `impulse / duration` (N, + forwards)
+/// for `duration` seconds from `t` seconds into step `step` (1-based), on top of the constant
+/// hip force. A short pulse rather than a jump of q̇, so that every integrator meets it as a
+/// force; as `duration → 0` it changes the generalised momentum by `J_hip,xᵀ·impulse`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Push {
+    /// Impulse (N·s, + forwards).
+    pub impulse: f64,
+    /// The step it acts in (1-based).
+    pub step: usize,
+    /// Start within that step (s).
+    pub t: f64,
+    /// Length of the pulse (s).
+    pub duration: f64,
+}
+
+impl Push {
+    /// The default pulse length (s): 10 ms, ten 1 ms control ticks.
+    pub const DURATION: f64 = 0.01;
+
+    /// A push of `impulse` N·s at `t` s into step `step`, over [`Push::DURATION`].
+    pub fn new(impulse: f64, step: usize, t: f64) -> Self {
+        Push {
+            impulse,
+            step,
+            t,
+            duration: Self::DURATION,
+        }
+    }
+
+    /// The push's force (N) at time `t` of step `step` (1-based).
+    #[inline(always)]
+    pub fn force(&self, step: usize, t: f64) -> f64 {
+        if step == self.step && t >= self.t && t < self.t + self.duration {
+            self.impulse / self.duration
+        } else {
+            0.0
+        }
+    }
+
+    /// Checks the impulse is finite, the step ≥ 1, the start finite and ≥ 0, the length > 0.
+    pub fn check(&self) -> Result<(), String> {
+        if !self.impulse.is_finite() {
+            return Err(format!("push impulse {} must be finite", self.impulse));
+        }
+        if self.step == 0 {
+            return Err("push step must be at least 1".into());
+        }
+        if !(self.t.is_finite() && self.t >= 0.0) {
+            return Err(format!("push time {} must be finite and >= 0", self.t));
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(format!(
+                "push duration {} must be finite and > 0",
+                self.duration
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Uneven ground: the footfall of step `k` lands at height `h_k`, uniform in
+/// `[−amplitude, amplitude]` from the ChaCha8 stream `(seed, k)`, with `h_0 = 0` under the
+/// first stance foot. Step `k`'s touchdown event is `z_swf = ground + h_k − h_(k−1)` in the
+/// stance-foot frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Terrain {
+    /// Largest height change from the first stance foot's level (m).
+    pub amplitude: f64,
+    /// Seed of the heights.
+    pub seed: u64,
+}
+
+impl Terrain {
+    /// Height (m) of the footfall of step `step` (1-based; 0 is the first stance foot).
+    pub fn height(&self, step: usize) -> f64 {
+        if step == 0 || self.amplitude == 0.0 {
+            return 0.0;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(step as u64);
+        let u: f64 = rand_distr::Uniform::new_inclusive(-1.0, 1.0)
+            .map(|d| d.sample(&mut rng))
+            .unwrap_or(0.0);
+        u * self.amplitude
+    }
+
+    /// The rise (m) from step `step`'s stance foot to its footfall.
+    pub fn rise(&self, step: usize) -> f64 {
+        self.height(step) - self.height(step.saturating_sub(1))
+    }
+
+    /// Checks the amplitude is finite and ≥ 0.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.amplitude.is_finite() && self.amplitude >= 0.0) {
+            return Err(format!(
+                "terrain amplitude {} must be finite and >= 0",
+                self.amplitude
             ));
         }
         Ok(())

@@ -52,7 +52,7 @@ use nalgebra::{SVector, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{saturate, Controller, State, U_MAX};
-use crate::disturbance::StateNoise;
+use crate::disturbance::{Push, StateNoise, Terrain};
 use crate::integrate::{
     event, AbortCheck, Direction, Dopri5, EventSet, FixedMethod, FixedStep, Hooks, IntegrateError,
     Observer, Outcome as IntOutcome, Rhs, Solution, Stats,
@@ -237,6 +237,10 @@ pub struct WalkConfig {
     /// Noise added to the true post-impact state of every step (an impact that lands
     /// differently each time; `None`: none). The step records hold the perturbed state.
     pub impact_noise: Option<StateNoise>,
+    /// An impulsive push at the hip in one step (`None`: none).
+    pub push: Option<Push>,
+    /// Ground whose height changes at every footfall (`None`: flat at `ground`).
+    pub terrain: Option<Terrain>,
     /// Budget of right-hand-side evaluations of one swing phase, ≥ 1 (default
     /// [`PHASE_EVALUATIONS`]); a phase that would spend more ends the walk with
     /// [`Outcome::TooStiff`].
@@ -255,6 +259,8 @@ impl Default for WalkConfig {
             output_period: None,
             hip_force: 0.0,
             impact_noise: None,
+            push: None,
+            terrain: None,
             phase_evaluations: PHASE_EVALUATIONS,
         }
     }
@@ -308,6 +314,24 @@ impl WalkConfig {
                     "impact_noise",
                     f64::NAN,
                     "needs finite σ >= 0 and a finite clip > 0",
+                ));
+            }
+        }
+        if let Some(p) = &self.push {
+            if p.check().is_err() {
+                return Err(WalkError::invalid(
+                    "push",
+                    p.impulse,
+                    "needs a finite impulse, a step >= 1, a start >= 0 and a duration > 0",
+                ));
+            }
+        }
+        if let Some(g) = &self.terrain {
+            if g.check().is_err() {
+                return Err(WalkError::invalid(
+                    "terrain",
+                    g.amplitude,
+                    "needs a finite amplitude >= 0",
                 ));
             }
         }
@@ -1000,9 +1024,10 @@ impl<M: Model> Walker<M> {
             step: k,
             u_max,
             hip_force: cfg.hip_force,
+            push: cfg.push.filter(|p| p.step == k + 1),
             _model: PhantomData,
         };
-        let ground = cfg.ground;
+        let ground = cfg.ground + cfg.terrain.map_or(0.0, |g| g.rise(k + 1));
         let events = event(
             move |_t, x: &Aug| {
                 let q = Vector3::new(x[0], x[1], x[2]);
@@ -1074,6 +1099,8 @@ struct SwingRhs<'a, M, C> {
     step: usize,
     u_max: f64,
     hip_force: f64,
+    /// The push, when it acts in this step.
+    push: Option<Push>,
     _model: PhantomData<M>,
 }
 
@@ -1084,13 +1111,14 @@ impl<M: Model, C: Controller> Rhs<7> for SwingRhs<'_, M, C> {
         let u = saturate(self.ctrl.control(t, &s, self.step), self.u_max);
         let q = Vector3::new(x[0], x[1], x[2]);
         let dq = Vector3::new(x[3], x[4], x[5]);
-        let ddq = if self.hip_force == 0.0 {
+        let force = self.hip_force + self.push.map_or(0.0, |p| p.force(self.step + 1, t));
+        let ddq = if force == 0.0 {
             swing_dynamics::<M>(&q, &dq, &u)
         } else {
             let tr = Trig::new(&q);
             let (m, h) = M::mass_and_bias(&tr, &dq);
             let j = M::point_jacobians(&tr)[point::HIP];
-            let tau = torque(&u) + j.row(0).transpose() * self.hip_force;
+            let tau = torque(&u) + j.row(0).transpose() * force;
             solve_symmetric_adjugate(&m, &(tau - h))
         };
         Aug::from([

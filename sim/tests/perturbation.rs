@@ -1,11 +1,13 @@
-//! The hip force of report §3.5.1 against the work–energy theorem, and the noisy controller
-//! on a walk.
+//! The hip force of report §3.5.1 against the work–energy theorem, the push against the
+//! impulse–momentum theorem, uneven terrain against the footfall heights, and the noise
+//! generator's statistics and its effect on a walk.
 
 use biped_dynamics::model::point;
 use biped_dynamics::{DefaultModel as M, Model, Trig};
-use biped_sim::disturbance::{NoisyController, StateNoise};
+use biped_sim::control::{Controller, FnController, State};
+use biped_sim::disturbance::{NoisyController, Push, StateNoise, Terrain};
 use biped_sim::{row, Integrator, WalkConfig, Walker, ZeroController};
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 
 /// T + V and the hip's x at a sample.
 fn energy_and_hip(x: &biped_sim::State) -> (f64, f64) {
@@ -73,4 +75,219 @@ fn noise_changes_the_walk_reproducibly_and_zero_noise_does_not() {
     assert_eq!(a.steps, b.steps);
     assert_ne!(a.steps, clean.steps);
     assert_ne!(a.steps, c.steps);
+}
+
+/// The state at `t` of step 1 of an unactuated walk from `x0` under `cfg` (samples every 1 ms).
+fn state_at(cfg: WalkConfig, x0: &State, t: f64) -> State {
+    let cfg = WalkConfig {
+        steps: 1,
+        output_period: Some(0.001),
+        integrator: Integrator::Dopri {
+            rtol: 1e-12,
+            atol: 1e-13,
+        },
+        ..cfg
+    };
+    let w = Walker::<M>::new(cfg).unwrap().run(x0, &mut ZeroController);
+    let s = w
+        .samples
+        .iter()
+        .find(|s| s.step == 1 && (s.t_step - t).abs() < 1e-9)
+        .unwrap_or_else(|| panic!("no sample at {t}: {}", w.outcome));
+    s.x
+}
+
+#[test]
+fn a_push_changes_the_generalised_momentum_by_the_hip_jacobian_times_the_impulse() {
+    // Over a pulse of length d, M(q)Δq̇ = J_hip,xᵀ·I + O(d): the other generalised forces act
+    // for d only. Halving d halves the error.
+    let x0 = row("velocity-0.9").unwrap().params().x0();
+    let (t0, impulse) = (0.010, 2.0);
+    let error = |d: f64| {
+        let cfg = WalkConfig {
+            push: Some(Push {
+                impulse,
+                step: 1,
+                t: t0,
+                duration: d,
+            }),
+            ..WalkConfig::default()
+        };
+        let (before, after) = (state_at(cfg, &x0, t0), state_at(cfg, &x0, t0 + d));
+        let plain = state_at(WalkConfig::default(), &x0, t0 + d);
+        let q = Vector3::new(before[0], before[1], before[2]);
+        let tr = Trig::new(&q);
+        let (m, _) = M::mass_and_bias(&tr, &Vector3::zeros());
+        let dq = |x: &State| Vector3::new(x[3], x[4], x[5]);
+        let change = m * (dq(&after) - dq(&plain));
+        let expected = M::point_jacobians(&tr)[point::HIP].row(0).transpose() * impulse;
+        assert!(expected.norm() > 0.5, "{expected}");
+        (change - expected).norm() / expected.norm()
+    };
+    let (e1, e2) = (error(0.004), error(0.002));
+    assert!(e2 < 0.08, "relative error {e2}");
+    assert!(
+        e2 < 0.7 * e1,
+        "the error must shrink with the pulse: {e1} then {e2}"
+    );
+    // Outside its step the push does nothing.
+    let elsewhere = WalkConfig {
+        push: Some(Push::new(impulse, 2, t0)),
+        ..WalkConfig::default()
+    };
+    assert_eq!(
+        state_at(elsewhere, &x0, 0.02),
+        state_at(WalkConfig::default(), &x0, 0.02)
+    );
+}
+
+#[test]
+fn terrain_moves_each_touchdown_to_its_footfall_height() {
+    let p = row("velocity-0.9").unwrap().params();
+    let m = 0.003;
+    let terrain = Terrain {
+        amplitude: m,
+        seed: 3,
+    };
+    let heights: Vec<f64> = (0..=200).map(|k| terrain.height(k)).collect();
+    assert_eq!(heights[0], 0.0);
+    assert!(heights.iter().all(|h| h.abs() <= m));
+    assert!(heights.iter().any(|h| *h > 0.75 * m) && heights.iter().any(|h| *h < -0.75 * m));
+    let mean = heights.iter().sum::<f64>() / heights.len() as f64;
+    assert!(mean.abs() < 0.15 * m, "uniform in ±M has mean 0: {mean}");
+    assert_ne!(
+        heights[5],
+        Terrain { seed: 4, ..terrain }.height(5),
+        "seeds differ"
+    );
+    let run = |terrain: Option<Terrain>| {
+        let cfg = WalkConfig {
+            steps: 6,
+            terrain,
+            ..WalkConfig::default()
+        };
+        Walker::<M>::new(cfg)
+            .unwrap()
+            .run(&p.x0(), &mut p.controller.build())
+    };
+    // Amplitude 0 is the flat walk, to the bit.
+    let flat = run(None);
+    assert_eq!(
+        run(Some(Terrain {
+            amplitude: 0.0,
+            ..terrain
+        }))
+        .steps,
+        flat.steps
+    );
+    // Each touchdown happens at its footfall's rise over the stance foot (ground −0.01 m).
+    let uneven = run(Some(terrain));
+    assert!(uneven.outcome.is_completed(), "{}", uneven.outcome);
+    for s in &uneven.steps {
+        let x = s.x_minus;
+        let q = Vector3::new(x[0], x[1], x[2]);
+        let z = M::swing_foot(&Trig::new(&q))[1];
+        let rise = terrain.height(s.step) - terrain.height(s.step - 1);
+        assert!(
+            (z - (-0.01 + rise)).abs() < 1e-9,
+            "step {}: swing foot at {z}, ground at {}",
+            s.step,
+            -0.01 + rise
+        );
+    }
+    assert_ne!(uneven.steps[1].duration, flat.steps[1].duration);
+}
+
+#[test]
+fn bad_pushes_and_terrains_are_configuration_errors() {
+    for (push, terrain) in [
+        (Some(Push::new(f64::NAN, 1, 0.1)), None),
+        (Some(Push::new(1.0, 0, 0.1)), None),
+        (Some(Push::new(1.0, 1, -0.1)), None),
+        (
+            Some(Push {
+                duration: 0.0,
+                ..Push::new(1.0, 1, 0.1)
+            }),
+            None,
+        ),
+        (
+            None,
+            Some(Terrain {
+                amplitude: -0.01,
+                seed: 0,
+            }),
+        ),
+        (
+            None,
+            Some(Terrain {
+                amplitude: f64::INFINITY,
+                seed: 0,
+            }),
+        ),
+    ] {
+        let cfg = WalkConfig {
+            push,
+            terrain,
+            ..WalkConfig::default()
+        };
+        let e = Walker::<M>::new(cfg).err().expect("invalid");
+        let text = e.to_string();
+        assert!(text.contains("push") || text.contains("terrain"), "{text}");
+    }
+}
+
+#[test]
+fn the_noise_has_zero_mean_the_clipped_normal_sigma_and_stays_within_the_clip() {
+    // 200 000 samples per component at 1 kHz (the samples themselves: t on the sample grid).
+    let sigma_q = [0.1, 0.15, 0.1];
+    let sigma_dq = [3.0, 2.0, 1.2];
+    let noise = StateNoise::new(sigma_q, sigma_dq, 11);
+    let sigma = [sigma_q, sigma_dq].concat();
+    let mut seen = Vec::new();
+    let inner = FnController(|_t: f64, x: &State, _s: usize| {
+        seen.push(*x);
+        Vector2::zeros()
+    });
+    let mut c = NoisyController::new(inner, noise);
+    c.reset(0, &State::zeros());
+    for step in 0..100 {
+        for i in 0..2000 {
+            c.control(i as f64 * 1e-3, &State::zeros(), step);
+        }
+    }
+    drop(c);
+    let n = seen.len() as f64;
+    // A standard normal clamped at ±3: E[min(z², 9)] = 1 − 2(3φ(3) − 8Q(3)) = 0.99501, so
+    // σ = 0.99750; P(|z| = 3) = 2Q(3) = 0.0027.
+    let clipped_sd = 0.99750;
+    for j in 0..6 {
+        let mean = seen.iter().map(|x| x[j]).sum::<f64>() / n;
+        let sd = (seen.iter().map(|x| (x[j] - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let at_clip = seen
+            .iter()
+            .filter(|x| (x[j].abs() - 3.0 * sigma[j]).abs() < 1e-9 * sigma[j])
+            .count() as f64
+            / n;
+        let max = seen.iter().map(|x| x[j].abs()).fold(0.0, f64::max);
+        // Standard errors: mean σ/√n = 0.0022σ, sd 0.0016σ, clip fraction 1.2e-4.
+        assert!(mean.abs() < 0.01 * sigma[j], "{j}: mean {mean}");
+        assert!(
+            (sd / sigma[j] - clipped_sd).abs() < 0.005,
+            "{j}: σ {sd} vs {}",
+            sigma[j]
+        );
+        assert!(
+            (at_clip - 0.0027).abs() < 0.0006,
+            "{j}: {at_clip} at the clip"
+        );
+        assert!(max <= 3.0 * sigma[j] * (1.0 + 1e-9), "{j}: {max}");
+    }
+    // Successive samples are independent (white at the sample rate): lag-1 correlation ≈ 0.
+    let j = 3;
+    let lag: f64 = seen.windows(2).map(|w| w[0][j] * w[1][j]).sum::<f64>() / (n - 1.0);
+    assert!(
+        (lag / (sigma[j] * sigma[j] * clipped_sd * clipped_sd)).abs() < 0.01,
+        "{lag}"
+    );
 }

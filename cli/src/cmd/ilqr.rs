@@ -2,6 +2,7 @@
 //! on the hybrid simulator, and its limit-cycle search, with the outputs of `biped walk`.
 
 use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
+use crate::perturb::{self, PerturbationArgs};
 use anyhow::{bail, Context, Result};
 use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
 use biped_control::limits::MAX_SCHEDULE_STEPS;
@@ -11,6 +12,7 @@ use biped_control::walking::{
 };
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::State as SimState;
+use biped_sim::disturbance::{NoisyController, StateNoise};
 use biped_sim::output::AnimationOptions;
 use biped_sim::{Metrics, Walk, WalkConfig, Walker};
 use indicatif::ProgressBar;
@@ -96,6 +98,8 @@ pub struct WalkArgs {
     /// with --impact replan).
     #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3,D1,D2,D3")]
     x_start: Option<String>,
+    #[command(flatten)]
+    perturb: PerturbationArgs,
 }
 
 #[derive(clap::Args)]
@@ -222,6 +226,7 @@ fn walk_and_report(
     policy: ImpactPolicy,
     extra: serde_json::Value,
     x_start: Option<SimState>,
+    noise: Option<StateNoise>,
     json: bool,
 ) -> Result<()> {
     let mut ctrl = IlqrController::<M>::new(&r.params, policy)
@@ -229,15 +234,22 @@ fn walk_and_report(
     let plan = *ctrl.plan_report();
     let walker = Walker::<M>::new(r.cfg)?;
     let start = Instant::now();
-    let walk = match &x_start {
-        Some(x) => walker.run(
+    let walk = match (&x_start, noise) {
+        (Some(x), None) => walker.run(
             x,
             &mut KeptPlan {
                 inner: &mut ctrl,
                 x0: r.params.x0(),
             },
         ),
-        None => walker.run(&r.params.x0(), &mut ctrl),
+        (None, None) => walker.run(&r.params.x0(), &mut ctrl),
+        (x, Some(n)) => {
+            let kept = KeptPlan {
+                inner: &mut ctrl,
+                x0: r.params.x0(),
+            };
+            walker.run(&x.unwrap_or(kept.x0), &mut NoisyController::new(kept, n))
+        }
     };
     let wall = start.elapsed().as_secs_f64();
     let metrics = Metrics::of(&walk);
@@ -256,6 +268,7 @@ fn walk_and_report(
     if let Some(x) = &x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
+    perturb::json_fields(&mut fields, &r.cfg, noise.as_ref());
     fields.insert("plan".into(), plan_json(&plan, r.params.horizon));
     fields.insert("impact_policy".into(), json!(policy));
     fields.insert("ilqr".into(), json!(stats));
@@ -286,6 +299,7 @@ fn walk_and_report(
         )]
         .into_iter()
         .chain(x_start.as_ref().map(walk::x_start_line))
+        .chain(perturb::lines(&r.cfg, noise.as_ref()))
         .chain([plan_line(&plan)])
         .collect(),
         fields,
@@ -408,7 +422,8 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
         .as_deref()
         .map(|s| walk::x_start("--x-start", s))
         .transpose()?;
-    let r = resolve(&a.common, "ilqr-walk")?;
+    let mut r = resolve(&a.common, "ilqr-walk")?;
+    let noise = a.perturb.apply(&mut r.cfg)?;
     let policy = match &a.impact {
         Some(s) => s
             .parse()
@@ -420,6 +435,7 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
         policy,
         serde_json::Value::Null,
         x_start,
+        noise,
         a.common.output.json,
     )
 }
@@ -549,7 +565,14 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         "start": r.params, "saved": save,
     });
     r.params = tuned;
-    walk_and_report(&r, ImpactPolicy::Hold, extra, None, a.common.output.json)
+    walk_and_report(
+        &r,
+        ImpactPolicy::Hold,
+        extra,
+        None,
+        None,
+        a.common.output.json,
+    )
 }
 
 fn print_stages(results: &[StageResult], seconds: f64) -> Result<()> {

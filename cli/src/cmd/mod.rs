@@ -10,5 +10,6 @@ pub mod mpc;
 pub mod ocp;
 pub mod report;
 pub mod robustness;
+pub mod suite;
 pub mod tune;
 pub mod walk;

@@ -4,6 +4,7 @@
 
 use crate::cmd::ilqr::{self, CYCLE_PRESETS, CYCLE_ROW};
 use crate::cmd::walk::{self, Described, Output, OutputArgs};
+use crate::perturb::{self, PerturbationArgs};
 use anyhow::{bail, Result};
 use biped_control::estimator::{Ekf, EkfSettings};
 use biped_control::mpc::{
@@ -14,7 +15,7 @@ use biped_control::ocp::ROBUST_ROW_NAME;
 use biped_control::walking::{IlqrParams, IlqrStats, ImpactPolicy};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::{Controller, State as SimState, U_MAX};
-use biped_sim::disturbance::{NoisyController, StateNoise};
+use biped_sim::disturbance::NoisyController;
 use biped_sim::limits::MIN_DT;
 use biped_sim::{Metrics, WalkConfig, Walker};
 use indicatif::ProgressBar;
@@ -66,21 +67,13 @@ pub struct Args {
     /// parameters' x0 (the plan stays the one solved from x0).
     #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3,D1,D2,D3")]
     x_start: Option<String>,
-    /// Joint-angle measurement noise σ_q, rad (per joint; clipped at ±3σ, sampled at 1 kHz;
-    /// the report's: 0.1,0.15,0.1).
-    #[arg(long, allow_hyphen_values = true, value_name = "S1,S2,S3")]
-    noise_q: Option<String>,
-    /// Joint-velocity measurement noise σ_q̇, rad/s (the report's: 3,2,1.2).
-    #[arg(long, allow_hyphen_values = true, value_name = "S1,S2,S3")]
-    noise_dq: Option<String>,
     /// State estimator between the sensors and the MPC: `none` (the raw measurement) or
     /// `ekf` (an extended Kalman filter on the model and the impact map, with R from
     /// --noise-q/--noise-dq).
     #[arg(long, value_parser = ["none", "ekf"], default_value = "none")]
     estimator: String,
-    /// Seed of the measurement noise.
-    #[arg(long, value_name = "N", default_value_t = 0, value_parser = crate::args::whole_in(0, u64::MAX), allow_hyphen_values = true)]
-    noise_seed: u64,
+    #[command(flatten)]
+    perturb: PerturbationArgs,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -106,31 +99,6 @@ impl<C: Controller> Controller for Progressed<'_, C> {
         self.bar.set_position(step as u64);
         self.inner.on_impact(step, x_plus)
     }
-}
-
-/// The noise of `--noise-q`, `--noise-dq`, `--noise-seed` (none without the first two).
-fn noise(a: &Args) -> Result<Option<StateNoise>> {
-    let sigma = |flag: &str, text: &Option<String>| -> Result<[f64; 3]> {
-        let Some(t) = text else {
-            return Ok([0.0; 3]);
-        };
-        let v = crate::args::vector::<3>(flag, t)?;
-        if v.iter().any(|s| *s < 0.0) {
-            bail!("{flag}: standard deviations must be >= 0, got {t}");
-        }
-        Ok([v[0], v[1], v[2]])
-    };
-    if a.noise_q.is_none() && a.noise_dq.is_none() {
-        return Ok(None);
-    }
-    let n = StateNoise::new(
-        sigma("--noise-q", &a.noise_q)?,
-        sigma("--noise-dq", &a.noise_dq)?,
-        a.noise_seed,
-    );
-    n.check()
-        .map_err(|e| anyhow::anyhow!("--noise-q/--noise-dq: {e}"))?;
-    Ok(Some(n))
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -185,7 +153,6 @@ pub fn run(a: Args) -> Result<()> {
             settings.tick() * 1e3
         );
     }
-    let noise = noise(&a)?;
     let steps = walk::steps(&a.steps, params.steps)?;
     let mut cfg = WalkConfig {
         steps,
@@ -197,6 +164,7 @@ pub fn run(a: Args) -> Result<()> {
         format!("{label} (MPC, {})", M::NAME),
         &mut cfg,
     )?;
+    let noise = a.perturb.apply(&mut cfg)?;
 
     let mut ctrl = MpcController::<M>::new(&params, settings).map_err(|e| match e {
         MpcError::Ocp(e) => anyhow::anyhow!("iLQR parameters: {e}"),
@@ -258,6 +226,7 @@ pub fn run(a: Args) -> Result<()> {
     );
     fields.insert("ticks".into(), json!(ticks));
     fields.insert("noise".into(), json!(noise));
+    perturb::json_fields(&mut fields, &cfg, None);
     fields.insert("estimator".into(), json!({"kind": a.estimator, "ekf": ekf}));
     fields.insert("impact_timing".into(), json!(timing));
     fields.insert("cycle_residuals".into(), json!(residuals));
@@ -310,6 +279,7 @@ pub fn run(a: Args) -> Result<()> {
                 n.sigma_q, n.sigma_dq, n.seed, a.estimator
             )
         }))
+        .chain(perturb::lines(&cfg, None))
         .chain([format!(
             "{}; plant: semi-implicit Euler, {} steps per tick",
             ilqr::plan_line(&plan),

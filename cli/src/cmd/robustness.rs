@@ -14,7 +14,7 @@ use std::path::Path;
 
 /// Standard controllers tuned by `biped tune` to the steady velocity of an iLQR preset:
 /// (`--standard` name, file, text).
-pub const STANDARD_PRESETS: [(&str, &str, &str); 2] = [
+pub const STANDARD_PRESETS: [(&str, &str, &str); 3] = [
     (
         "matched-0.88",
         "cli/presets/standard-matched-0.88.toml",
@@ -24,6 +24,11 @@ pub const STANDARD_PRESETS: [(&str, &str, &str); 2] = [
         "matched-0.63",
         "cli/presets/standard-matched-0.63.toml",
         include_str!("../../presets/standard-matched-0.63.toml"),
+    ),
+    (
+        "matched-0.8",
+        "cli/presets/standard-matched-0.8.toml",
+        include_str!("../../presets/standard-matched-0.8.toml"),
     ),
 ];
 
@@ -51,9 +56,41 @@ pub struct Args {
     /// Noise seeds per level (a level passes when every seed's walk completes).
     #[arg(long, default_value_t = 5, value_parser = crate::args::whole_in(1, 1000), allow_hyphen_values = true)]
     seeds: u64,
-    /// Bisection iterations per limit.
-    #[arg(long, default_value_t = 10, value_parser = crate::args::whole_in(1, 60), allow_hyphen_values = true)]
-    iterations: u64,
+    /// Bisection iterations per limit [default: 10; 6 with --controllers].
+    #[arg(long, value_parser = crate::args::whole_in(1, 60), allow_hyphen_values = true)]
+    iterations: Option<u64>,
+    /// Run the perturbation suite of these controllers instead of the matched pairs:
+    /// standard, ilqr (every impact policy; or one of ilqr-hold, ilqr-periodic, ilqr-replan),
+    /// mpc — each at the --gaits, with and without the state estimator (--estimator): noise
+    /// (angles and velocities), hip force, pushes, terrain and a mismatched plant (--mismatch).
+    #[arg(long, value_name = "LIST", conflicts_with_all = ["ilqr", "standard"])]
+    controllers: Option<String>,
+    /// Gaits of the suite: 0.88 (vel-0.877-cycle; standard matched-0.88), 0.8 (robust-0.8;
+    /// standard matched-0.8).
+    #[arg(
+        long,
+        value_name = "LIST",
+        default_value = "0.88,0.8",
+        requires = "controllers"
+    )]
+    gaits: String,
+    /// State estimator of the suite: none, ekf (an extended Kalman filter for the report's
+    /// sensor noise, at 1 kHz) or both.
+    #[arg(long, default_value = "both", requires = "controllers")]
+    estimator: String,
+    /// Plant of the suite's model-mismatch walk (the controllers stay designed for
+    /// three_link).
+    #[arg(
+        long,
+        value_name = "MODEL",
+        default_value = "heavy_torso",
+        requires = "controllers"
+    )]
+    mismatch: String,
+    /// Folder of the suite's robustness.json and robustness.svg (bar chart) [default:
+    /// out/robustness].
+    #[arg(long, value_name = "DIR", requires = "controllers")]
+    out: Option<std::path::PathBuf>,
     /// iLQR impact policy.
     #[arg(long, default_value = "periodic", value_parser = ImpactPolicy::NAMES)]
     impact: String,
@@ -117,10 +154,28 @@ pub fn run(a: Args) -> Result<()> {
         .impact
         .parse()
         .map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?;
+    if let Some(list) = &a.controllers {
+        let bar = crate::progress::bar(
+            a.quiet || a.json,
+            "{spinner} {prefix} [{elapsed_precise}] {pos} walks",
+        );
+        let choice = crate::cmd::suite::Choice {
+            controllers: list.clone(),
+            gaits: a.gaits.clone(),
+            estimator: a.estimator.clone(),
+            mismatch: a.mismatch.clone(),
+            steps: a.steps as usize,
+            seeds: a.seeds,
+            iterations: a.iterations.unwrap_or(6) as usize,
+            out: Some(a.out.clone().unwrap_or_else(|| "out/robustness".into())),
+            json: a.json,
+        };
+        return crate::cmd::suite::run(choice, &bar);
+    }
     let settings = RobustnessSettings {
         steps: a.steps as usize,
         seeds: (1..=a.seeds).collect(),
-        iterations: a.iterations as usize,
+        iterations: a.iterations.unwrap_or(10) as usize,
         ..RobustnessSettings::default()
     };
     let mut inputs = Vec::new();

@@ -3,9 +3,11 @@
 //! and animation written to a folder.
 
 use crate::args;
+use crate::perturb::{self, PerturbationArgs};
 use anyhow::{bail, Context, Result};
 use biped_dynamics::{with_model, Model};
 use biped_sim::control::State;
+use biped_sim::disturbance::{NoisyController, StateNoise};
 use biped_sim::limits::{gib, MAX_DT, MAX_SAMPLE_BYTES, MAX_STEPS, MIN_DT};
 use biped_sim::output::{csv, write_all, AnimationOptions};
 use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
@@ -48,6 +50,8 @@ pub struct Args {
     /// A generated model's name or model file [default: the file's `model`, else three_link].
     #[arg(long, value_name = "FILE")]
     model: Option<String>,
+    #[command(flatten)]
+    perturb: PerturbationArgs,
     #[command(flatten)]
     output: OutputArgs,
 }
@@ -345,6 +349,7 @@ pub fn run(a: Args) -> Result<()> {
         format!("{label} ({model})"),
         &mut cfg,
     )?;
+    let noise = a.perturb.apply(&mut cfg)?;
     params.steps = Some(steps);
     params.integrator = Some(integrator);
     params.model = Some(model.to_string());
@@ -357,6 +362,7 @@ pub fn run(a: Args) -> Result<()> {
         anim,
         json: a.output.json,
         x_start,
+        noise,
     };
     with_model!(model, M => run_model::<M>(&opts)).expect("resolved model")
 }
@@ -370,13 +376,18 @@ struct Run<'a> {
     anim: AnimationOptions,
     json: bool,
     x_start: Option<State>,
+    noise: Option<StateNoise>,
 }
 
 fn run_model<M: Model>(r: &Run) -> Result<()> {
     let walker = Walker::<M>::new(r.cfg)?;
     let mut controller = r.params.controller.build();
     let start = Instant::now();
-    let walk = walker.run(&r.x_start.unwrap_or_else(|| r.params.x0()), &mut controller);
+    let x0 = r.x_start.unwrap_or_else(|| r.params.x0());
+    let walk = match r.noise {
+        Some(n) => walker.run(&x0, &mut NoisyController::new(controller, n)),
+        None => walker.run(&x0, &mut controller),
+    };
     let wall = start.elapsed().as_secs_f64();
     let metrics = Metrics::of(&walk);
     let mut fields = serde_json::Map::new();
@@ -389,6 +400,7 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
     if let Some(x) = &r.x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
+    perturb::json_fields(&mut fields, &r.cfg, r.noise.as_ref());
     let mut footer = Vec::new();
     let label = r.row.map(|row| {
         let got = row.criterion.measure(&metrics);
@@ -422,6 +434,7 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
         )]
         .into_iter()
         .chain(r.x_start.as_ref().map(x_start_line))
+        .chain(perturb::lines(&r.cfg, r.noise.as_ref()))
         .collect(),
         fields,
         footer,
