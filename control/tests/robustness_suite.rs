@@ -40,8 +40,9 @@ fn each_suite_limit_passes_and_one_interval_more_fails() {
     };
     let all = |f: &dyn Fn(u64) -> bool| s.seeds.iter().all(|&seed| f(seed));
     let step = |max: f64| max / 32.0;
-    // Each limit: (value, its interval, passes at a level).
-    let checks: [(&str, f64, f64, &dyn Fn(f64) -> bool); 5] = [
+    // Each limit: (name, value, its interval, whether a level passes).
+    type Check<'a> = (&'a str, f64, f64, &'a dyn Fn(f64) -> bool);
+    let checks: [Check; 5] = [
         ("noise", l.noise_scale, step(s.max_scale), &|v| {
             all(&|seed| completes(cfg, noise(v, seed)))
         }),

@@ -231,7 +231,9 @@ fn bad_pushes_and_terrains_are_configuration_errors() {
             terrain,
             ..WalkConfig::default()
         };
-        let e = Walker::<M>::new(cfg).err().expect("invalid");
+        let Err(e) = Walker::<M>::new(cfg) else {
+            panic!("{push:?} {terrain:?} must be invalid");
+        };
         let text = e.to_string();
         assert!(text.contains("push") || text.contains("terrain"), "{text}");
     }
