@@ -4,8 +4,12 @@
 //! (see [`crate::cmd::walk::OutputArgs`]).
 
 use anyhow::{bail, Result};
-use biped_sim::disturbance::{Push, StateNoise, Terrain};
-use biped_sim::WalkConfig;
+use biped_control::estimator::{Ekf, EkfSettings};
+use biped_control::ocp::OcpParams;
+use biped_dynamics::Model;
+use biped_sim::control::{Controller, U_MAX};
+use biped_sim::disturbance::{NoisyController, Push, StateNoise, Terrain};
+use biped_sim::{Integrator, WalkConfig};
 use serde_json::json;
 
 /// Where a push acts unless `--push-at` says: step 5, 0.1 s into it.
@@ -129,6 +133,79 @@ impl PerturbationArgs {
         }
         self.noise()
     }
+}
+
+/// `--estimator` of `walk` and `ilqr-walk`: what stands between the sensors and the
+/// controller.
+#[derive(clap::Args, Default)]
+pub(crate) struct EstimatorArgs {
+    /// State estimator between the sensors and the controller: `none` (the raw measurement)
+    /// or `ekf` (an extended Kalman filter on the model and the impact map at 1 kHz, with R
+    /// from --noise-q/--noise-dq; the plant becomes semi-implicit Euler at 0.1 ms unless
+    /// --integrator semi-implicit or euler says otherwise).
+    #[arg(long, value_parser = ["none", "ekf"], default_value = "none")]
+    pub estimator: String,
+}
+
+/// The plant step of a walk behind the filter (s): ten per 1 ms tick, as `mpc-walk`'s.
+pub const FILTERED_PLANT_DT: f64 = 1e-4;
+
+impl EstimatorArgs {
+    /// The filter's settings for sensors of `noise` (none without `--estimator ekf`); sets the
+    /// plant to semi-implicit Euler when no integrator was chosen, and refuses one that
+    /// evaluates the controller between the filter's ticks.
+    pub fn resolve(
+        &self,
+        cfg: &mut WalkConfig,
+        integrator_given: bool,
+        noise: Option<&StateNoise>,
+    ) -> Result<Option<EkfSettings>> {
+        if self.estimator != "ekf" {
+            return Ok(None);
+        }
+        match (integrator_given, cfg.integrator) {
+            (false, _) => {
+                cfg.integrator = Integrator::SemiImplicit {
+                    dt: FILTERED_PLANT_DT,
+                };
+                // Trajectory samples on the new step's grid.
+                if let Some(p) = cfg.output_period {
+                    cfg.output_period = Some(cfg.snap_output_period(p));
+                }
+            }
+            (true, Integrator::SemiImplicit { .. } | Integrator::Euler { .. }) => {}
+            (true, other) => bail!(
+                "--estimator ekf: needs a plant that evaluates the controller once per step (--integrator semi-implicit or euler), not {}",
+                other.name()
+            ),
+        }
+        let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
+        Ok(Some(EkfSettings::for_sensors(sq, sdq, U_MAX)))
+    }
+}
+
+/// `inner` behind the filter `ekf` (when set) and the sensor noise `noise` (when set).
+pub(crate) fn sensed<'a, M: Model, C: Controller + 'a>(
+    inner: C,
+    ekf: Option<EkfSettings>,
+    noise: Option<StateNoise>,
+) -> Box<dyn Controller + 'a> {
+    let est: Box<dyn Controller + 'a> = match ekf {
+        Some(e) => Box::new(Ekf::<_, M>::new(inner, &OcpParams::default(), e)),
+        None => Box::new(inner),
+    };
+    match noise {
+        Some(n) => Box::new(NoisyController::new(est, n)),
+        None => est,
+    }
+}
+
+/// The filter's line of the text output.
+pub(crate) fn estimator_line(ekf: &EkfSettings) -> String {
+    format!(
+        "  estimator: extended Kalman filter at {} Hz (R from the sensor noise, σ floored at 1e-6)",
+        1.0 / ekf.period
+    )
 }
 
 /// The perturbations of a walk for its JSON: `noise`, `push`, `terrain`, each only when set.

@@ -196,6 +196,46 @@ fn the_robustness_suite_reports_every_limit_with_a_chart_and_is_reproducible() {
 }
 
 #[test]
+fn behind_the_filter_the_periodic_ilqr_walks_through_the_reports_noise() {
+    // Report §3.5.1's σ on the measured state at its 0.8 m/s gait: raw, the orbit-stabilising
+    // gains fall for some seed; behind the extended Kalman filter they walk 30 steps for each.
+    let dir = tempfile::tempdir().unwrap();
+    let walk = |seed: &str, ekf: bool| {
+        let mut args = vec![
+            "ilqr-walk",
+            "--row",
+            "robust-0.8",
+            "--noise-q",
+            "0.1,0.15,0.1",
+            "--noise-dq",
+            "3,2,1.2",
+            "--noise-seed",
+            seed,
+            "--no-files",
+            "--json",
+        ];
+        if ekf {
+            args.extend(["--estimator", "ekf"]);
+        }
+        json(&args, dir.path())
+    };
+    let mut raw_falls = 0;
+    for seed in ["1", "2", "3"] {
+        let filtered = walk(seed, true);
+        assert_eq!(filtered["outcome"]["kind"], "completed", "seed {seed}");
+        assert_eq!(filtered["estimator"]["kind"], "ekf");
+        assert_eq!(filtered["noise"]["sigma_dq"][0], 3.0);
+        assert_eq!(filtered["params"]["steps"], 30);
+        let v = filtered["steady"]["velocity"].as_f64().unwrap();
+        assert!((v - 0.745).abs() < 0.03, "seed {seed}: {v} m/s");
+        if walk(seed, false)["outcome"]["kind"] != "completed" {
+            raw_falls += 1;
+        }
+    }
+    assert!(raw_falls > 0, "the raw measurement must be the harder case");
+}
+
+#[test]
 fn bad_input_is_named() {
     fails_with(
         &["ilqr-walk", "--row", "vel-9"],
@@ -248,6 +288,11 @@ fn bad_input_is_named() {
     );
     fails_with(&["ilqr-walk", "--terrain", "-0.01"], &["--terrain"]);
     fails_with(&["walk", "--noise-q", "0.1,-0.1,0.1"], &["--noise-q"]);
+    fails_with(
+        &["walk", "--estimator", "ekf", "--integrator", "rk4"],
+        &["--estimator", "semi-implicit", "rk4"],
+    );
+    fails_with(&["ilqr-walk", "--estimator", "kalman"], &["--estimator"]);
     fails_with(
         &["robustness", "--standard", "walk-fast"],
         &["--standard", "walk-fast", "matched-0.88"],

@@ -109,6 +109,11 @@ pub struct PeriodicGains {
     pub gains: Vec<Gain>,
     /// The periodic value matrix `P_0` at the start of a step.
     pub value: Matrix6<f64>,
+    /// The value function at every node `k = 0 … N` in the state's coordinates,
+    /// `V_k(x) = (x − x*_k)ᵀ Π_kᵀ P_k Π_k (x − x*_k)` (node `N`: before the impact).
+    pub values: Vec<Matrix6<f64>>,
+    /// The projections `Π_k`, `k = 0 … N`, onto the plane transverse to the orbit.
+    pub projections: Vec<Matrix6<f64>>,
     /// The closed-loop transverse map over one step and the impact (module docs).
     pub monodromy: Matrix6<f64>,
     /// Riccati sweeps until `P_0` settled.
@@ -167,12 +172,14 @@ pub fn periodic_gains_from(
     let r = Matrix2::identity() * (weights.r * dt);
 
     let mut gains = vec![Gain::zeros(); n];
+    let mut values = vec![Matrix6::zeros(); n + 1];
     let mut p0 = q;
     let mut sweeps = 0;
     let mut change = f64::INFINITY;
     while sweeps < MAX_SWEEPS {
         sweeps += 1;
         let mut p = xi_t.transpose() * p0 * xi_t;
+        values[n] = p;
         for k in (0..n).rev() {
             let pb = p * b[k];
             let quu = r + b[k].transpose() * pb;
@@ -185,6 +192,7 @@ pub fn periodic_gains_from(
             p = q + a[k].transpose() * p * closed;
             p = (p + p.transpose()) * 0.5;
             gains[k] = kk;
+            values[k] = p;
         }
         change = (p - p0).norm() / p.norm().max(f64::MIN_POSITIVE);
         if !change.is_finite() {
@@ -198,9 +206,16 @@ pub fn periodic_gains_from(
             }
             monodromy = xi_t * monodromy;
             let gains = gains.iter().zip(&proj).map(|(k, p)| k * p).collect();
+            let values = values
+                .iter()
+                .zip(&proj)
+                .map(|(v, p)| p.transpose() * v * p)
+                .collect();
             return Ok(PeriodicGains {
                 gains,
                 value: p0,
+                values,
+                projections: proj,
                 monodromy,
                 sweeps,
             });

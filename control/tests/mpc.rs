@@ -1,14 +1,20 @@
 //! The MPC: the hybrid horizon's derivatives against finite differences across the impact
 //! node, the unperturbed MPC walk against the open-loop optimum, no allocation per tick,
-//! and the checks of its settings.
+//! and the checks of its settings; the tracking cost's nodes, its unperturbed walk, and its
+//! walk through the report's sensor noise behind the filter.
 
+use biped_control::estimator::{Ekf, EkfSettings};
 use biped_control::mpc::{
-    CyclePlan, MpcController, MpcError, MpcNode, MpcProblem, MpcSettings, ValueTerminal,
+    CyclePlan, MpcController, MpcCost, MpcError, MpcNode, MpcProblem, MpcSettings, PlanIndex,
+    ValueTerminal,
 };
 use biped_control::ocp::{BipedOcp, Control, State};
+use biped_control::periodic::{periodic_gains, PeriodicWeights};
+use biped_control::robustness::{REPORT_SIGMA_DQ, REPORT_SIGMA_Q};
 use biped_control::walking::IlqrParams;
 use biped_dynamics::DefaultModel as M;
 use biped_sim::control::Controller;
+use biped_sim::disturbance::{NoisyController, StateNoise};
 use biped_sim::{WalkConfig, Walker};
 use box_fddp::{check_running_model, check_terminal_model};
 use test_support::count_allocations;
@@ -29,6 +35,130 @@ fn plan() -> CyclePlan<M> {
     let mut ocp = BipedOcp::<M>::from_row(ROW).unwrap();
     ocp.solve();
     CyclePlan::from_ocp(&ocp)
+}
+
+/// The plan of the limit cycle with the tracking costs.
+fn tracked_plan() -> CyclePlan<M> {
+    let p = cycle();
+    let mut ocp = BipedOcp::<M>::new(p.ocp()).unwrap();
+    ocp.solve();
+    let w = PeriodicWeights::default();
+    let g = periodic_gains::<M>(&p.ocp(), ocp.xs(), ocp.us(), &w).unwrap();
+    CyclePlan::from_ocp(&ocp).with_tracking(&g, &w)
+}
+
+/// The tracking MPC of `biped robustness`'s `mpc-track`: read by phase, a 0.1 s horizon.
+fn track_settings() -> MpcSettings {
+    MpcSettings {
+        horizon: 0.1,
+        index: PlanIndex::Phase,
+        cost: MpcCost::Track,
+        ..settings()
+    }
+}
+
+#[test]
+fn tracking_nodes_are_zero_on_the_plan_and_match_finite_differences() {
+    let plan = tracked_plan();
+    assert!(plan.is_tracking());
+    let n = plan.nodes();
+    for p in [0, 90, n - 1, n] {
+        let node = plan.node(p);
+        assert!(
+            matches!(
+                (p < n, &node),
+                (true, MpcNode::Track(_)) | (false, MpcNode::Impact(_))
+            ),
+            "{p}: {node:?}"
+        );
+        let (x, u) = (plan.state(p), plan.control(p));
+        let mut d =
+            box_fddp::action::RunningData::new(box_fddp::action::RunningModel::create_extra(&node));
+        box_fddp::action::RunningModel::calc(&node, &mut d, &x, &u);
+        box_fddp::action::RunningModel::calc_diff(&node, &mut d, &x, &u);
+        assert_eq!(d.cost, 0.0, "{p}: the plan costs nothing");
+        if p < n {
+            assert!(d.lx.amax() == 0.0 && d.lu.amax() == 0.0, "{p}");
+        }
+        for (k, dx) in [0.02, -0.05].into_iter().enumerate() {
+            let x = x + State::from_fn(|i, _| dx * (1.0 + i as f64 * 0.3));
+            let u = u + Control::new(1.5 - k as f64, -2.0 + k as f64);
+            let c = check_running_model(&node, &x, &u, 1e-6);
+            assert!(c.fx.rel() < 1e-6 && c.max_first_order() < 1e-6, "{p}:\n{c}");
+            // The tracking cost is quadratic: its Hessians are exact.
+            assert!(c.lxx.rel() < 1e-6 && c.luu.rel() < 1e-9, "{p}:\n{c}");
+        }
+        // The terminal is the periodic value function: zero and flat on the plan.
+        let v = plan.value(p);
+        assert_eq!(v.vx, State::zeros());
+        assert!(v.vxx.symmetric_eigenvalues().min() > -1e-9, "{p}: not PSD");
+        let x = plan.state(p) + State::from_fn(|i, _| 0.01 * (i as f64 - 2.0));
+        check_terminal_model(&v, &x, 1e-6).assert_within(1e-6, 1e-5);
+    }
+}
+
+#[test]
+fn unperturbed_tracking_mpc_stays_on_the_plan() {
+    // On the problem's own discretisation the plan costs nothing, so every tick's solution
+    // is close to the plan's tail and the walk to the plan.
+    let p = cycle();
+    let s = track_settings();
+    let mut c = MpcController::<M>::new(&p, s).unwrap();
+    let cfg = WalkConfig {
+        steps: 1,
+        integrator: s.plant_integrator(1),
+        output_period: Some(s.tick()),
+        ..WalkConfig::default()
+    };
+    let walk = Walker::<M>::new(cfg).unwrap().run(&p.x0(), &mut c);
+    assert!(walk.outcome.is_completed(), "{}", walk.outcome);
+    let plan = c.plan();
+    let mut dev: f64 = 0.0;
+    for smp in walk.samples.iter().filter(|s| !s.pre_impact && s.step == 1) {
+        let k = (smp.t_step / plan.dt()).round() as usize;
+        if k <= plan.nodes() {
+            let d = smp.x - plan.state(k);
+            dev = dev.max(d.fixed_rows::<3>(0).amax());
+        }
+    }
+    // Within the task MPC's tolerance on this plant: the phase reading takes the node whose
+    // q1* is the last not above the measured q1, up to one node behind the plan's own.
+    assert!(dev < 5e-4, "angles off the plan by {dev}");
+    assert!((walk.steps[0].duration - p.horizon).abs() < 1e-3);
+}
+
+#[test]
+fn behind_the_filter_the_tracking_mpc_walks_the_reports_noise_the_task_mpc_does_not() {
+    // Report §3.5.1's gait and sensor noise (σ_q, σ_q̇ at 1 kHz, ±3σ), 10 steps.
+    let p = IlqrParams::row("robust-0.8").unwrap();
+    let noisy_walk = |s: MpcSettings, seed: u64| {
+        let c = MpcController::<M>::new(&p, s).unwrap();
+        let ekf = Ekf::<_, M>::new(
+            c,
+            &p.ocp(),
+            EkfSettings::for_sensors(REPORT_SIGMA_Q, REPORT_SIGMA_DQ, 30.0),
+        );
+        let noise = StateNoise::new(REPORT_SIGMA_Q, REPORT_SIGMA_DQ, seed);
+        let cfg = WalkConfig {
+            steps: 10,
+            integrator: s.plant_integrator(10),
+            ..WalkConfig::default()
+        };
+        let walk = Walker::<M>::new(cfg)
+            .unwrap()
+            .run(&p.x0(), &mut NoisyController::new(ekf, noise));
+        walk.outcome
+    };
+    for seed in [1, 2] {
+        let o = noisy_walk(track_settings(), seed);
+        assert!(o.is_completed(), "tracking, seed {seed}: {o}");
+    }
+    let task = MpcSettings {
+        horizon: p.horizon + 0.03,
+        ..settings()
+    };
+    let o = noisy_walk(task, 1);
+    assert!(!o.is_completed(), "the task cost was expected to fall: {o}");
 }
 
 #[test]
@@ -164,9 +294,19 @@ fn unperturbed_mpc_reproduces_the_open_loop_optimum() {
 /// touchdown re-aligns the warm start to the part after the impact node).
 #[test]
 fn a_tick_does_not_allocate() {
-    let p = IlqrParams::row(ROW).unwrap();
-    for s in [settings(), MpcSettings::crossing(p.horizon)] {
-        let mut c = MpcController::<M>::new(&p, s).unwrap();
+    let row = IlqrParams::row(ROW).unwrap();
+    // The tracking cost on the limit cycle (whose plan has periodic gains), its horizon
+    // crossing the impact.
+    let tracking = MpcSettings {
+        horizon: 0.45,
+        ..track_settings()
+    };
+    for (p, s) in [
+        (&row, settings()),
+        (&row, MpcSettings::crossing(row.horizon)),
+        (&cycle(), tracking),
+    ] {
+        let mut c = MpcController::<M>::new(p, s).unwrap();
         let mut x = p.x0();
         c.reset(0, &x);
         let _ = c.control(0.0, &x, 0);

@@ -115,6 +115,7 @@ pub fn mpc_walk(
         iterations,
         time_budget: time_budget * 1e-3,
         index,
+        ..MpcSettings::default()
     };
     if let Err((key, msg)) = settings.check(p.ocp().dt) {
         let flag = match key {

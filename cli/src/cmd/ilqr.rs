@@ -2,8 +2,9 @@
 //! on the hybrid simulator, and its limit-cycle search, with the outputs of `biped walk`.
 
 use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
-use crate::perturb::{self, PerturbationArgs};
+use crate::perturb::{self, EstimatorArgs, PerturbationArgs};
 use anyhow::{bail, Context, Result};
+use biped_control::estimator::EkfSettings;
 use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
 use biped_control::limits::MAX_SCHEDULE_STEPS;
 use biped_control::ocp::{OcpReport, REPORT_ROW, ROBUST_ROW_NAME};
@@ -12,7 +13,7 @@ use biped_control::walking::{
 };
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::State as SimState;
-use biped_sim::disturbance::{NoisyController, StateNoise};
+use biped_sim::disturbance::StateNoise;
 use biped_sim::output::AnimationOptions;
 use biped_sim::{Metrics, Walk, WalkConfig, Walker};
 use indicatif::ProgressBar;
@@ -100,6 +101,8 @@ pub struct WalkArgs {
     x_start: Option<String>,
     #[command(flatten)]
     perturb: PerturbationArgs,
+    #[command(flatten)]
+    estimator: EstimatorArgs,
 }
 
 #[derive(clap::Args)]
@@ -226,29 +229,31 @@ fn walk_and_report(
     policy: ImpactPolicy,
     extra: serde_json::Value,
     x_start: Option<SimState>,
-    noise: Option<StateNoise>,
+    sensors: Sensors,
     json: bool,
 ) -> Result<()> {
+    let Sensors { noise, ekf } = sensors;
     let mut ctrl = IlqrController::<M>::new(&r.params, policy)
         .map_err(|e| anyhow::anyhow!("iLQR parameters: {e}"))?;
     let plan = *ctrl.plan_report();
     let walker = Walker::<M>::new(r.cfg)?;
     let start = Instant::now();
-    let walk = match (&x_start, noise) {
-        (Some(x), None) => walker.run(
+    let walk = match (&x_start, noise.is_some() || ekf.is_some()) {
+        (Some(x), false) => walker.run(
             x,
             &mut KeptPlan {
                 inner: &mut ctrl,
                 x0: r.params.x0(),
             },
         ),
-        (None, None) => walker.run(&r.params.x0(), &mut ctrl),
-        (x, Some(n)) => {
+        (None, false) => walker.run(&r.params.x0(), &mut ctrl),
+        (x, true) => {
             let kept = KeptPlan {
                 inner: &mut ctrl,
                 x0: r.params.x0(),
             };
-            walker.run(&x.unwrap_or(kept.x0), &mut NoisyController::new(kept, n))
+            let x0 = x.unwrap_or(kept.x0);
+            walker.run(&x0, &mut perturb::sensed::<M, _>(kept, ekf, noise))
         }
     };
     let wall = start.elapsed().as_secs_f64();
@@ -269,6 +274,9 @@ fn walk_and_report(
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
     perturb::json_fields(&mut fields, &r.cfg, noise.as_ref());
+    if let Some(e) = &ekf {
+        fields.insert("estimator".into(), json!({"kind": "ekf", "ekf": e}));
+    }
     fields.insert("plan".into(), plan_json(&plan, r.params.horizon));
     fields.insert("impact_policy".into(), json!(policy));
     fields.insert("ilqr".into(), json!(stats));
@@ -300,6 +308,7 @@ fn walk_and_report(
         .into_iter()
         .chain(x_start.as_ref().map(walk::x_start_line))
         .chain(perturb::lines(&r.cfg, noise.as_ref()))
+        .chain(ekf.as_ref().map(perturb::estimator_line))
         .chain([plan_line(&plan)])
         .collect(),
         fields,
@@ -424,6 +433,9 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
         .transpose()?;
     let mut r = resolve(&a.common, "ilqr-walk")?;
     let noise = a.perturb.apply(&mut r.cfg)?;
+    let ekf = a
+        .estimator
+        .resolve(&mut r.cfg, a.common.int.chosen(), noise.as_ref())?;
     let policy = match &a.impact {
         Some(s) => s
             .parse()
@@ -435,9 +447,16 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
         policy,
         serde_json::Value::Null,
         x_start,
-        noise,
+        Sensors { noise, ekf },
         a.common.output.json,
     )
+}
+
+/// What stands between the plant and the controller: sensor noise and the filter.
+#[derive(Default)]
+struct Sensors {
+    noise: Option<StateNoise>,
+    ekf: Option<EkfSettings>,
 }
 
 /// Steps of `--schedule`.
@@ -570,7 +589,7 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         ImpactPolicy::Hold,
         extra,
         None,
-        None,
+        Sensors::default(),
         a.common.output.json,
     )
 }

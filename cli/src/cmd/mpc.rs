@@ -8,8 +8,9 @@ use crate::perturb::{self, PerturbationArgs};
 use anyhow::{bail, Result};
 use biped_control::estimator::{Ekf, EkfSettings};
 use biped_control::mpc::{
-    MpcController, MpcError, MpcSettings, PlanIndex, DEFAULT_HORIZON_MARGIN, DEFAULT_ITERATIONS,
-    DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS, MAX_SUBSTEPS,
+    MpcController, MpcCost, MpcError, MpcSettings, PlanIndex, DEFAULT_HORIZON_MARGIN,
+    DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS,
+    MAX_SUBSTEPS,
 };
 use biped_control::ocp::ROBUST_ROW_NAME;
 use biped_control::walking::{IlqrParams, IlqrStats, ImpactPolicy};
@@ -59,6 +60,12 @@ pub struct Args {
     /// (the stance-leg angle q1).
     #[arg(long, value_parser = PlanIndex::NAMES, default_value = "time")]
     index: String,
+    /// What every tick's horizon charges: `task` (the report's costs and the one-step
+    /// problem's value function) or `track` (the plan tracked with the orbit-stabilising
+    /// weights and their periodic value function, as `ilqr-walk --impact periodic` plays
+    /// them, but planned around the torque bound).
+    #[arg(long, value_parser = MpcCost::NAMES, default_value = "task")]
+    cost: String,
     /// Plant integrator steps per tick (semi-implicit Euler, so that the controller measures
     /// the state at each tick's start).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_SUBSTEPS as u64, value_parser = crate::args::whole_in(1, MAX_SUBSTEPS as u64), allow_hyphen_values = true)]
@@ -136,6 +143,10 @@ pub fn run(a: Args) -> Result<()> {
             .index
             .parse()
             .map_err(|e: String| anyhow::anyhow!("--index: {e}"))?,
+        cost: a
+            .cost
+            .parse()
+            .map_err(|e: String| anyhow::anyhow!("--cost: {e}"))?,
     };
     let dt = params.ocp().dt;
     if let Err((key, msg)) = settings.check(dt) {
@@ -168,6 +179,7 @@ pub fn run(a: Args) -> Result<()> {
 
     let mut ctrl = MpcController::<M>::new(&params, settings).map_err(|e| match e {
         MpcError::Ocp(e) => anyhow::anyhow!("iLQR parameters: {e}"),
+        MpcError::Setting("cost", m) => anyhow::anyhow!("--cost: {m}"),
         e => anyhow::anyhow!("{e}"),
     })?;
     let plan = *ctrl.plan_report();
@@ -260,12 +272,16 @@ pub fn run(a: Args) -> Result<()> {
     ));
     let described = Described {
         heading: format!(
-            "{kind} {label} (MPC controller, {} Hz, horizon {:.3} s = {} nodes, at most {} iteration(s) per tick, plan read by {})",
+            "{kind} {label} (MPC controller, {} Hz, horizon {:.3} s = {} nodes, at most {} iteration(s) per tick, plan read by {}{})",
             settings.rate,
             settings.horizon,
             ctrl.horizon_nodes(),
             settings.iterations,
-            settings.index
+            settings.index,
+            match settings.cost {
+                MpcCost::Task => "",
+                MpcCost::Track => ", tracking cost",
+            }
         ),
         details: [format!(
             "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",

@@ -61,7 +61,8 @@ pub struct Args {
     iterations: Option<u64>,
     /// Run the perturbation suite of these controllers instead of the matched pairs:
     /// standard, ilqr (every impact policy; or one of ilqr-hold, ilqr-periodic, ilqr-replan),
-    /// mpc — each at the --gaits, with and without the state estimator (--estimator): noise
+    /// mpc (both costs: mpc-task on mpc-walk's horizon, mpc-track with --cost track --index
+    /// phase --horizon 0.1) — each at the --gaits, with and without the state estimator (--estimator): noise
     /// (angles and velocities), hip force, pushes, terrain and a mismatched plant (--mismatch).
     #[arg(long, value_name = "LIST", conflicts_with_all = ["ilqr", "standard"])]
     controllers: Option<String>,

@@ -4,7 +4,9 @@
 
 use anyhow::{bail, Context, Result};
 use biped_control::estimator::{Ekf, EkfSettings};
-use biped_control::mpc::{MpcController, MpcSettings, DEFAULT_HORIZON_MARGIN, DEFAULT_SUBSTEPS};
+use biped_control::mpc::{
+    MpcController, MpcCost, MpcSettings, PlanIndex, DEFAULT_HORIZON_MARGIN, DEFAULT_SUBSTEPS,
+};
 use biped_control::robustness::{
     suite, SuiteLimits, SuiteSettings, REPORT_FORCE, REPORT_SIGMA_DQ, REPORT_SIGMA_Q,
 };
@@ -23,22 +25,28 @@ pub const GAITS: [(&str, &str, &str); 2] = [
     ("0.8", "robust-0.8", "matched-0.8"),
 ];
 
-/// The controllers `--controllers` names; `ilqr` is every impact policy.
-pub const CONTROLLERS: [&str; 6] = [
+/// The controllers `--controllers` names; `ilqr` is every impact policy, `mpc` both costs.
+pub const CONTROLLERS: [&str; 8] = [
     "standard",
     "ilqr",
     "ilqr-hold",
     "ilqr-periodic",
     "ilqr-replan",
     "mpc",
+    "mpc-task",
+    "mpc-track",
 ];
+
+/// The horizon of the tracking MPC (s): short of the impact for most of a step, ending on
+/// the periodic value function.
+pub const TRACK_HORIZON: f64 = 0.1;
 
 /// A controller of the suite.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Kind {
     Standard,
     Ilqr(ImpactPolicy),
-    Mpc,
+    Mpc(MpcCost),
 }
 
 impl Kind {
@@ -46,7 +54,8 @@ impl Kind {
         match self {
             Kind::Standard => "standard".into(),
             Kind::Ilqr(p) => format!("ilqr-{p}"),
-            Kind::Mpc => "mpc".into(),
+            Kind::Mpc(MpcCost::Task) => "mpc-task".into(),
+            Kind::Mpc(MpcCost::Track) => "mpc-track".into(),
         }
     }
 }
@@ -74,7 +83,9 @@ fn kinds(list: &str) -> Result<Vec<Kind>> {
                 Kind::Ilqr(ImpactPolicy::Periodic),
                 Kind::Ilqr(ImpactPolicy::Replan),
             ],
-            "mpc" => vec![Kind::Mpc],
+            "mpc" => vec![Kind::Mpc(MpcCost::Task), Kind::Mpc(MpcCost::Track)],
+            "mpc-task" => vec![Kind::Mpc(MpcCost::Task)],
+            "mpc-track" => vec![Kind::Mpc(MpcCost::Track)],
             n => match n.strip_prefix("ilqr-").map(str::parse::<ImpactPolicy>) {
                 Some(Ok(p)) => vec![Kind::Ilqr(p)],
                 _ => bail!(
@@ -156,6 +167,28 @@ fn ekf_settings() -> EkfSettings {
 /// What builds a fresh controller for each walk running at a time.
 type Factory<'a> = dyn Fn() -> Box<dyn Controller + Send> + Sync + 'a;
 
+/// The MPC of the suite: no time budget (its iterations, and so the results, do not depend
+/// on the machine's load); the task cost on `mpc-walk`'s default horizon, which crosses the
+/// impact, or the tracking cost read by phase on [`TRACK_HORIZON`].
+fn mpc_settings(kind: Kind, ilqr: &IlqrParams) -> MpcSettings {
+    let base = MpcSettings {
+        time_budget: f64::INFINITY,
+        ..MpcSettings::default()
+    };
+    match kind {
+        Kind::Mpc(MpcCost::Track) => MpcSettings {
+            horizon: TRACK_HORIZON,
+            index: PlanIndex::Phase,
+            cost: MpcCost::Track,
+            ..base
+        },
+        _ => MpcSettings {
+            horizon: ilqr.horizon + DEFAULT_HORIZON_MARGIN,
+            ..base
+        },
+    }
+}
+
 /// Builds the controller `kind` (behind the filter with `ekf`) and hands it to `f`.
 fn with_controller<R>(
     kind: Kind,
@@ -166,17 +199,13 @@ fn with_controller<R>(
 ) -> Result<R> {
     // Built once here so that a bad parameter set is an error; the factories below build the
     // same parameters again, which cannot fail then.
-    let mpc_settings = MpcSettings {
-        horizon: ilqr.horizon + DEFAULT_HORIZON_MARGIN,
-        time_budget: f64::INFINITY,
-        ..MpcSettings::default()
-    };
+    let mpc_settings = mpc_settings(kind, ilqr);
     match kind {
         Kind::Standard => {}
         Kind::Ilqr(p) => {
             IlqrController::<M>::new(ilqr, p).map_err(|e| anyhow::anyhow!("iLQR {e}"))?;
         }
-        Kind::Mpc => {
+        Kind::Mpc(_) => {
             MpcController::<M>::new(ilqr, mpc_settings).map_err(|e| anyhow::anyhow!("{e}"))?;
         }
     }
@@ -185,7 +214,7 @@ fn with_controller<R>(
         match kind {
             Kind::Standard => Box::new(standard.controller.build()),
             Kind::Ilqr(p) => Box::new(IlqrController::<M>::new(ilqr, p).expect("built above")),
-            Kind::Mpc => {
+            Kind::Mpc(_) => {
                 Box::new(MpcController::<M>::new(ilqr, mpc_settings).expect("built above"))
             }
         }
@@ -234,7 +263,7 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
                     if ekf { "+ekf" } else { "" }
                 );
                 bar.set_prefix(label);
-                let ticked = ekf || kind == Kind::Mpc;
+                let ticked = ekf || matches!(kind, Kind::Mpc(_));
                 let cfg = WalkConfig {
                     steps: c.steps,
                     integrator: plant(ticked),
@@ -473,7 +502,7 @@ fn chart(rows: &[Row], path: &Path) -> Result<()> {
                 let y = n as f64 - i as f64;
                 let color = match rows[i].controller.as_str() {
                     "standard" => RGBColor(120, 120, 120),
-                    "mpc" => RGBColor(200, 80, 40),
+                    c if c.starts_with("mpc") => RGBColor(200, 80, 40),
                     _ => RGBColor(40, 100, 190),
                 };
                 let fill = if rows[i].estimator == "ekf" {
@@ -506,7 +535,7 @@ mod tests {
 
     #[test]
     fn controller_lists_expand_and_bad_names_are_named() {
-        assert_eq!(kinds("standard,ilqr,mpc").unwrap().len(), 5);
+        assert_eq!(kinds("standard,ilqr,mpc").unwrap().len(), 6);
         assert_eq!(
             kinds("ilqr-periodic,ilqr").unwrap()[0],
             Kind::Ilqr(ImpactPolicy::Periodic)

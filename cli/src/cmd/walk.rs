@@ -3,11 +3,12 @@
 //! and animation written to a folder.
 
 use crate::args;
-use crate::perturb::{self, PerturbationArgs};
+use crate::perturb::{self, EstimatorArgs, PerturbationArgs};
 use anyhow::{bail, Context, Result};
+use biped_control::estimator::EkfSettings;
 use biped_dynamics::{with_model, Model};
 use biped_sim::control::State;
-use biped_sim::disturbance::{NoisyController, StateNoise};
+use biped_sim::disturbance::StateNoise;
 use biped_sim::limits::{gib, MAX_DT, MAX_SAMPLE_BYTES, MAX_STEPS, MIN_DT};
 use biped_sim::output::{csv, write_all, AnimationOptions};
 use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
@@ -52,6 +53,8 @@ pub struct Args {
     model: Option<String>,
     #[command(flatten)]
     perturb: PerturbationArgs,
+    #[command(flatten)]
+    estimator: EstimatorArgs,
     #[command(flatten)]
     output: OutputArgs,
 }
@@ -172,6 +175,13 @@ pub(crate) struct IntegratorArgs {
     /// Absolute tolerance of dopri [default: 1e-10].
     #[arg(long, value_name = "X", allow_hyphen_values = true)]
     atol: Option<f64>,
+}
+
+impl IntegratorArgs {
+    /// Whether `--integrator` was given.
+    pub(crate) fn chosen(&self) -> bool {
+        self.integrator.is_some()
+    }
 }
 
 /// Where the parameters came from.
@@ -350,8 +360,11 @@ pub fn run(a: Args) -> Result<()> {
         &mut cfg,
     )?;
     let noise = a.perturb.apply(&mut cfg)?;
+    let ekf = a
+        .estimator
+        .resolve(&mut cfg, a.int.chosen(), noise.as_ref())?;
+    params.integrator = Some(cfg.integrator);
     params.steps = Some(steps);
-    params.integrator = Some(integrator);
     params.model = Some(model.to_string());
     let opts = Run {
         params: &params,
@@ -363,6 +376,7 @@ pub fn run(a: Args) -> Result<()> {
         json: a.output.json,
         x_start,
         noise,
+        ekf,
     };
     with_model!(model, M => run_model::<M>(&opts)).expect("resolved model")
 }
@@ -377,6 +391,7 @@ struct Run<'a> {
     json: bool,
     x_start: Option<State>,
     noise: Option<StateNoise>,
+    ekf: Option<EkfSettings>,
 }
 
 fn run_model<M: Model>(r: &Run) -> Result<()> {
@@ -384,9 +399,9 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
     let mut controller = r.params.controller.build();
     let start = Instant::now();
     let x0 = r.x_start.unwrap_or_else(|| r.params.x0());
-    let walk = match r.noise {
-        Some(n) => walker.run(&x0, &mut NoisyController::new(controller, n)),
-        None => walker.run(&x0, &mut controller),
+    let walk = match (r.noise, r.ekf) {
+        (None, None) => walker.run(&x0, &mut controller),
+        (noise, ekf) => walker.run(&x0, &mut perturb::sensed::<M, _>(controller, ekf, noise)),
     };
     let wall = start.elapsed().as_secs_f64();
     let metrics = Metrics::of(&walk);
@@ -401,6 +416,9 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
     perturb::json_fields(&mut fields, &r.cfg, r.noise.as_ref());
+    if let Some(e) = &r.ekf {
+        fields.insert("estimator".into(), json!({"kind": "ekf", "ekf": e}));
+    }
     let mut footer = Vec::new();
     let label = r.row.map(|row| {
         let got = row.criterion.measure(&metrics);
@@ -435,6 +453,7 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
         .into_iter()
         .chain(r.x_start.as_ref().map(x_start_line))
         .chain(perturb::lines(&r.cfg, r.noise.as_ref()))
+        .chain(r.ekf.as_ref().map(perturb::estimator_line))
         .collect(),
         fields,
         footer,

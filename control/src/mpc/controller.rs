@@ -48,6 +48,7 @@ use super::stats::TickStats;
 use crate::ocp::{
     ocp_settings, BipedOcp, Control, DynamicsCache, OcpError, OcpReport, State, NU, NX,
 };
+use crate::periodic::{periodic_gains, PeriodicWeights};
 use crate::walking::IlqrParams;
 use box_fddp::action::{RunningData, RunningModel};
 use box_fddp::fddp::SolveSummary;
@@ -117,6 +118,49 @@ impl fmt::Display for PlanIndex {
     }
 }
 
+/// What the horizon's running nodes charge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MpcCost {
+    /// The report's task costs (foot height profile, torso, effort; step length at the
+    /// impact) and the one-step problem's value function at the horizon's end.
+    #[default]
+    Task,
+    /// Tracking of the plan with the orbit-stabilising weights of [`crate::periodic`] and its
+    /// periodic value function at the horizon's end ([`CyclePlan::with_tracking`]).
+    Track,
+}
+
+impl MpcCost {
+    /// Names as on the command line.
+    pub const NAMES: [&'static str; 2] = ["task", "track"];
+
+    /// The name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MpcCost::Task => "task",
+            MpcCost::Track => "track",
+        }
+    }
+}
+
+impl FromStr for MpcCost {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "task" => Ok(MpcCost::Task),
+            "track" => Ok(MpcCost::Track),
+            _ => Err(format!("`{s}` is not an MPC cost (task, track)")),
+        }
+    }
+}
+
+impl fmt::Display for MpcCost {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The MPC's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MpcSettings {
@@ -131,6 +175,9 @@ pub struct MpcSettings {
     pub time_budget: f64,
     /// How a tick finds its position in the plan.
     pub index: PlanIndex,
+    /// What the horizon charges.
+    #[serde(default)]
+    pub cost: MpcCost,
 }
 
 impl Default for MpcSettings {
@@ -141,6 +188,7 @@ impl Default for MpcSettings {
             iterations: DEFAULT_ITERATIONS,
             time_budget: DEFAULT_TIME_BUDGET,
             index: PlanIndex::Time,
+            cost: MpcCost::Task,
         }
     }
 }
@@ -272,7 +320,15 @@ impl<M: Model> MpcController<M> {
             solve_time: first.solve_time + polished.solve_time,
             ..polished
         };
-        let plan = CyclePlan::from_ocp(&ocp);
+        let plan = match settings.cost {
+            MpcCost::Task => CyclePlan::from_ocp(&ocp),
+            MpcCost::Track => {
+                let w = PeriodicWeights::default();
+                let g = periodic_gains::<M>(&params, ocp.xs(), ocp.us(), &w)
+                    .map_err(|e| MpcError::Setting("cost", format!("track: {e}")))?;
+                CyclePlan::from_ocp(&ocp).with_tracking(&g, &w)
+            }
+        };
         let h = settings.horizon_nodes(params.dt);
         let nodes_per_tick = (1.0 / (settings.rate * params.dt)).round() as usize;
         let positions: Vec<usize> = (0..=h).map(|i| plan.advance(0, i)).collect();

@@ -14,10 +14,10 @@ pub mod plan;
 pub mod stats;
 
 pub use controller::{
-    MpcController, MpcError, MpcSettings, PlanIndex, DEFAULT_HORIZON, DEFAULT_HORIZON_MARGIN,
-    DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS,
-    MAX_SUBSTEPS, PLAN_TH_STOP,
+    MpcController, MpcCost, MpcError, MpcSettings, PlanIndex, DEFAULT_HORIZON,
+    DEFAULT_HORIZON_MARGIN, DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_SUBSTEPS,
+    DEFAULT_TIME_BUDGET, MAX_ITERATIONS, MAX_SUBSTEPS, PLAN_TH_STOP,
 };
-pub use nodes::{ImpactNode, MpcNode, MpcProblem, MpcSolver, ValueTerminal};
+pub use nodes::{ImpactNode, MpcNode, MpcProblem, MpcSolver, TrackNode, ValueTerminal};
 pub use plan::CyclePlan;
 pub use stats::{TickStats, TickSummary};

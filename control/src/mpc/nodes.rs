@@ -37,11 +37,29 @@ pub struct ImpactNode<M: Model = DefaultModel> {
     pub u_max: f64,
 }
 
+/// A running node that tracks the plan: the report's semi-implicit Euler step with the cost
+/// `(x − x*)ᵀ Q (x − x*) + r |u − u*|²` (`Q`, `r` already ×dt) instead of the task's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackNode<M: Model = DefaultModel> {
+    /// The dynamics (its own cost is not used).
+    pub model: BipedRunning<M>,
+    /// The plan's state here.
+    pub x_ref: State,
+    /// The plan's control here.
+    pub u_ref: Control,
+    /// State weight (symmetric, ×dt).
+    pub q: Matrix<NX, NX>,
+    /// Control weight (×dt).
+    pub r: f64,
+}
+
 /// A node of the hybrid horizon.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MpcNode<M: Model = DefaultModel> {
     /// A running node of the report's problem.
     Run(BipedRunning<M>),
+    /// A running node tracking the plan.
+    Track(TrackNode<M>),
     /// An impact node.
     Impact(ImpactNode<M>),
 }
@@ -70,6 +88,11 @@ impl<M: Model> RunningModel<NX, NU> for MpcNode<M> {
     fn calc(&self, d: &mut RunningData<NX, NU, DynamicsCache>, x: &State, u: &Control) {
         match self {
             MpcNode::Run(m) => m.calc(d, x, u),
+            MpcNode::Track(m) => {
+                m.model.calc(d, x, u);
+                let (e, v) = (x - m.x_ref, u - m.u_ref);
+                d.cost = e.dot(&(m.q * e)) + m.r * v.norm_squared();
+            }
             MpcNode::Impact(m) => {
                 d.xnext = ImpactNode::<M>::apply(x);
                 d.cost = m.step_cost.cost_terms(x).iter().sum::<f64>()
@@ -83,6 +106,15 @@ impl<M: Model> RunningModel<NX, NU> for MpcNode<M> {
     fn calc_diff(&self, d: &mut RunningData<NX, NU, DynamicsCache>, x: &State, u: &Control) {
         match self {
             MpcNode::Run(m) => m.calc_diff(d, x, u),
+            MpcNode::Track(m) => {
+                m.model.calc_diff(d, x, u);
+                let (e, v) = (x - m.x_ref, u - m.u_ref);
+                d.lx = m.q * e * 2.0;
+                d.lxx = m.q * 2.0;
+                d.lu = v * (2.0 * m.r);
+                d.luu = Matrix::<NU, NU>::identity() * (2.0 * m.r);
+                d.lxu = Matrix::<NX, NU>::zeros();
+            }
             MpcNode::Impact(m) => {
                 let q = Vector3::new(x[0], x[1], x[2]);
                 let dq = Vector3::new(x[3], x[4], x[5]);
@@ -124,6 +156,7 @@ impl<M: Model> RunningModel<NX, NU> for MpcNode<M> {
     fn cost_is_nonnegative(&self) -> bool {
         match self {
             MpcNode::Run(m) => m.cost_is_nonnegative(),
+            MpcNode::Track(m) => m.r >= 0.0,
             // The periodicity term has either sign.
             MpcNode::Impact(_) => false,
         }
@@ -136,6 +169,7 @@ impl<M: Model> MpcNode<M> {
     pub fn u_max(&self) -> f64 {
         match self {
             MpcNode::Run(m) => m.u_max,
+            MpcNode::Track(m) => m.model.u_max,
             MpcNode::Impact(m) => m.u_max,
         }
     }

@@ -7,9 +7,24 @@
 
 use biped_dynamics::Model;
 
-use super::nodes::{ImpactNode, MpcNode, ValueTerminal};
+use super::nodes::{ImpactNode, MpcNode, TrackNode, ValueTerminal};
 use crate::ocp::{BipedOcp, BipedRunning, BipedTerminal, Control, Gain, State};
+use crate::periodic::{PeriodicGains, PeriodicWeights};
 use crate::Matrix;
+use nalgebra::{Matrix6, Vector6};
+
+/// The tracking costs of a plan (see [`CyclePlan::with_tracking`]).
+#[derive(Clone, Debug)]
+struct Tracking {
+    /// `Π_kᵀ Q Π_k` per running node (×dt).
+    q: Vec<Matrix<6, 6>>,
+    /// `r` (×dt).
+    r: f64,
+    /// `2 Π_kᵀ P_k Π_k`, `k = 0 … N`: the Hessians of the periodic value function.
+    vxx: Vec<Matrix<6, 6>>,
+    /// The periodic gains `K_k Π_k`.
+    gains: Vec<Gain>,
+}
 
 /// The one-step plan with its value function, as the MPC reads it.
 #[derive(Clone, Debug)]
@@ -22,6 +37,7 @@ pub struct CyclePlan<M: Model> {
     vx: Vec<State>,
     vxx: Vec<Matrix<6, 6>>,
     dt: f64,
+    tracking: Option<Tracking>,
 }
 
 impl<M: Model> CyclePlan<M> {
@@ -39,7 +55,36 @@ impl<M: Model> CyclePlan<M> {
             vx: s.vx().to_vec(),
             vxx,
             dt: ocp.params().dt,
+            tracking: None,
         }
+    }
+
+    /// The plan with tracking costs instead of the report's task costs: running nodes charge
+    /// the transverse error `eᵀ Q e + r |u − u*|²` of the periodic Riccati recursion
+    /// ([`crate::periodic`], with its weights and projections `Π_k`), the impact node only a
+    /// small control cost, and the horizon ends on the periodic value function
+    /// `(x − x*_k)ᵀ Π_kᵀ P_k Π_k (x − x*_k)`. Unconstrained, a long horizon then plays the
+    /// orbit-stabilising gains; with the torque box, it plans around the saturation.
+    pub fn with_tracking(mut self, g: &PeriodicGains, w: &PeriodicWeights) -> Self {
+        let q = Matrix6::from_diagonal(&Vector6::from(w.q)) * self.dt;
+        let n = self.nodes();
+        self.tracking = Some(Tracking {
+            q: (0..n)
+                .map(|k| {
+                    let p = &g.projections[k];
+                    p.transpose() * q * p
+                })
+                .collect(),
+            r: w.r * self.dt,
+            vxx: g.values.iter().map(|v| v * 2.0).collect(),
+            gains: g.gains.clone(),
+        });
+        self
+    }
+
+    /// Whether the plan carries tracking costs.
+    pub fn is_tracking(&self) -> bool {
+        self.tracking.is_some()
     }
 
     /// Number of running nodes `N` of one step.
@@ -70,17 +115,36 @@ impl<M: Model> CyclePlan<M> {
     #[inline]
     pub fn node(&self, p: usize) -> MpcNode<M> {
         let n = self.nodes();
-        if p < n {
-            MpcNode::Run(self.running[p])
-        } else {
-            let last = &self.running[n - 1];
-            MpcNode::Impact(ImpactNode {
+        let last = &self.running[n - 1];
+        match (&self.tracking, p < n) {
+            (None, true) => MpcNode::Run(self.running[p]),
+            (Some(t), true) => MpcNode::Track(TrackNode {
+                model: self.running[p],
+                x_ref: self.xs[p],
+                u_ref: self.us[p],
+                q: t.q[p],
+                r: t.r,
+            }),
+            (None, false) => MpcNode::Impact(ImpactNode {
                 step_cost: self.terminal,
                 next_x: self.xs[0],
                 next_vx: self.vx[0],
                 w_control: last.dt * last.w_control,
                 u_max: last.u_max,
-            })
+            }),
+            (Some(t), false) => {
+                let mut step_cost = self.terminal;
+                step_cost.w_step = 0.0;
+                step_cost.w_height = 0.0;
+                step_cost.w_torso = 0.0;
+                MpcNode::Impact(ImpactNode {
+                    step_cost,
+                    next_x: self.xs[0],
+                    next_vx: State::zeros(),
+                    w_control: t.r,
+                    u_max: last.u_max,
+                })
+            }
         }
     }
 
@@ -100,7 +164,8 @@ impl<M: Model> CyclePlan<M> {
     /// (zero at the impact).
     #[inline]
     pub fn gain(&self, p: usize) -> Gain {
-        self.gains.get(p).copied().unwrap_or_else(Gain::zeros)
+        let gains = self.tracking.as_ref().map_or(&self.gains, |t| &t.gains);
+        gains.get(p).copied().unwrap_or_else(Gain::zeros)
     }
 
     /// The states `x*_0 … x*_N`.
@@ -112,10 +177,17 @@ impl<M: Model> CyclePlan<M> {
     /// The terminal cost of a horizon whose last state is at position `p`.
     #[inline]
     pub fn value(&self, p: usize) -> ValueTerminal {
-        ValueTerminal {
-            x_ref: self.xs[p],
-            vx: self.vx[p],
-            vxx: self.vxx[p],
+        match &self.tracking {
+            None => ValueTerminal {
+                x_ref: self.xs[p],
+                vx: self.vx[p],
+                vxx: self.vxx[p],
+            },
+            Some(t) => ValueTerminal {
+                x_ref: self.xs[p],
+                vx: State::zeros(),
+                vxx: t.vxx[p],
+            },
         }
     }
 }

@@ -123,6 +123,14 @@ pub struct ObjectiveSpec {
     pub steps: usize,
     /// Integrator of the walk (default: `biped walk`'s, dopri rtol 1e-8, atol 1e-10).
     pub integrator: Integrator,
+    /// A constant horizontal hip force (N, + forwards) the gait is tuned under (report §3.5.1;
+    /// 0: none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub hip_force: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl ObjectiveSpec {
@@ -138,6 +146,7 @@ impl ObjectiveSpec {
             rho_weight: 0.0,
             steps: 10,
             integrator: Integrator::default(),
+            hip_force: 0.0,
         }
     }
 
@@ -164,6 +173,12 @@ impl ObjectiveSpec {
             if !(v.is_finite() && v >= 0.0) {
                 return Err((name, format!("must be a finite number >= 0, got {v}")));
             }
+        }
+        if !self.hip_force.is_finite() {
+            return Err((
+                "hip_force",
+                format!("must be a finite number, got {}", self.hip_force),
+            ));
         }
         if self.steps == 0 {
             return Err(("steps", "must be at least 1".into()));
@@ -266,6 +281,7 @@ impl<M: Model> Objective<M> {
         let cfg = WalkConfig {
             steps: spec.steps,
             integrator: spec.integrator,
+            hip_force: spec.hip_force,
             ..WalkConfig::default()
         };
         let walker = Walker::<M>::new(cfg)?;
@@ -392,6 +408,7 @@ pub fn fixed_point_of<M: Model>(
     let p = params_of(phi);
     let cfg = WalkConfig {
         integrator: spec.integrator,
+        hip_force: spec.hip_force,
         ..WalkConfig::default()
     };
     let mut map = WalkerMap::<M, _>::new(cfg, p.controller.build()).ok()?;

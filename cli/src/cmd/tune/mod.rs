@@ -156,6 +156,16 @@ pub struct Args {
         conflicts_with_all = ["merge", "transient"]
     )]
     rho_weight: f64,
+    /// Tune under a constant horizontal hip force, N (+ forwards; report §3.5.1); replay the
+    /// result with `biped walk --params FILE --hip-force N`.
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
+    )]
+    hip_force: f64,
     /// Approach a target farther than this (relative) from what the start walks at through
     /// intermediate targets spaced by this ratio (0: straight at it).
     #[arg(

@@ -75,7 +75,7 @@ pub(super) fn single_summary(
 ) -> Value {
     let e = t.eval();
     let r = &t.result;
-    json!({
+    let mut j = json!({
         "criterion": spec.criterion.name(),
         "target": spec.target,
         "achieved": e.achieved,
@@ -112,7 +112,11 @@ pub(super) fn single_summary(
         "stages": t.stages,
         "parameters": PHI_NAMES.iter().zip(r.best.phi.iter()).map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "params": t.params,
-    })
+    });
+    if spec.hip_force != 0.0 {
+        j["hip_force"] = json!(spec.hip_force);
+    }
+    j
 }
 
 pub(super) fn print_single(
@@ -194,6 +198,13 @@ pub(super) fn print_single(
         e.outcome
     )?;
     outln!("  {}", fmt_phi(&t.params))?;
+    if spec.hip_force != 0.0 {
+        outln!(
+            "  tuned under a constant hip force of {} N: replay with --hip-force {}",
+            spec.hip_force,
+            spec.hip_force
+        )?;
+    }
     if spec.fixed_point {
         match &t.fixed_point {
             Some(f) if f.converged => outln!(

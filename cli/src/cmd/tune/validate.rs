@@ -90,6 +90,7 @@ pub(super) fn common(a: &Args, criterion: Criterion, target: f64) -> Result<Comm
         cycle_weight: nonneg("--cycle-weight", a.cycle_weight)?,
         fixed_point: !a.transient,
         rho_weight: nonneg("--rho-weight", a.rho_weight)?,
+        hip_force: finite("--hip-force", a.hip_force)?,
         ..ObjectiveSpec::new(criterion, target).with_steps(steps as usize)
     };
     if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
@@ -113,4 +114,13 @@ pub(super) fn common(a: &Args, criterion: Criterion, target: f64) -> Result<Comm
         tolerance: a.tolerance,
         threads,
     })
+}
+
+/// `v` when it is a finite number, else an error naming `flag`.
+fn finite(flag: &str, v: f64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        bail!("{flag}: must be a finite number, got {v}")
+    }
 }
