@@ -135,6 +135,15 @@ impl PerturbationArgs {
     }
 }
 
+/// `f` when it is a finite force, else an error naming `flag`.
+pub(crate) fn finite_force(flag: &str, f: f64) -> Result<f64> {
+    if f.is_finite() {
+        Ok(f)
+    } else {
+        bail!("{flag}: must be a finite force in N, got {f}")
+    }
+}
+
 /// `--estimator` of `walk` and `ilqr-walk`: what stands between the sensors and the
 /// controller.
 #[derive(clap::Args, Default)]

@@ -245,7 +245,7 @@ pub fn periodic_gains<M: Model>(
     problem.calc_diff(xs, us);
     let fx: Vec<Matrix6<f64>> = problem.running_datas().iter().map(|d| d.fx).collect();
     let fu: Vec<InputMatrix> = problem.running_datas().iter().map(|d| d.fu).collect();
-    let xi = saltation::<M>(&xs[n], &us[n - 1], &us[0], 0.0)
+    let xi = saltation::<M>(&xs[n], &us[n - 1], &us[0], p.hip_force)
         .ok_or(PeriodicError::Impact)?
         .saltation;
     periodic_gains_from(xs, &fx, &fu, &xi, weights, p.dt)

@@ -118,6 +118,14 @@ pub struct IlqrParams {
     /// How the plan is read between its nodes (default: phase).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interpolation: Option<PlanInterpolation>,
+    /// The constant horizontal hip force (N, + forwards) the plan is made under: the
+    /// controller's model of the perturbation of report §3.5.1 (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub hip_force: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// How the controller reads the plan `(x*_k, u*_k, K_k)` between its nodes `k·dt`.
@@ -194,6 +202,7 @@ impl IlqrParams {
             steps: None,
             impact: None,
             interpolation: None,
+            hip_force: p.hip_force,
         }
     }
 
@@ -204,13 +213,16 @@ impl IlqrParams {
 
     /// The optimal-control problem of these parameters (the report's weights, dt and box).
     pub fn ocp(&self) -> OcpParams {
-        OcpParams::new(
-            Vector3::from(self.q0),
-            Vector3::from(self.dq0),
-            self.alpha,
-            self.step,
-            self.horizon,
-        )
+        OcpParams {
+            hip_force: self.hip_force,
+            ..OcpParams::new(
+                Vector3::from(self.q0),
+                Vector3::from(self.dq0),
+                self.alpha,
+                self.step,
+                self.horizon,
+            )
+        }
     }
 
     /// The initial state `x0`.
@@ -261,6 +273,7 @@ impl IlqrParams {
             ("alpha", self.alpha),
             ("step", self.step),
             ("horizon", self.horizon),
+            ("hip_force", self.hip_force),
         ];
         for (k, v) in named {
             if !v.is_finite() {

@@ -111,6 +111,41 @@ fn running_model_derivatives_match_finite_differences() {
     }
 }
 
+/// With a hip force in the dynamics (the planner's model of report §3.5.1's perturbation):
+/// the step is the semi-implicit Euler step of the simulator's vector field under the same
+/// force, and its derivatives match finite differences.
+#[test]
+fn running_model_with_a_hip_force_steps_the_simulators_field_and_its_derivatives_match() {
+    let mut seed = 11;
+    for force in [-51.0, 18.0] {
+        let p = OcpParams {
+            hip_force: force,
+            ..OcpParams::report()
+        };
+        let m = BipedRunning::<M>::from_params(&p, p.initial_foot_height::<M>(), 10);
+        let plain = BipedRunning::<M>::from_params(&OcpParams::report(), 0.0, 10);
+        for _ in 0..10 {
+            let (x, u) = random_point(&mut seed);
+            let mut d = m.create_data();
+            m.calc(&mut d, &x, &u);
+            let f = biped_sim::variational::swing_field::<M>(&x, &u, force);
+            let dq1 = x.fixed_rows::<3>(3) + p.dt * f.fixed_rows::<3>(3);
+            let q1 = x.fixed_rows::<3>(0) + p.dt * dq1;
+            assert!(
+                (d.xnext.fixed_rows::<3>(3) - dq1).amax() < 1e-11,
+                "F = {force}"
+            );
+            assert!((d.xnext.fixed_rows::<3>(0) - q1).amax() < 1e-13);
+            // The force changes the step.
+            let mut d0 = plain.create_data();
+            plain.calc(&mut d0, &x, &u);
+            assert!((d.xnext - d0.xnext).amax() > 1e-4);
+            let c = check_running_model(&m, &x, &u, 1e-6);
+            assert!(c.max_first_order() < 1e-6, "F = {force}:\n{c}");
+        }
+    }
+}
+
 #[test]
 fn terminal_model_derivatives_match_finite_differences() {
     let p = OcpParams::report();

@@ -78,6 +78,11 @@ pub struct Common {
     /// [default: the file's, else phase].
     #[arg(long, value_parser = PlanInterpolation::NAMES)]
     interpolation: Option<String>,
+    /// The constant horizontal hip force the plan is made under, N (+ forwards): the
+    /// controller's model of the perturbation; the plant's is --hip-force [default: the
+    /// file's `hip_force`, else 0].
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    plan_force: Option<f64>,
     #[command(flatten)]
     int: IntegratorArgs,
     #[command(flatten)]
@@ -199,6 +204,9 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
             i.parse()
                 .map_err(|e: String| anyhow::anyhow!("--interpolation: {e}"))?,
         );
+    }
+    if let Some(f) = c.plan_force {
+        params.hip_force = crate::perturb::finite_force("--plan-force", f)?;
     }
     let steps = walk::steps(&c.steps, params.steps)?;
     let integrator = walk::integrator(&c.int, None)?;

@@ -66,6 +66,11 @@ pub struct Args {
     /// them, but planned around the torque bound).
     #[arg(long, value_parser = MpcCost::NAMES, default_value = "task")]
     cost: String,
+    /// The constant horizontal hip force the plan and every tick's horizon are made under,
+    /// N (+ forwards): the controller's model of the perturbation; the plant's is
+    /// --hip-force [default: the file's `hip_force`, else 0].
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    plan_force: Option<f64>,
     /// Plant integrator steps per tick (semi-implicit Euler, so that the controller measures
     /// the state at each tick's start).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_SUBSTEPS as u64, value_parser = crate::args::whole_in(1, MAX_SUBSTEPS as u64), allow_hyphen_values = true)]
@@ -114,7 +119,7 @@ pub fn run(a: Args) -> Result<()> {
         .as_deref()
         .map(|s| walk::x_start("--x-start", s))
         .transpose()?;
-    let (params, label, is_row): (IlqrParams, String, bool) = match &a.params {
+    let (mut params, label, is_row): (IlqrParams, String, bool) = match &a.params {
         Some(path) => {
             let p = crate::args::ilqr_params("--params", "biped mpc-walk --params", path)?;
             let stem = path
@@ -128,6 +133,9 @@ pub fn run(a: Args) -> Result<()> {
             (ilqr::row_params("--row", name)?, name.to_string(), true)
         }
     };
+    if let Some(f) = a.plan_force {
+        params.hip_force = crate::perturb::finite_force("--plan-force", f)?;
+    }
     if !(a.time_budget.is_finite() && a.time_budget > 0.0) {
         bail!(
             "--time-budget: must be a finite number of ms > 0, got {}",

@@ -3,6 +3,7 @@
 use core::marker::PhantomData;
 
 use biped_dynamics::dynamics::{split_state, state};
+use biped_dynamics::model::point;
 use biped_dynamics::{DefaultModel, Model, Trig};
 use box_fddp::action::{RunningData, RunningModel, TerminalData, TerminalModel};
 use box_fddp::fddp::{BoxFddp, FddpSettings};
@@ -31,6 +32,8 @@ pub struct BipedRunning<M: Model = DefaultModel> {
     pub w_control: f64,
     /// Torque bound.
     pub u_max: f64,
+    /// Constant horizontal hip force in the dynamics (N, + forwards).
+    pub hip_force: f64,
     _model: PhantomData<M>,
 }
 
@@ -46,6 +49,7 @@ impl<M: Model> BipedRunning<M> {
             w_torso: s * p.weights.torso,
             w_control: s * p.weights.control,
             u_max: p.u_max,
+            hip_force: p.hip_force,
             _model: PhantomData,
         }
     }
@@ -72,7 +76,7 @@ impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
     #[inline(always)]
     fn calc(&self, d: &mut RunningData<NX, NU, DynamicsCache>, x: &State, u: &Control) {
         let dt = self.dt;
-        let (c, n) = DynamicsCache::with_numerator::<M>(x, u);
+        let (c, n) = DynamicsCache::with_numerator::<M>(x, u, self.hip_force);
         // The semi-implicit Euler step arranged for a short dependency chain from `x` to `x⁺`
         // (one multiplication and one addition after the division):
         // `q̇⁺ = q̇ + (dt n) / det M`, `q⁺ = (q + dt q̇) + (dt² n) / det M`.
@@ -91,7 +95,7 @@ impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
     #[inline(always)]
     fn calc_diff(&self, d: &mut RunningData<NX, NU, DynamicsCache>, x: &State, u: &Control) {
         if !(d.extra.valid && d.extra.x == *x && d.extra.u == *u) {
-            d.extra = DynamicsCache::compute::<M>(x, u);
+            d.extra = DynamicsCache::compute::<M>(x, u, self.hip_force);
         }
         let c = &d.extra;
         let dt = self.dt;
@@ -99,7 +103,12 @@ impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
         let dq = Vector3::new(x[3], x[4], x[5]);
         // ∂q̈/∂q = −M⁻¹ ∂ID/∂q, ∂q̈/∂q̇ = −M⁻¹ ∂ID/∂q̇, ∂q̈/∂u = M⁻¹ B; with q⁺ = q + dt q̇ + dt² q̈
         // and q̇⁺ = q̇ + dt q̈, Fx = [[I + dt² ∂q̈/∂q, dt I + dt² ∂q̈/∂q̇], [dt ∂q̈/∂q, I + dt ∂q̈/∂q̇]].
-        let (id_q, id_dq) = M::inverse_dynamics_partials(&c.tr, &dq, &c.ddq);
+        let (mut id_q, id_dq) = M::inverse_dynamics_partials(&c.tr, &dq, &c.ddq);
+        if self.hip_force != 0.0 {
+            // ∂q̈/∂q = M⁻¹ (∂τ_ext/∂q − ∂ID/∂q): the hip's x = l1 sin q1 (eq 3), so
+            // τ_ext = (l1 cos q1 F, 0, 0) and ∂τ_ext,1/∂q1 = −x_hip F.
+            id_q[(0, 0)] += M::points(&c.tr)[point::HIP][0] * self.hip_force;
+        }
         let minv = c.minv.matrix();
         let aq = minv * id_q;
         let av = minv * id_dq;

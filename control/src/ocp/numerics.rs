@@ -2,6 +2,7 @@
 //! once by `calc` and reused by `calc_diff` at the same point.
 
 use biped_dynamics::dynamics::{split_state, torque};
+use biped_dynamics::model::point;
 use biped_dynamics::{Model, SymInverse3, Trig};
 use nalgebra::{Matrix3, Vector3};
 
@@ -32,18 +33,27 @@ impl DynamicsCache {
     }
 
     #[inline(always)]
-    pub(super) fn compute<M: Model>(x: &State, u: &Control) -> Self {
-        Self::with_numerator::<M>(x, u).0
+    pub(super) fn compute<M: Model>(x: &State, u: &Control, hip_force: f64) -> Self {
+        Self::with_numerator::<M>(x, u, hip_force).0
     }
 
-    /// The cache at `(x, u)` and `n = adj(M) (B u − h)`, the numerator of `q̈ = n / det M`.
+    /// The cache at `(x, u)` and `n = adj(M) (B u + J_hip,xᵀ F − h)`, the numerator of
+    /// `q̈ = n / det M`.
     #[inline(always)]
-    pub(super) fn with_numerator<M: Model>(x: &State, u: &Control) -> (Self, Vector3<f64>) {
+    pub(super) fn with_numerator<M: Model>(
+        x: &State,
+        u: &Control,
+        hip_force: f64,
+    ) -> (Self, Vector3<f64>) {
         let (q, dq) = split_state(x);
         let tr = Trig::new_low_latency(&q);
         let (mm, h) = M::mass_and_bias(&tr, &dq);
         let minv = SymInverse3::new(&mm);
-        let n = minv.adj_times(&(torque(u) - h));
+        let mut tau = torque(u);
+        if hip_force != 0.0 {
+            tau += M::point_jacobians(&tr)[point::HIP].row(0).transpose() * hip_force;
+        }
+        let n = minv.adj_times(&(tau - h));
         let cache = Self {
             x: *x,
             u: *u,

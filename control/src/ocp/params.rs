@@ -118,6 +118,9 @@ pub struct OcpParams {
     pub convention: CostConvention,
     /// Interpolation of the running height reference.
     pub interpolation: ReferenceInterpolation,
+    /// A constant horizontal force on the hip (N, + forwards) in the dynamics, `τ_ext =
+    /// J_hip,xᵀ F` (report §3.5.1's perturbation, known to the planner; 0: none).
+    pub hip_force: f64,
 }
 
 impl Default for OcpParams {
@@ -166,6 +169,7 @@ impl OcpParams {
             weights: CostWeights::default(),
             convention: CostConvention::default(),
             interpolation: ReferenceInterpolation::default(),
+            hip_force: 0.0,
         }
     }
 
@@ -189,6 +193,12 @@ impl OcpParams {
                 .all(|v| v.is_finite());
         if !finite {
             return Err(OcpError("q0, q̇0, α, step and ground must be finite".into()));
+        }
+        if !self.hip_force.is_finite() {
+            return Err(OcpError(format!(
+                "hip_force = {} must be finite",
+                self.hip_force
+            )));
         }
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return Err(OcpError(format!("dt = {} must be positive", self.dt)));

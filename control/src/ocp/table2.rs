@@ -27,6 +27,7 @@ const fn row(
         steps: None,
         impact: None,
         interpolation: None,
+        hip_force: 0.0,
     }
 }
 
