@@ -54,6 +54,9 @@ pub struct TrackNode<M: Model = DefaultModel> {
 }
 
 /// A node of the hybrid horizon.
+// The nodes live in the horizon's vector and are rewritten in place every tick; boxing the
+// tracking node's weight matrix would allocate per tick.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MpcNode<M: Model = DefaultModel> {
     /// A running node of the report's problem.
