@@ -236,6 +236,46 @@ fn behind_the_filter_the_periodic_ilqr_walks_through_the_reports_noise() {
 }
 
 #[test]
+fn a_gait_planned_under_the_reports_backward_force_walks_under_it_and_the_same_unplanned_falls() {
+    // cli/presets/forced/: the limit cycle ilqr-tune found with −51 N in the planner's model.
+    let dir = tempfile::tempdir().unwrap();
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/presets/forced/ilqr-robust-0.8-force-51.toml"
+    );
+    let walk = |plan_force: &str| {
+        json(
+            &[
+                "ilqr-walk",
+                "--params",
+                file,
+                "--impact",
+                "hold",
+                "--hip-force",
+                "-51",
+                "--plan-force",
+                plan_force,
+                "--no-files",
+                "--json",
+            ],
+            dir.path(),
+        )
+    };
+    let planned = walk("-51");
+    assert_eq!(
+        planned["outcome"]["kind"], "completed",
+        "{}",
+        planned["outcome"]
+    );
+    assert_eq!(planned["params"]["hip_force"], -51.0);
+    let v = planned["steady"]["velocity"].as_f64().unwrap();
+    assert!(v > 0.6, "{v} m/s");
+    // The same x0, α, step and T planned without the force do not walk under it.
+    let unplanned = walk("0");
+    assert_ne!(unplanned["outcome"]["kind"], "completed");
+}
+
+#[test]
 fn bad_input_is_named() {
     fails_with(
         &["ilqr-walk", "--row", "vel-9"],
@@ -293,6 +333,9 @@ fn bad_input_is_named() {
         &["--estimator", "semi-implicit", "rk4"],
     );
     fails_with(&["ilqr-walk", "--estimator", "kalman"], &["--estimator"]);
+    fails_with(&["ilqr-walk", "--plan-force", "nan"], &["--plan-force"]);
+    fails_with(&["mpc-walk", "--plan-force", "inf"], &["--plan-force"]);
+    fails_with(&["mpc-walk", "--cost", "effort"], &["--cost"]);
     fails_with(
         &["robustness", "--standard", "walk-fast"],
         &["--standard", "walk-fast", "matched-0.88"],

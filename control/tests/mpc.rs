@@ -102,25 +102,7 @@ fn unperturbed_tracking_mpc_stays_on_the_plan() {
     // On the problem's own discretisation the plan costs nothing, so every tick's solution
     // is close to the plan's tail and the walk to the plan.
     let p = cycle();
-    let s = track_settings();
-    let mut c = MpcController::<M>::new(&p, s).unwrap();
-    let cfg = WalkConfig {
-        steps: 1,
-        integrator: s.plant_integrator(1),
-        output_period: Some(s.tick()),
-        ..WalkConfig::default()
-    };
-    let walk = Walker::<M>::new(cfg).unwrap().run(&p.x0(), &mut c);
-    assert!(walk.outcome.is_completed(), "{}", walk.outcome);
-    let plan = c.plan();
-    let mut dev: f64 = 0.0;
-    for smp in walk.samples.iter().filter(|s| !s.pre_impact && s.step == 1) {
-        let k = (smp.t_step / plan.dt()).round() as usize;
-        if k <= plan.nodes() {
-            let d = smp.x - plan.state(k);
-            dev = dev.max(d.fixed_rows::<3>(0).amax());
-        }
-    }
+    let (walk, dev, _) = first_step_off_the_plan(&p, track_settings(), 1);
     // Within the task MPC's tolerance on this plant: the phase reading takes the node whose
     // q1* is the last not above the measured q1, up to one node behind the plan's own.
     assert!(dev < 5e-4, "angles off the plan by {dev}");
@@ -231,6 +213,34 @@ fn horizon_sensitivity_across_the_impact_matches_finite_differences() {
     assert!(err < 1e-5, "relative error {err:e}");
 }
 
+/// One step of the MPC of `s` from `p`'s x0 on the plant of `substeps` steps per tick: the
+/// walk, the largest deviation of its angles from the plan at the ticks, and the controller.
+fn first_step_off_the_plan(
+    p: &IlqrParams,
+    s: MpcSettings,
+    substeps: usize,
+) -> (biped_sim::Walk, f64, MpcController<M>) {
+    let mut c = MpcController::<M>::new(p, s).unwrap();
+    let cfg = WalkConfig {
+        steps: 1,
+        integrator: s.plant_integrator(substeps),
+        output_period: Some(s.tick()),
+        ..WalkConfig::default()
+    };
+    let walk = Walker::<M>::new(cfg).unwrap().run(&p.x0(), &mut c);
+    assert!(walk.outcome.is_completed(), "{substeps}: {}", walk.outcome);
+    let plan = c.plan();
+    let mut dev: f64 = 0.0;
+    for smp in walk.samples.iter().filter(|s| !s.pre_impact && s.step == 1) {
+        let k = (smp.t_step / plan.dt()).round() as usize;
+        if k <= plan.nodes() {
+            let d = smp.x - plan.state(k);
+            dev = dev.max(d.fixed_rows::<3>(0).amax());
+        }
+    }
+    (walk, dev, c)
+}
+
 fn settings() -> MpcSettings {
     MpcSettings {
         iterations: 2,
@@ -255,24 +265,7 @@ fn unperturbed_mpc_reproduces_the_open_loop_optimum() {
             horizon,
             ..settings()
         };
-        let mut c = MpcController::<M>::new(&p, s).unwrap();
-        let cfg = WalkConfig {
-            steps: 1,
-            integrator: s.plant_integrator(substeps),
-            output_period: Some(s.tick()),
-            ..WalkConfig::default()
-        };
-        let walk = Walker::<M>::new(cfg).unwrap().run(&p.x0(), &mut c);
-        assert!(walk.outcome.is_completed(), "{substeps}: {}", walk.outcome);
-        let plan = c.plan();
-        let mut dev: f64 = 0.0;
-        for smp in walk.samples.iter().filter(|s| !s.pre_impact && s.step == 1) {
-            let k = (smp.t_step / plan.dt()).round() as usize;
-            if k <= plan.nodes() {
-                let d = smp.x - plan.state(k);
-                dev = dev.max(d.fixed_rows::<3>(0).amax());
-            }
-        }
+        let (walk, dev, c) = first_step_off_the_plan(&p, s, substeps);
         assert!(
             dev < tol_q,
             "{substeps} steps per tick, horizon {horizon} s: angles off the plan by {dev}"

@@ -140,6 +140,14 @@ struct Row {
     mismatch: Mismatch,
 }
 
+impl Row {
+    /// The controller's name, `+ekf` behind the filter.
+    fn label(&self) -> String {
+        let ekf = if self.estimator == "ekf" { "+ekf" } else { "" };
+        format!("{}{ekf}", self.controller)
+    }
+}
+
 /// The unperturbed walk on the mismatched plant.
 #[derive(Serialize)]
 struct Mismatch {
@@ -342,11 +350,7 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
             outln!(
                 "{:<5} {:<18} {:<16} does not complete the unperturbed walk ({} steps)",
                 r.gait,
-                format!(
-                    "{}{}",
-                    r.controller,
-                    if r.estimator == "ekf" { "+ekf" } else { "" }
-                ),
+                r.label(),
                 r.params,
                 settings.steps
             )?;
@@ -355,11 +359,7 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
         outln!(
             "{:<5} {:<18} {:<16} {:>7.4} {:>8.2} | {:>6.3} {:>16} {:>8.2} {:>6.1}mm | {:<12}",
             r.gait,
-            format!(
-                "{}{}",
-                r.controller,
-                if r.estimator == "ekf" { "+ekf" } else { "" }
-            ),
+            r.label(),
             r.params,
             r.velocity,
             r.cot,
@@ -421,10 +421,9 @@ fn chart(rows: &[Row], path: &Path) -> Result<()> {
         .iter()
         .map(|r| {
             format!(
-                "{} {}{}{}",
+                "{} {}{}",
                 r.gait,
-                r.controller,
-                if r.estimator == "ekf" { "+ekf" } else { "" },
+                r.label(),
                 if r.limits.nominal {
                     ""
                 } else {
