@@ -1019,14 +1019,7 @@ impl<M: Model> Walker<M> {
     ) -> Solution<7> {
         let cfg = &self.cfg;
         let u_max = cfg.u_max;
-        let rhs = SwingRhs::<M, C> {
-            ctrl,
-            step: k,
-            u_max,
-            hip_force: cfg.hip_force,
-            push: cfg.push.filter(|p| p.step == k + 1),
-            _model: PhantomData,
-        };
+        let push = cfg.push.filter(|p| p.step == k + 1);
         let ground = cfg.ground + cfg.terrain.map_or(0.0, |g| g.rise(k + 1));
         let events = event(
             move |_t, x: &Aug| {
@@ -1040,8 +1033,40 @@ impl<M: Model> Walker<M> {
             |_t: f64, x: &Aug| self.may_have_fallen(x) && self.fall_reason(&state_of(x)).is_some();
         let hooks = Hooks::new().events(events).abort(abort);
         let x0 = aug_of(x, 0.0);
+        // The push's step has a right-hand side of its own, so that every other step runs
+        // the unpushed one.
+        macro_rules! solve_with {
+            ($hooks:expr) => {
+                match push {
+                    None => self.solve(
+                        SwingRhs::<M, C, NoPush> {
+                            ctrl,
+                            step: k,
+                            u_max,
+                            hip_force: cfg.hip_force,
+                            push: NoPush,
+                            _model: PhantomData,
+                        },
+                        x0,
+                        $hooks,
+                    ),
+                    Some(p) => self.solve(
+                        SwingRhs::<M, C, Push> {
+                            ctrl,
+                            step: k,
+                            u_max,
+                            hip_force: cfg.hip_force,
+                            push: p,
+                            _model: PhantomData,
+                        },
+                        x0,
+                        $hooks,
+                    ),
+                }
+            };
+        }
         let result = match cfg.output_period {
-            None => self.solve(rhs, x0, hooks),
+            None => solve_with!(hooks),
             Some(period) => {
                 let step = k + 1;
                 let observer = |t: f64, x: &Aug| {
@@ -1056,7 +1081,7 @@ impl<M: Model> Walker<M> {
                         pre_impact: false,
                     })
                 };
-                self.solve(rhs, x0, hooks.observe(period, observer))
+                solve_with!(hooks.observe(period, observer))
             }
         };
         // The configuration was validated in `new`, so the integrators accept it.
@@ -1094,24 +1119,47 @@ impl<M: Model> Walker<M> {
 /// The swing-phase right-hand side `(q̇, q̈(q, q̇, u), p)` with `u = sat(controller)` and `p`
 /// the positive motor power. A struct rather than a closure so that it is always inlined into
 /// the integrator's stages.
-struct SwingRhs<'a, M, C> {
+struct SwingRhs<'a, M, C, P> {
     ctrl: &'a mut C,
     step: usize,
     u_max: f64,
     hip_force: f64,
-    /// The push, when it acts in this step.
-    push: Option<Push>,
+    /// The push of this step ([`NoPush`] in every other).
+    push: P,
     _model: PhantomData<M>,
 }
 
-impl<M: Model, C: Controller> Rhs<7> for SwingRhs<'_, M, C> {
+/// A horizontal force at the hip that depends on the time within a step.
+trait PushForce {
+    /// The force (N) at `t` of step `step` (1-based).
+    fn at(&self, step: usize, t: f64) -> f64;
+}
+
+/// No push: the force is 0 and folds away.
+struct NoPush;
+
+impl PushForce for NoPush {
+    #[inline(always)]
+    fn at(&self, _step: usize, _t: f64) -> f64 {
+        0.0
+    }
+}
+
+impl PushForce for Push {
+    #[inline(always)]
+    fn at(&self, step: usize, t: f64) -> f64 {
+        self.force(step, t)
+    }
+}
+
+impl<M: Model, C: Controller, P: PushForce> Rhs<7> for SwingRhs<'_, M, C, P> {
     #[inline(always)]
     fn eval(&mut self, t: f64, x: &Aug) -> Aug {
         let s = state_of(x);
         let u = saturate(self.ctrl.control(t, &s, self.step), self.u_max);
         let q = Vector3::new(x[0], x[1], x[2]);
         let dq = Vector3::new(x[3], x[4], x[5]);
-        let force = self.hip_force + self.push.map_or(0.0, |p| p.force(self.step + 1, t));
+        let force = self.hip_force + self.push.at(self.step + 1, t);
         let ddq = if force == 0.0 {
             swing_dynamics::<M>(&q, &dq, &u)
         } else {
