@@ -38,25 +38,54 @@ pub struct ImpactNode<M: Model = DefaultModel> {
 }
 
 /// A running node that tracks the plan: the report's semi-implicit Euler step with the cost
-/// `(x − x*)ᵀ Q (x − x*) + r |u − u*|²` (`Q`, `r` already ×dt) instead of the task's.
+/// `(Π e)ᵀ Q (Π e) + r |u − u*|²`, `e = x − x*`, `Π = I − t e₁ᵀ` the projection along the
+/// orbit tangent `d = t·d₁` and `Q` diagonal (`Q`, `r` already ×dt). Kept small: the horizon's
+/// nodes are rewritten every tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackNode<M: Model = DefaultModel> {
-    /// The dynamics (its own cost is not used).
-    pub model: BipedRunning<M>,
+    /// Time step (s).
+    pub dt: f64,
+    /// Torque bound (N·m).
+    pub u_max: f64,
+    /// Hip force in the dynamics (N).
+    pub hip_force: f64,
     /// The plan's state here.
     pub x_ref: State,
     /// The plan's control here.
     pub u_ref: Control,
-    /// State weight (symmetric, ×dt).
-    pub q: Matrix<NX, NX>,
+    /// `t = d / d₁` of the projection.
+    pub tangent: State,
+    /// Diagonal of the state weight (×dt).
+    pub q: State,
     /// Control weight (×dt).
     pub r: f64,
+    pub(crate) _model: core::marker::PhantomData<M>,
+}
+
+impl<M: Model> TrackNode<M> {
+    /// The dynamics: a running node without cost.
+    #[inline(always)]
+    fn model(&self) -> BipedRunning<M> {
+        BipedRunning::dynamics(self.dt, self.u_max, self.hip_force)
+    }
+
+    /// `Π e`.
+    #[inline(always)]
+    fn project(&self, e: &State) -> State {
+        e - self.tangent * e[0]
+    }
+
+    /// `Π`.
+    fn projection(&self) -> Matrix<NX, NX> {
+        let mut p = Matrix::<NX, NX>::identity();
+        for r in 0..NX {
+            p[(r, 0)] -= self.tangent[r];
+        }
+        p
+    }
 }
 
 /// A node of the hybrid horizon.
-// The nodes live in the horizon's vector and are rewritten in place every tick; boxing the
-// tracking node's weight matrix would allocate per tick.
-#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MpcNode<M: Model = DefaultModel> {
     /// A running node of the report's problem.
@@ -92,9 +121,9 @@ impl<M: Model> RunningModel<NX, NU> for MpcNode<M> {
         match self {
             MpcNode::Run(m) => m.calc(d, x, u),
             MpcNode::Track(m) => {
-                m.model.calc(d, x, u);
-                let (e, v) = (x - m.x_ref, u - m.u_ref);
-                d.cost = e.dot(&(m.q * e)) + m.r * v.norm_squared();
+                m.model().calc(d, x, u);
+                let (p, v) = (m.project(&(x - m.x_ref)), u - m.u_ref);
+                d.cost = p.dot(&p.component_mul(&m.q)) + m.r * v.norm_squared();
             }
             MpcNode::Impact(m) => {
                 d.xnext = ImpactNode::<M>::apply(x);
@@ -110,10 +139,15 @@ impl<M: Model> RunningModel<NX, NU> for MpcNode<M> {
         match self {
             MpcNode::Run(m) => m.calc_diff(d, x, u),
             MpcNode::Track(m) => {
-                m.model.calc_diff(d, x, u);
-                let (e, v) = (x - m.x_ref, u - m.u_ref);
-                d.lx = m.q * e * 2.0;
-                d.lxx = m.q * 2.0;
+                m.model().calc_diff(d, x, u);
+                let (p, v) = (m.project(&(x - m.x_ref)), u - m.u_ref);
+                // Πᵀ g = g − e₁ (tᵀ g) with g = 2 Q Π e; the Hessian is 2 Πᵀ Q Π.
+                let g = p.component_mul(&m.q) * 2.0;
+                let mut lx = g;
+                lx[0] -= m.tangent.dot(&g);
+                d.lx = lx;
+                let pi = m.projection();
+                d.lxx = pi.transpose() * Matrix::<NX, NX>::from_diagonal(&m.q) * pi * 2.0;
                 d.lu = v * (2.0 * m.r);
                 d.luu = Matrix::<NU, NU>::identity() * (2.0 * m.r);
                 d.lxu = Matrix::<NX, NU>::zeros();
@@ -172,7 +206,7 @@ impl<M: Model> MpcNode<M> {
     pub fn u_max(&self) -> f64 {
         match self {
             MpcNode::Run(m) => m.u_max,
-            MpcNode::Track(m) => m.model.u_max,
+            MpcNode::Track(m) => m.u_max,
             MpcNode::Impact(m) => m.u_max,
         }
     }

@@ -11,13 +11,14 @@ use super::nodes::{ImpactNode, MpcNode, TrackNode, ValueTerminal};
 use crate::ocp::{BipedOcp, BipedRunning, BipedTerminal, Control, Gain, State};
 use crate::periodic::{PeriodicGains, PeriodicWeights};
 use crate::Matrix;
-use nalgebra::{Matrix6, Vector6};
 
 /// The tracking costs of a plan (see [`CyclePlan::with_tracking`]).
 #[derive(Clone, Debug)]
 struct Tracking {
-    /// `Π_kᵀ Q Π_k` per running node (×dt).
-    q: Vec<Matrix<6, 6>>,
+    /// Diagonal of `Q` (×dt).
+    q: State,
+    /// `t_k = d_k / d_k,1` of the projections `Π_k = I − t_k e₁ᵀ`, per running node.
+    tangents: Vec<State>,
     /// `r` (×dt).
     r: f64,
     /// `2 Π_kᵀ P_k Π_k`, `k = 0 … N`: the Hessians of the periodic value function.
@@ -66,13 +67,12 @@ impl<M: Model> CyclePlan<M> {
     /// `(x − x*_k)ᵀ Π_kᵀ P_k Π_k (x − x*_k)`. Unconstrained, a long horizon then plays the
     /// orbit-stabilising gains; with the torque box, it plans around the saturation.
     pub fn with_tracking(mut self, g: &PeriodicGains, w: &PeriodicWeights) -> Self {
-        let q = Matrix6::from_diagonal(&Vector6::from(w.q)) * self.dt;
         let n = self.nodes();
         self.tracking = Some(Tracking {
-            q: (0..n)
+            q: State::from(w.q) * self.dt,
+            tangents: (0..n)
                 .map(|k| {
-                    let p = &g.projections[k];
-                    p.transpose() * q * p
+                    State::from_fn(|r, _| f64::from(u8::from(r == 0)) - g.projections[k][(r, 0)])
                 })
                 .collect(),
             r: w.r * self.dt,
@@ -118,13 +118,20 @@ impl<M: Model> CyclePlan<M> {
         let last = &self.running[n - 1];
         match (&self.tracking, p < n) {
             (None, true) => MpcNode::Run(self.running[p]),
-            (Some(t), true) => MpcNode::Track(TrackNode {
-                model: self.running[p],
-                x_ref: self.xs[p],
-                u_ref: self.us[p],
-                q: t.q[p],
-                r: t.r,
-            }),
+            (Some(t), true) => {
+                let m = &self.running[p];
+                MpcNode::Track(TrackNode {
+                    dt: m.dt,
+                    u_max: m.u_max,
+                    hip_force: m.hip_force,
+                    x_ref: self.xs[p],
+                    u_ref: self.us[p],
+                    tangent: t.tangents[p],
+                    q: t.q,
+                    r: t.r,
+                    _model: core::marker::PhantomData,
+                })
+            }
             (None, false) => MpcNode::Impact(ImpactNode {
                 step_cost: self.terminal,
                 next_x: self.xs[0],

@@ -54,6 +54,22 @@ impl<M: Model> BipedRunning<M> {
         }
     }
 
+    /// A node with the dynamics of step `dt`, torque bound `u_max` and hip force `hip_force`
+    /// and no cost.
+    pub fn dynamics(dt: f64, u_max: f64, hip_force: f64) -> Self {
+        Self {
+            dt,
+            z_ref: 0.0,
+            alpha: 0.0,
+            w_foot: 0.0,
+            w_torso: 0.0,
+            w_control: 0.0,
+            u_max,
+            hip_force,
+            _model: PhantomData,
+        }
+    }
+
     /// The differential (not ×dt) cost terms at `(x, u)`: foot height, torso, control.
     pub fn cost_terms(&self, x: &State, u: &Control) -> [f64; 3] {
         let z = M::swing_foot(&Trig::new(&Vector3::new(x[0], x[1], x[2])))[1];
