@@ -297,15 +297,7 @@ fn walk_and_report(
     let described = Described {
         heading: format!(
             "{} {} (iLQR controller, impacts: {policy}, plan read: {})",
-            if !r.is_row {
-                "parameters file"
-            } else if CYCLE_PRESETS.iter().any(|p| p.0 == r.label) {
-                "preset"
-            } else if r.label == ROBUST_ROW_NAME {
-                "report §3.5.1 row"
-            } else {
-                "Table 2 row"
-            },
+            params_kind(&r.label, r.is_row),
             r.label,
             r.params.interpolation.unwrap_or_default()
         ),
@@ -333,6 +325,20 @@ fn walk_and_report(
         params.write(&path)?;
         Ok(path)
     })
+}
+
+/// What iLQR parameters named `label` are, for a heading: a parameters file, a preset, the
+/// report's §3.5.1 row or a Table 2 row.
+pub(crate) fn params_kind(label: &str, is_row: bool) -> &'static str {
+    if !is_row {
+        "parameters file"
+    } else if CYCLE_PRESETS.iter().any(|p| p.0 == label) {
+        "preset"
+    } else if label == ROBUST_ROW_NAME {
+        "report §3.5.1 row"
+    } else {
+        "Table 2 row"
+    }
 }
 
 /// Impact times against the plan's `T`: mean, earliest and latest `duration − T` (s).

@@ -2,7 +2,7 @@
 //! re-solved at every tick over a receding horizon that crosses the impact) on the hybrid
 //! simulator, with the outputs of `ilqr-walk` plus the per-tick solve times and iterations.
 
-use crate::cmd::ilqr::{self, CYCLE_PRESETS, CYCLE_ROW};
+use crate::cmd::ilqr::{self, CYCLE_ROW};
 use crate::cmd::walk::{self, Described, Output, OutputArgs};
 use crate::perturb::{self, PerturbationArgs};
 use anyhow::{bail, Result};
@@ -12,7 +12,6 @@ use biped_control::mpc::{
     DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS,
     MAX_SUBSTEPS,
 };
-use biped_control::ocp::ROBUST_ROW_NAME;
 use biped_control::walking::{IlqrParams, IlqrStats, ImpactPolicy};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::{Controller, State as SimState, U_MAX};
@@ -251,15 +250,7 @@ pub fn run(a: Args) -> Result<()> {
     fields.insert("impact_timing".into(), json!(timing));
     fields.insert("cycle_residuals".into(), json!(residuals));
 
-    let kind = if !is_row {
-        "parameters file"
-    } else if CYCLE_PRESETS.iter().any(|p| p.0 == label) {
-        "preset"
-    } else if label == ROBUST_ROW_NAME {
-        "report §3.5.1 row"
-    } else {
-        "Table 2 row"
-    };
+    let kind = ilqr::params_kind(&label, is_row);
     let p = &params;
     let mut footer = ilqr::footer(
         &timing,
