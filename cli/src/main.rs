@@ -44,6 +44,8 @@ enum Command {
     IlqrTune(cmd::ilqr::TuneArgs),
     /// Walk with model-predictive control: the report's problem re-solved at every tick (1 kHz) over a horizon that crosses the impact; outputs as `ilqr-walk` plus per-tick solve times.
     MpcWalk(cmd::mpc::Args),
+    /// Walk with a library of gaits planned under constant hip forces, switched on the force a filter estimates from the sensors; outputs as `walk` plus the switches and the estimate.
+    ScheduleWalk(cmd::schedule::Args),
     /// Standard vs iLQR controller at matched speed: cost of transport and the largest joint-state noise and hip force survived (report §3.5.1).
     Robustness(cmd::robustness::Args),
     /// A gait as a periodic orbit: fixed point of the step map, Floquet multipliers, gait sensitivity norm and basin estimate, for the standard or the iLQR controller.
@@ -84,6 +86,7 @@ fn main() -> ExitCode {
         Command::IlqrWalk(a) => cmd::ilqr::run_walk(a),
         Command::IlqrTune(a) => cmd::ilqr::run_tune(a),
         Command::MpcWalk(a) => cmd::mpc::run(a),
+        Command::ScheduleWalk(a) => cmd::schedule::run(a),
         Command::Robustness(a) => cmd::robustness::run(a),
         Command::Cycle(a) => cmd::cycle::run(a),
         Command::Report(a) => cmd::report::run(a),

@@ -275,6 +275,56 @@ fn a_gait_planned_under_the_reports_backward_force_walks_under_it_and_the_same_u
     assert_ne!(unplanned["outcome"]["kind"], "completed");
 }
 
+/// `schedule-walk`: under −30 N, which robust-0.8's controller alone does not survive, the
+/// filter finds the force, the schedule steps through the gaits planned under −20 and −30 N
+/// in the first step and walks 30 steps; without a force it keeps robust-0.8.
+#[test]
+fn the_force_schedule_finds_the_force_and_walks_where_one_gait_falls() {
+    let dir = tempfile::tempdir().unwrap();
+    let sched = |force: &str| {
+        json(
+            &[
+                "schedule-walk",
+                "--hip-force",
+                force,
+                "--no-files",
+                "--json",
+            ],
+            dir.path(),
+        )
+    };
+    let alone = json(
+        &[
+            "ilqr-walk",
+            "--row",
+            "robust-0.8",
+            "--hip-force",
+            "-30",
+            "--no-files",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert_ne!(alone["outcome"]["kind"], "completed");
+    let w = sched("-30");
+    assert_eq!(w["outcome"]["kind"], "completed", "{}", w["outcome"]);
+    let s = &w["schedule"];
+    let f = s["force_estimate"].as_f64().unwrap();
+    assert!((f + 30.0).abs() < 1.0, "estimate {f} N");
+    let gaits = s["gaits"].as_array().unwrap();
+    let planned =
+        |i: &serde_json::Value| gaits[i.as_u64().unwrap() as usize]["planned_force"].clone();
+    assert_eq!(planned(&s["final_gait"]), -30.0);
+    let switches = s["switches"].as_array().unwrap();
+    assert_eq!(switches.len(), 2, "{switches:?}");
+    assert_eq!(planned(&switches[0]["to"]), -20.0);
+    assert!(switches.iter().all(|x| x["step"] == 0));
+    let w0 = sched("0");
+    assert_eq!(w0["outcome"]["kind"], "completed");
+    assert!(w0["schedule"]["switches"].as_array().unwrap().is_empty());
+    assert!(w0["schedule"]["force_estimate"].as_f64().unwrap().abs() < 1.0);
+}
+
 #[test]
 fn bad_input_is_named() {
     fails_with(
@@ -327,6 +377,30 @@ fn bad_input_is_named() {
         &["--push-at"],
     );
     fails_with(&["ilqr-walk", "--terrain", "-0.01"], &["--terrain"]);
+    fails_with(
+        &["schedule-walk", "--schedule", "missing.toml"],
+        &["--schedule", "missing.toml"],
+    );
+    let sch = dir.path().join("sched.toml");
+    std::fs::write(&sch, "[[gait]]\nparams = \"robust-0.8\"\nfrom = 5.0\n").unwrap();
+    fails_with(
+        &["schedule-walk", "--schedule", sch.to_str().unwrap()],
+        &["sched.toml", "0 N"],
+    );
+    std::fs::write(&sch, "[[gait]]\nparams = \"robust-0.8\"\nspeed = 1\n").unwrap();
+    fails_with(
+        &["schedule-walk", "--schedule", sch.to_str().unwrap()],
+        &["sched.toml", "speed"],
+    );
+    std::fs::write(
+        &sch,
+        "[[gait]]\nparams = \"robust-0.8\"\nimpact = \"bounce\"\n",
+    )
+    .unwrap();
+    fails_with(
+        &["schedule-walk", "--schedule", sch.to_str().unwrap()],
+        &["sched.toml", "gait 1", "impact"],
+    );
     fails_with(&["walk", "--noise-q", "0.1,-0.1,0.1"], &["--noise-q"]);
     fails_with(
         &["walk", "--estimator", "ekf", "--integrator", "rk4"],

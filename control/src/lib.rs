@@ -14,6 +14,7 @@
 //! * [`poincare`] — a gait as a periodic orbit: fixed point, Floquet multipliers, gait
 //!   sensitivity norm and basin of the step map of any controller;
 //! * [`robustness`] — the perturbation tests of §3.5.1;
+//! * [`schedule`] — gaits planned under hip forces, switched on the force a filter estimates;
 //! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
 //! * [`files`] — reading a controller's parameters file as the kind a command needs;
 //! * [`limits`] — the bounds of the inputs, shared by the library, the files and the flags.
@@ -28,6 +29,7 @@ pub mod ocp;
 pub mod periodic;
 pub mod poincare;
 pub mod robustness;
+pub mod schedule;
 pub mod tune;
 pub mod walking;
 

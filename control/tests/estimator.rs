@@ -66,3 +66,76 @@ fn a_tick_does_not_allocate() {
     assert_eq!(n, 0);
     assert!(ekf.covariance().iter().all(|v| v.is_finite()));
 }
+
+/// `∂x⁺/∂F` of the model step against central differences of the step in the hip force.
+#[test]
+fn the_force_derivative_matches_finite_differences() {
+    use biped_control::ocp::BipedRunning;
+    use box_fddp::action::{RunningData, RunningModel};
+    let mut ocp = BipedOcp::<M>::from_row("robust-0.8").unwrap();
+    ocp.solve();
+    for k in [0, 100, 300] {
+        let (x, u) = (ocp.xs()[k], ocp.us()[k]);
+        let at = |f: f64| {
+            let m = BipedRunning::<M>::dynamics(1e-3, 30.0, f);
+            let mut d = RunningData::new(m.create_extra());
+            m.calc(&mut d, &x, &u);
+            (m, d)
+        };
+        let (m, d) = at(-20.0);
+        let analytic = m.force_derivative(&d);
+        let h = 1e-3;
+        let fd = (at(-20.0 + h).1.xnext - at(-20.0 - h).1.xnext) / (2.0 * h);
+        let err = (analytic - fd).amax();
+        assert!(
+            err < 1e-9 * fd.amax().max(1e-12) + 1e-14,
+            "node {k}: {analytic} vs {fd}"
+        );
+        assert!(analytic.amax() > 0.0);
+    }
+}
+
+/// The seven-state filter on a noiseless walk of the model under a constant hip force of
+/// −30 N (the plan's controls, rolled out with the force): from its prior 0 ± 30 N the force
+/// estimate comes within 0.5 N of the truth in 200 ticks, its standard deviation falls tenfold
+/// and the state estimate follows the truth.
+#[test]
+fn the_force_filter_finds_a_constant_hip_force() {
+    use biped_control::estimator::{ForceFilter, Observation};
+    use biped_control::ocp::BipedRunning;
+    use box_fddp::action::{RunningData, RunningModel};
+    let mut ocp = BipedOcp::<M>::from_row("robust-0.8").unwrap();
+    ocp.solve();
+    let force = -30.0;
+    let m = BipedRunning::<M>::dynamics(1e-3, 30.0, force);
+    let mut d = RunningData::new(m.create_extra());
+    let mut xs = vec![ocp.xs()[0]];
+    for u in ocp.us().iter().take(250) {
+        m.calc(&mut d, xs.last().unwrap(), u);
+        xs.push(d.xnext);
+    }
+    let s = EkfSettings::for_sensors([1e-3, 1.5e-3, 1e-3], [3e-2, 2e-2, 1.2e-2], 30.0);
+    let mut f = ForceFilter::<M>::new_with_force(ocp.params(), s, 30.0, 0.0);
+    f.reset(0);
+    let sigma0 = f.force_sigma();
+    for (k, x) in xs.iter().enumerate().take(250) {
+        assert_eq!(f.observe(k as f64 * 1e-3, x, 0), Observation::Tick);
+        let u = ocp.us()[k];
+        f.record(Vector2::new(u[0], u[1]));
+        if k == 200 {
+            assert!(
+                (f.force() - force).abs() < 0.5,
+                "after 200 ticks: {} ± {}",
+                f.force(),
+                f.force_sigma()
+            );
+        }
+    }
+    assert!((f.force() - force).abs() < 0.5, "{}", f.force());
+    assert!(
+        f.force_sigma() < 0.1 * sigma0,
+        "σ {} from {sigma0}",
+        f.force_sigma()
+    );
+    assert!((f.state() - xs[249]).amax() < 1e-3);
+}

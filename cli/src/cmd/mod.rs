@@ -10,6 +10,7 @@ pub mod mpc;
 pub mod ocp;
 pub mod report;
 pub mod robustness;
+pub mod schedule;
 pub mod suite;
 pub mod tune;
 pub mod walk;

@@ -82,6 +82,18 @@ impl<M: Model> BipedRunning<M> {
     }
 }
 
+impl<M: Model> BipedRunning<M> {
+    /// `∂x⁺/∂F`, the step's derivative in the hip force `F` at the point of the last `calc`
+    /// or `calc_diff` of `d`: `q̈` gains `M⁻¹ J_hip,xᵀ` per newton, so
+    /// `∂q⁺/∂F = dt² M⁻¹ J_hip,xᵀ` and `∂q̇⁺/∂F = dt M⁻¹ J_hip,xᵀ`.
+    pub fn force_derivative(&self, d: &RunningData<NX, NU, DynamicsCache>) -> State {
+        let c = &d.extra;
+        let a = c.minv.matrix() * M::point_jacobians(&c.tr)[point::HIP].row(0).transpose();
+        let dt = self.dt;
+        state(&(a * (dt * dt)), &(a * dt))
+    }
+}
+
 impl<M: Model> RunningModel<NX, NU> for BipedRunning<M> {
     type Extra = DynamicsCache;
 

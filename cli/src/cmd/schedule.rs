@@ -1,0 +1,391 @@
+//! `biped schedule-walk`: walking with a library of gaits planned under constant hip forces,
+//! switched on the force a filter estimates from the joint sensors (report §3.5.1's
+//! disturbance, which no single gait survives over the whole [−51, 18] N).
+
+use crate::cmd::walk::{self, Described, Output, OutputArgs};
+use crate::perturb::{self, PerturbationArgs, FILTERED_PLANT_DT};
+use anyhow::{bail, Context, Result};
+use biped_control::estimator::EkfSettings;
+use biped_control::mpc::{MpcController, MpcCost, MpcSettings, PlanIndex};
+use biped_control::schedule::{ForceScheduled, ScheduleSettings, ScheduledGait, SwitchAt};
+use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
+use biped_dynamics::{DefaultModel as M, Model};
+use biped_sim::control::{Controller, U_MAX};
+use biped_sim::disturbance::NoisyController;
+use biped_sim::{Integrator, Metrics, WalkConfig, Walker};
+use serde::Deserialize;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The built-in library `forced` and the files it names.
+const FORCED: [(&str, &str); 6] = [
+    (
+        "schedule.toml",
+        include_str!("../../presets/forced/schedule.toml"),
+    ),
+    (
+        "ilqr-robust-0.8-force-10.toml",
+        include_str!("../../presets/forced/ilqr-robust-0.8-force-10.toml"),
+    ),
+    (
+        "ilqr-robust-0.8-force-20.toml",
+        include_str!("../../presets/forced/ilqr-robust-0.8-force-20.toml"),
+    ),
+    (
+        "ilqr-robust-0.8-force-30.toml",
+        include_str!("../../presets/forced/ilqr-robust-0.8-force-30.toml"),
+    ),
+    (
+        "ilqr-robust-0.8-force-40.toml",
+        include_str!("../../presets/forced/ilqr-robust-0.8-force-40.toml"),
+    ),
+    (
+        "ilqr-robust-0.8-force-51.toml",
+        include_str!("../../presets/forced/ilqr-robust-0.8-force-51.toml"),
+    ),
+];
+
+/// Where the built-in library's files live in the source tree (for messages).
+const FORCED_DIR: &str = "cli/presets/forced";
+
+/// The horizon of the scheduled tracking MPC (s), the suite's.
+pub const MPC_HORIZON: f64 = crate::cmd::suite::TRACK_HORIZON;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The gait library: `forced` (built in: robust-0.8 and the gaits planned under −20 to
+    /// −51 N, cli/presets/forced/schedule.toml) or a schedule file (TOML: [[gait]] tables with
+    /// `params` (a report row or a parameters file, relative to the schedule file), `impact`,
+    /// and the band `from`, `to` of estimated forces in N).
+    #[arg(long, value_name = "NAME|FILE", default_value = "forced")]
+    schedule: String,
+    /// What plays each gait: `ilqr` (the iLQR controller with the gait's `impact`) or `mpc`
+    /// (the tracking MPC read by phase over a 0.1 s horizon, no time budget).
+    #[arg(long, value_parser = ["ilqr", "mpc"], default_value = "ilqr")]
+    controller: String,
+    /// When another gait may take over: at a `touchdown` (where every gait's plan starts) or
+    /// at any `tick` (the plans are read by phase), at most one neighbouring gait per switch.
+    #[arg(long, value_parser = ["touchdown", "tick"], default_value = "tick")]
+    switch: String,
+    /// With --switch tick, the shortest time between two switches, ms.
+    #[arg(long, value_name = "MS", default_value_t = 50, value_parser = crate::args::whole_in(1, 10_000), allow_hyphen_values = true)]
+    dwell: u64,
+    /// Steps (impacts) to walk.
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    steps: Option<String>,
+    /// Start the run at this state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) instead of the
+    /// first gait's x0.
+    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3,D1,D2,D3")]
+    x_start: Option<String>,
+    #[command(flatten)]
+    perturb: PerturbationArgs,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+/// A `[[gait]]` of a schedule file.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GaitEntry {
+    params: String,
+    impact: Option<String>,
+    from: Option<f64>,
+    to: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScheduleFile {
+    gait: Vec<GaitEntry>,
+}
+
+/// A gait of the library as read.
+#[derive(Clone, Debug, serde::Serialize)]
+pub(crate) struct GaitSpec {
+    pub name: String,
+    pub params: IlqrParams,
+    pub impact: ImpactPolicy,
+    pub band: (f64, f64),
+}
+
+/// Reads the library `spec` (`forced` or a file), naming the file and key of what is wrong.
+pub(crate) fn load(spec: &str) -> Result<(String, Vec<GaitSpec>)> {
+    let (label, origin, text, builtin) = if spec == "forced" {
+        (
+            "forced".to_string(),
+            PathBuf::from(FORCED_DIR).join("schedule.toml"),
+            FORCED[0].1.to_string(),
+            true,
+        )
+    } else {
+        let path = PathBuf::from(spec);
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("--schedule: cannot read {}", path.display()))?;
+        let label = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "schedule".into());
+        (label, path, text, false)
+    };
+    let file: ScheduleFile = toml::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("--schedule {}: {}", origin.display(), e.message()))?;
+    if file.gait.is_empty() {
+        bail!("--schedule {}: no [[gait]]", origin.display());
+    }
+    let dir = origin.parent().unwrap_or(Path::new("."));
+    let mut gaits = Vec::with_capacity(file.gait.len());
+    for (i, g) in file.gait.iter().enumerate() {
+        let at = format!("--schedule {}: gait {}", origin.display(), i + 1);
+        let params = if let Ok(p) = IlqrParams::row(&g.params) {
+            p
+        } else if builtin {
+            let text = FORCED
+                .iter()
+                .find(|f| f.0 == g.params)
+                .with_context(|| format!("{at}: params = `{}` is not built in", g.params))?
+                .1;
+            IlqrParams::from_toml(text, &dir.join(&g.params))?
+        } else {
+            let path = dir.join(&g.params);
+            crate::args::ilqr_params(&format!("{at}: params"), "biped ilqr-walk --params", &path)?
+        };
+        let impact = match &g.impact {
+            Some(s) => s
+                .parse()
+                .map_err(|e: String| anyhow::anyhow!("{at}: impact: {e}"))?,
+            None => ImpactPolicy::default(),
+        };
+        let band = (
+            g.from.unwrap_or(f64::NEG_INFINITY),
+            g.to.unwrap_or(f64::INFINITY),
+        );
+        if band.0.is_nan() || band.1.is_nan() || band.0 >= band.1 {
+            bail!(
+                "{at}: from = {} and to = {} are not a non-empty band of forces (N)",
+                band.0,
+                band.1
+            );
+        }
+        let name = g
+            .params
+            .strip_suffix(".toml")
+            .unwrap_or(&g.params)
+            .to_string();
+        gaits.push(GaitSpec {
+            name,
+            params,
+            impact,
+            band,
+        });
+    }
+    if !gaits.iter().any(|g| g.band.0 <= 0.0 && 0.0 < g.band.1) {
+        bail!(
+            "--schedule {}: no gait's band holds 0 N, the force the estimate starts from",
+            origin.display()
+        );
+    }
+    Ok((label, gaits))
+}
+
+/// The tracking MPC of a scheduled gait.
+pub(crate) fn mpc_settings() -> MpcSettings {
+    MpcSettings {
+        horizon: MPC_HORIZON,
+        index: PlanIndex::Phase,
+        cost: MpcCost::Track,
+        time_budget: f64::INFINITY,
+        ..MpcSettings::default()
+    }
+}
+
+/// The controllers of a library (`mpc`: the tracking MPC, else the iLQR controller).
+pub(crate) fn build(
+    gaits: &[GaitSpec],
+    mpc: bool,
+) -> Result<Vec<ScheduledGait<Box<dyn Controller + Send>>>> {
+    gaits
+        .iter()
+        .map(|g| {
+            let controller: Box<dyn Controller + Send> = if mpc {
+                Box::new(
+                    MpcController::<M>::new(&g.params, mpc_settings())
+                        .map_err(|e| anyhow::anyhow!("gait {}: {e}", g.name))?,
+                )
+            } else {
+                Box::new(
+                    IlqrController::<M>::new(&g.params, g.impact)
+                        .map_err(|e| anyhow::anyhow!("gait {}: iLQR parameters: {e}", g.name))?,
+                )
+            };
+            Ok(ScheduledGait {
+                name: g.name.clone(),
+                planned_force: g.params.hip_force,
+                band: g.band,
+                controller,
+            })
+        })
+        .collect()
+}
+
+/// The band in words: `[−25, −10) N`, `≥ −10 N`, `< −45.5 N`.
+fn band_text(b: (f64, f64)) -> String {
+    match (b.0.is_finite(), b.1.is_finite()) {
+        (true, true) => format!("[{}, {}) N", b.0, b.1),
+        (true, false) => format!("≥ {} N", b.0),
+        (false, true) => format!("< {} N", b.1),
+        (false, false) => "any force".into(),
+    }
+}
+
+pub fn run(a: Args) -> Result<()> {
+    let x_start = a
+        .x_start
+        .as_deref()
+        .map(|s| walk::x_start("--x-start", s))
+        .transpose()?;
+    let (label, specs) = load(&a.schedule)?;
+    let mpc = a.controller == "mpc";
+    let steps = walk::steps(&a.steps, None)?;
+    let mut cfg = WalkConfig {
+        steps,
+        integrator: Integrator::SemiImplicit {
+            dt: FILTERED_PLANT_DT,
+        },
+        ..WalkConfig::default()
+    };
+    let (out_dir, anim) = a.output.resolve(
+        format!("out/schedule-walk-{label}"),
+        format!("{label} (force schedule, {})", M::NAME),
+        &mut cfg,
+    )?;
+    let noise = a.perturb.apply(&mut cfg)?;
+    let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
+    let settings = ScheduleSettings {
+        switch_at: if a.switch == "tick" {
+            SwitchAt::Tick
+        } else {
+            SwitchAt::Touchdown
+        },
+        dwell_ticks: a.dwell as usize,
+        ..ScheduleSettings::new(EkfSettings::for_sensors(sq, sdq, U_MAX))
+    };
+    let start_gait = specs
+        .iter()
+        .position(|g| g.band.0 <= 0.0 && 0.0 < g.band.1)
+        .unwrap_or(0);
+    let ocp = specs[start_gait].params.ocp();
+    let mut sched = ForceScheduled::<_, M>::new(build(&specs, mpc)?, &ocp, settings)
+        .map_err(|e| anyhow::anyhow!("--schedule {}: {e}", a.schedule))?;
+    let x0 = x_start.unwrap_or_else(|| specs[start_gait].params.x0());
+    let walker = Walker::<M>::new(cfg)?;
+    let bar = crate::progress::bar(
+        a.quiet || a.output.json || !mpc,
+        "{spinner} [{elapsed_precise}] {msg}",
+    );
+    bar.set_message("(scheduled MPC)");
+    let start = Instant::now();
+    let walk = match noise {
+        Some(n) => walker.run(&x0, &mut NoisyController::new(&mut sched, n)),
+        None => walker.run(&x0, &mut sched),
+    };
+    let wall = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let metrics = Metrics::of(&walk);
+    let force = sched.filter().force();
+    let sigma = sched.filter().force_sigma();
+    let switches = sched.switches().to_vec();
+
+    let mut fields = serde_json::Map::new();
+    fields.insert("controller".into(), json!("schedule"));
+    let gaits_json: Vec<_> = specs
+        .iter()
+        .map(|g| {
+            json!({"name": g.name, "planned_force": g.params.hip_force,
+                   "from": g.band.0.is_finite().then_some(g.band.0),
+                   "to": g.band.1.is_finite().then_some(g.band.1),
+                   "impact": (!mpc).then_some(g.impact)})
+        })
+        .collect();
+    fields.insert(
+        "schedule".into(),
+        json!({
+            "name": label, "controller": a.controller, "gaits": gaits_json,
+            "settings": settings, "start_gait": start_gait,
+            "switches": switches, "final_gait": sched.active(),
+            "force_estimate": force, "force_sigma": sigma,
+        }),
+    );
+    if let Some(x) = &x_start {
+        fields.insert("x_start".into(), json!(x.as_slice()));
+    }
+    perturb::json_fields(&mut fields, &cfg, noise.as_ref());
+
+    let mut footer: Vec<String> = switches
+        .iter()
+        .map(|s| {
+            format!(
+                "gait switch in step {} at t = {:.3} s: {} → {} (estimated force {:.1} N)",
+                s.step + 1,
+                s.t,
+                specs[s.from].name,
+                specs[s.to].name,
+                s.force
+            )
+        })
+        .collect();
+    if switches.is_empty() {
+        footer.push(format!(
+            "no gait switch: {} walked throughout",
+            specs[start_gait].name
+        ));
+    }
+    footer.push(format!(
+        "estimated hip force at the end: {force:.2} ± {sigma:.2} N (gait {})",
+        specs[sched.active()].name
+    ));
+    let described = Described {
+        heading: format!(
+            "force schedule {label} ({} gaits, {}, behind a filter of the state and the hip force at 1 kHz)",
+            specs.len(),
+            if mpc { "tracking MPC" } else { "iLQR controller" },
+        ),
+        details: specs
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                format!(
+                    "  gait {}: {} (planned under {} N{}), for estimates {}",
+                    i + 1,
+                    g.name,
+                    g.params.hip_force,
+                    if mpc {
+                        String::new()
+                    } else {
+                        format!(", impacts: {}", g.impact)
+                    },
+                    band_text(g.band)
+                )
+            })
+            .chain(x_start.as_ref().map(walk::x_start_line))
+            .chain(perturb::lines(&cfg, noise.as_ref()))
+            .collect(),
+        fields,
+        footer,
+    };
+    let out = Output {
+        cfg: &cfg,
+        out_dir: out_dir.as_deref(),
+        anim: &anim,
+        json: a.output.json,
+    };
+    walk::report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
+        let path = dir.join("schedule.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&specs)? + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(path)
+    })
+}
