@@ -325,6 +325,40 @@ fn the_force_schedule_finds_the_force_and_walks_where_one_gait_falls() {
     assert!(w0["schedule"]["force_estimate"].as_f64().unwrap().abs() < 1.0);
 }
 
+/// In the suite, the schedule (one row, at 0.8 m/s, behind its own filter) survives a larger
+/// backward force than robust-0.8's periodic controller alone, on the same plant and filter.
+#[test]
+fn the_suite_measures_the_schedule_beyond_its_first_gait() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = json(
+        &[
+            "robustness",
+            "--controllers",
+            "scheduled,ilqr-periodic",
+            "--gaits",
+            "0.8",
+            "--estimator",
+            "ekf",
+            "--steps",
+            "10",
+            "--seeds",
+            "1",
+            "--iterations",
+            "4",
+            "--json",
+        ],
+        dir.path(),
+    );
+    let rows = j["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{rows:?}");
+    let row = |c: &str| rows.iter().find(|r| r["controller"] == c).unwrap();
+    let (s, p) = (row("scheduled"), row("ilqr-periodic"));
+    assert_eq!(s["estimator"], "ekf-force");
+    assert_eq!(s["params"], "forced");
+    let min = |r: &serde_json::Value| r["limits"]["hip_force_min"].as_f64().unwrap();
+    assert!(min(s) < min(p) - 10.0, "{} vs {}", min(s), min(p));
+}
+
 #[test]
 fn bad_input_is_named() {
     fails_with(

@@ -70,16 +70,16 @@ pub enum SwitchAt {
 }
 
 impl ScheduleSettings {
-    /// The filter of `ekf` with a force prior of 30 N, a random walk of 0.5 N per tick and a
-    /// hysteresis of 2 N.
+    /// The filter of `ekf` with a force prior of 30 N, a random walk of 0.5 N per tick, a
+    /// hysteresis of 2 N, and switches at any tick at least 50 ticks apart.
     pub fn new(ekf: EkfSettings) -> Self {
         Self {
             ekf,
             sigma_force: 30.0,
             sigma_force_walk: 0.5,
             hysteresis: 2.0,
-            switch_at: SwitchAt::Touchdown,
-            dwell_ticks: 100,
+            switch_at: SwitchAt::Tick,
+            dwell_ticks: 50,
         }
     }
 }

@@ -10,6 +10,7 @@ use biped_control::mpc::{
 use biped_control::robustness::{
     suite, SuiteLimits, SuiteSettings, REPORT_FORCE, REPORT_SIGMA_DQ, REPORT_SIGMA_Q,
 };
+use biped_control::schedule::{ForceScheduled, ScheduleSettings};
 use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
 use biped_dynamics::{with_model, DefaultModel as M};
 use biped_sim::control::{Controller, U_MAX};
@@ -26,7 +27,7 @@ pub const GAITS: [(&str, &str, &str); 2] = [
 ];
 
 /// The controllers `--controllers` names; `ilqr` is every impact policy, `mpc` both costs.
-pub const CONTROLLERS: [&str; 8] = [
+pub const CONTROLLERS: [&str; 10] = [
     "standard",
     "ilqr",
     "ilqr-hold",
@@ -35,7 +36,22 @@ pub const CONTROLLERS: [&str; 8] = [
     "mpc",
     "mpc-task",
     "mpc-track",
+    "scheduled",
+    "scheduled-mpc",
 ];
+
+/// The estimator settings of a controller's rows at `gait`: the schedule's library is built
+/// on robust-0.8 (the 0.8 m/s gait) and carries its own filter, so it has one row there.
+fn rows_of(kind: Kind, gait: &str, estimators: &[bool]) -> Vec<bool> {
+    match kind {
+        Kind::Scheduled(_) if gait != SCHEDULED_GAIT => vec![],
+        Kind::Scheduled(_) => vec![true],
+        _ => estimators.to_vec(),
+    }
+}
+
+/// The gait the force schedule is run at.
+const SCHEDULED_GAIT: &str = "0.8";
 
 /// The horizon of the tracking MPC (s): short of the impact for most of a step, ending on
 /// the periodic value function.
@@ -47,6 +63,9 @@ enum Kind {
     Standard,
     Ilqr(ImpactPolicy),
     Mpc(MpcCost),
+    /// The built-in force schedule (`schedule-walk`), its gaits played by the iLQR
+    /// controller or (`true`) the tracking MPC, behind its own filter of the force.
+    Scheduled(bool),
 }
 
 impl Kind {
@@ -56,6 +75,8 @@ impl Kind {
             Kind::Ilqr(p) => format!("ilqr-{p}"),
             Kind::Mpc(MpcCost::Task) => "mpc-task".into(),
             Kind::Mpc(MpcCost::Track) => "mpc-track".into(),
+            Kind::Scheduled(false) => "scheduled".into(),
+            Kind::Scheduled(true) => "scheduled-mpc".into(),
         }
     }
 }
@@ -86,6 +107,8 @@ fn kinds(list: &str) -> Result<Vec<Kind>> {
             "mpc" => vec![Kind::Mpc(MpcCost::Task), Kind::Mpc(MpcCost::Track)],
             "mpc-task" => vec![Kind::Mpc(MpcCost::Task)],
             "mpc-track" => vec![Kind::Mpc(MpcCost::Track)],
+            "scheduled" => vec![Kind::Scheduled(false)],
+            "scheduled-mpc" => vec![Kind::Scheduled(true)],
             n => match n.strip_prefix("ilqr-").map(str::parse::<ImpactPolicy>) {
                 Some(Ok(p)) => vec![Kind::Ilqr(p)],
                 _ => bail!(
@@ -141,7 +164,7 @@ struct Row {
 }
 
 impl Row {
-    /// The controller's name, `+ekf` behind the filter.
+    /// The controller's name, `+ekf` behind the filter (a schedule has a filter of its own).
     fn label(&self) -> String {
         let ekf = if self.estimator == "ekf" { "+ekf" } else { "" };
         format!("{}{ekf}", self.controller)
@@ -216,6 +239,19 @@ fn with_controller<R>(
         Kind::Mpc(_) => {
             MpcController::<M>::new(ilqr, mpc_settings).map_err(|e| anyhow::anyhow!("{e}"))?;
         }
+        Kind::Scheduled(mpc) => {
+            let (_, specs) = crate::cmd::schedule::load("forced")?;
+            crate::cmd::schedule::build(&specs, mpc)?;
+            let ocp = ilqr.ocp();
+            let make = move || -> Box<dyn Controller + Send> {
+                let gaits = crate::cmd::schedule::build(&specs, mpc).expect("built above");
+                Box::new(
+                    ForceScheduled::<_, M>::new(gaits, &ocp, ScheduleSettings::new(ekf_settings()))
+                        .expect("the built-in schedule holds 0 N"),
+                )
+            };
+            return Ok(f(&make));
+        }
     }
     let ocp = ilqr.ocp();
     let bare = move || -> Box<dyn Controller + Send> {
@@ -225,6 +261,7 @@ fn with_controller<R>(
             Kind::Mpc(_) => {
                 Box::new(MpcController::<M>::new(ilqr, mpc_settings).expect("built above"))
             }
+            Kind::Scheduled(_) => unreachable!("returned above"),
         }
     };
     let make = move || -> Box<dyn Controller + Send> {
@@ -257,13 +294,16 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
         iterations: c.iterations,
         ..SuiteSettings::default()
     };
-    let total = gaits.len() * kinds.len() * estimators.len();
+    let total: usize = gaits
+        .iter()
+        .flat_map(|g| kinds.iter().map(|&k| rows_of(k, g.0, &estimators).len()))
+        .sum();
     let mut rows = Vec::new();
     for (gait, ilqr_name, std_name) in &gaits {
         let ilqr = crate::cmd::robustness::ilqr_params(ilqr_name)?;
         let standard = crate::cmd::robustness::standard_params(std_name)?;
         for &kind in &kinds {
-            for &ekf in &estimators {
+            for ekf in rows_of(kind, gait, &estimators) {
                 let label = format!(
                     "{}/{total} {gait} m/s {}{}",
                     rows.len() + 1,
@@ -272,6 +312,11 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
                 );
                 bar.set_prefix(label);
                 let ticked = ekf || matches!(kind, Kind::Mpc(_));
+                let estimator = match (kind, ekf) {
+                    (Kind::Scheduled(_), _) => "ekf-force",
+                    (_, true) => "ekf",
+                    _ => "none",
+                };
                 let cfg = WalkConfig {
                     steps: c.steps,
                     integrator: plant(ticked),
@@ -283,6 +328,7 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
                 };
                 let (x0, params) = match kind {
                     Kind::Standard => (standard.x0(), *std_name),
+                    Kind::Scheduled(_) => (ilqr.x0(), "forced"),
                     _ => (ilqr.x0(), *ilqr_name),
                 };
                 let row = with_controller(kind, ekf, &ilqr, &standard, &mut |make| {
@@ -293,7 +339,7 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
                     anyhow::Ok(Row {
                         gait,
                         controller: kind.name(),
-                        estimator: if ekf { "ekf" } else { "none" },
+                        estimator,
                         params,
                         plant: plant_name(&cfg.integrator),
                         velocity: metrics.steady.velocity,
