@@ -407,6 +407,16 @@ fn bad_input_is_named() {
     );
     fails_with(&["robustness", "--gaits", "0.88"], &["--controllers"]);
     fails_with(
+        &[
+            "robustness",
+            "--controllers",
+            "scheduled",
+            "--gaits",
+            "0.88",
+        ],
+        &["--controllers", "0.8"],
+    );
+    fails_with(
         &["ilqr-walk", "--push", "1", "--push-at", "2.5,0.1"],
         &["--push-at"],
     );

@@ -298,6 +298,9 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
         .iter()
         .flat_map(|g| kinds.iter().map(|&k| rows_of(k, g.0, &estimators).len()))
         .sum();
+    if total == 0 {
+        bail!("--controllers: the force schedule runs at gait {SCHEDULED_GAIT} only; add it to --gaits");
+    }
     let mut rows = Vec::new();
     for (gait, ilqr_name, std_name) in &gaits {
         let ilqr = crate::cmd::robustness::ilqr_params(ilqr_name)?;
