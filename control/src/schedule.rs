@@ -90,11 +90,11 @@ pub enum ScheduleError {
     /// There is no gait.
     #[error("the library has no gait")]
     Empty,
-    /// A band is empty or not finite.
-    #[error("gait {name}: band [{lo}, {hi}) is not a finite, non-empty interval")]
+    /// A band is empty or not an interval.
+    #[error("gait {gait}: from = {lo} and to = {hi} are not a non-empty band of forces (N)")]
     Band {
-        /// The gait.
-        name: String,
+        /// The gait (1-based, in the library's order).
+        gait: usize,
         /// The band's lower end (N).
         lo: f64,
         /// Its upper end (N).
@@ -103,6 +103,27 @@ pub enum ScheduleError {
     /// No gait serves the zero force the filter starts from.
     #[error("no gait's band holds 0 N, the force the estimate starts from")]
     NoStart,
+}
+
+/// Checks a library's bands `[lo, hi)` (either end may be infinite) and returns the gait the
+/// schedule starts on: the first whose band holds 0 N, the force the estimate starts from.
+pub fn start_gait(bands: &[(f64, f64)]) -> Result<usize, ScheduleError> {
+    if bands.is_empty() {
+        return Err(ScheduleError::Empty);
+    }
+    for (i, &(lo, hi)) in bands.iter().enumerate() {
+        if lo.is_nan() || hi.is_nan() || lo >= hi {
+            return Err(ScheduleError::Band {
+                gait: i + 1,
+                lo,
+                hi,
+            });
+        }
+    }
+    bands
+        .iter()
+        .position(|&(lo, hi)| lo <= 0.0 && 0.0 < hi)
+        .ok_or(ScheduleError::NoStart)
 }
 
 /// The controller: the force filter, and the library's gaits switched on its estimate.
@@ -124,20 +145,8 @@ impl<C: Controller, M: Model> ForceScheduled<C, M> {
         p: &OcpParams,
         settings: ScheduleSettings,
     ) -> Result<Self, ScheduleError> {
-        if gaits.is_empty() {
-            return Err(ScheduleError::Empty);
-        }
-        for g in &gaits {
-            let (lo, hi) = g.band;
-            if lo.is_nan() || hi.is_nan() || lo >= hi {
-                return Err(ScheduleError::Band {
-                    name: g.name.clone(),
-                    lo,
-                    hi,
-                });
-            }
-        }
-        let start = find(&gaits, 0.0).ok_or(ScheduleError::NoStart)?;
+        let bands: Vec<(f64, f64)> = gaits.iter().map(|g| g.band).collect();
+        let start = start_gait(&bands)?;
         let mut p = *p;
         p.hip_force = 0.0;
         Ok(Self {

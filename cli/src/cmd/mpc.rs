@@ -93,9 +93,9 @@ pub struct Args {
 }
 
 /// The controller behind a progress bar that advances at every impact.
-struct Progressed<'a, C> {
-    inner: C,
-    bar: &'a ProgressBar,
+pub(crate) struct Progressed<'a, C> {
+    pub inner: C,
+    pub bar: &'a ProgressBar,
 }
 
 impl<C: Controller> Controller for Progressed<'_, C> {

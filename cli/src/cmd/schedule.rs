@@ -2,12 +2,15 @@
 //! switched on the force a filter estimates from the joint sensors (report §3.5.1's
 //! disturbance, which no single gait survives over the whole [−51, 18] N).
 
+use crate::cmd::mpc::Progressed;
 use crate::cmd::walk::{self, Described, Output, OutputArgs};
 use crate::perturb::{self, PerturbationArgs, FILTERED_PLANT_DT};
 use anyhow::{bail, Context, Result};
 use biped_control::estimator::EkfSettings;
 use biped_control::mpc::{MpcController, MpcCost, MpcSettings, PlanIndex};
-use biped_control::schedule::{ForceScheduled, ScheduleSettings, ScheduledGait, SwitchAt};
+use biped_control::schedule::{
+    start_gait, ForceScheduled, ScheduleSettings, ScheduledGait, SwitchAt,
+};
 use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::{Controller, U_MAX};
@@ -112,8 +115,9 @@ pub(crate) struct GaitSpec {
     pub band: (f64, f64),
 }
 
-/// Reads the library `spec` (`forced` or a file), naming the file and key of what is wrong.
-pub(crate) fn load(spec: &str) -> Result<(String, Vec<GaitSpec>)> {
+/// Reads the library `spec` (`forced` or a file), naming the file and key of what is wrong: its
+/// label, its gaits and the one the schedule starts on.
+pub(crate) fn load(spec: &str) -> Result<(String, Vec<GaitSpec>, usize)> {
     let (label, origin, text, builtin) = if spec == "forced" {
         (
             "forced".to_string(),
@@ -163,13 +167,6 @@ pub(crate) fn load(spec: &str) -> Result<(String, Vec<GaitSpec>)> {
             g.from.unwrap_or(f64::NEG_INFINITY),
             g.to.unwrap_or(f64::INFINITY),
         );
-        if band.0.is_nan() || band.1.is_nan() || band.0 >= band.1 {
-            bail!(
-                "{at}: from = {} and to = {} are not a non-empty band of forces (N)",
-                band.0,
-                band.1
-            );
-        }
         let name = g
             .params
             .strip_suffix(".toml")
@@ -182,13 +179,10 @@ pub(crate) fn load(spec: &str) -> Result<(String, Vec<GaitSpec>)> {
             band,
         });
     }
-    if !gaits.iter().any(|g| g.band.0 <= 0.0 && 0.0 < g.band.1) {
-        bail!(
-            "--schedule {}: no gait's band holds 0 N, the force the estimate starts from",
-            origin.display()
-        );
-    }
-    Ok((label, gaits))
+    let bands: Vec<(f64, f64)> = gaits.iter().map(|g| g.band).collect();
+    let start =
+        start_gait(&bands).map_err(|e| anyhow::anyhow!("--schedule {}: {e}", origin.display()))?;
+    Ok((label, gaits, start))
 }
 
 /// The tracking MPC of a scheduled gait.
@@ -247,7 +241,7 @@ pub fn run(a: Args) -> Result<()> {
         .as_deref()
         .map(|s| walk::x_start("--x-start", s))
         .transpose()?;
-    let (label, specs) = load(&a.schedule)?;
+    let (label, specs, start) = load(&a.schedule)?;
     let mpc = a.controller == "mpc";
     let steps = walk::steps(&a.steps, None)?;
     let mut cfg = WalkConfig {
@@ -273,26 +267,35 @@ pub fn run(a: Args) -> Result<()> {
         dwell_ticks: a.dwell as usize,
         ..ScheduleSettings::new(EkfSettings::for_sensors(sq, sdq, U_MAX))
     };
-    let start_gait = specs
-        .iter()
-        .position(|g| g.band.0 <= 0.0 && 0.0 < g.band.1)
-        .unwrap_or(0);
-    let ocp = specs[start_gait].params.ocp();
+    let ocp = specs[start].params.ocp();
     let mut sched = ForceScheduled::<_, M>::new(build(&specs, mpc)?, &ocp, settings)
         .map_err(|e| anyhow::anyhow!("--schedule {}: {e}", a.schedule))?;
-    let x0 = x_start.unwrap_or_else(|| specs[start_gait].params.x0());
+    let x0 = x_start.unwrap_or_else(|| specs[start].params.x0());
     let walker = Walker::<M>::new(cfg)?;
     let bar = crate::progress::bar(
         a.quiet || a.output.json || !mpc,
-        "{spinner} [{elapsed_precise}] {msg}",
+        "{spinner} [{elapsed_precise}] step {pos}/{len} {msg}",
     );
+    bar.set_length(steps as u64);
     bar.set_message("(scheduled MPC)");
-    let start = Instant::now();
+    let clock = Instant::now();
     let walk = match noise {
-        Some(n) => walker.run(&x0, &mut NoisyController::new(&mut sched, n)),
-        None => walker.run(&x0, &mut sched),
+        Some(n) => walker.run(
+            &x0,
+            &mut Progressed {
+                inner: NoisyController::new(&mut sched, n),
+                bar: &bar,
+            },
+        ),
+        None => walker.run(
+            &x0,
+            &mut Progressed {
+                inner: &mut sched,
+                bar: &bar,
+            },
+        ),
     };
-    let wall = start.elapsed().as_secs_f64();
+    let wall = clock.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let metrics = Metrics::of(&walk);
     let force = sched.filter().force();
@@ -314,7 +317,7 @@ pub fn run(a: Args) -> Result<()> {
         "schedule".into(),
         json!({
             "name": label, "controller": a.controller, "gaits": gaits_json,
-            "settings": settings, "start_gait": start_gait,
+            "settings": settings, "start_gait": start,
             "switches": switches, "final_gait": sched.active(),
             "force_estimate": force, "force_sigma": sigma,
         }),
@@ -340,7 +343,7 @@ pub fn run(a: Args) -> Result<()> {
     if switches.is_empty() {
         footer.push(format!(
             "no gait switch: {} walked throughout",
-            specs[start_gait].name
+            specs[start].name
         ));
     }
     footer.push(format!(

@@ -240,7 +240,7 @@ fn with_controller<R>(
             MpcController::<M>::new(ilqr, mpc_settings).map_err(|e| anyhow::anyhow!("{e}"))?;
         }
         Kind::Scheduled(mpc) => {
-            let (_, specs) = crate::cmd::schedule::load("forced")?;
+            let (_, specs, _) = crate::cmd::schedule::load("forced")?;
             crate::cmd::schedule::build(&specs, mpc)?;
             let ocp = ilqr.ocp();
             let make = move || -> Box<dyn Controller + Send> {
