@@ -234,6 +234,9 @@ pub struct WalkConfig {
     /// A constant horizontal force on the hip (N, + forwards), the external perturbation of
     /// report §3.5.1; it enters the swing dynamics as `τ_ext = J_hip,xᵀ F`.
     pub hip_force: f64,
+    /// Seconds over which the hip force rises linearly from 0 to `hip_force`, from the walk's
+    /// start (0: at full strength from t = 0, a step onset).
+    pub hip_force_ramp: f64,
     /// Noise added to the true post-impact state of every step (an impact that lands
     /// differently each time; `None`: none). The step records hold the perturbed state.
     pub impact_noise: Option<StateNoise>,
@@ -258,6 +261,7 @@ impl Default for WalkConfig {
             fall: FallCriteria::default(),
             output_period: None,
             hip_force: 0.0,
+            hip_force_ramp: 0.0,
             impact_noise: None,
             push: None,
             terrain: None,
@@ -306,6 +310,13 @@ impl WalkConfig {
                 "hip_force",
                 self.hip_force,
                 "must be finite",
+            ));
+        }
+        if !(self.hip_force_ramp.is_finite() && self.hip_force_ramp >= 0.0) {
+            return Err(WalkError::invalid(
+                "hip_force_ramp",
+                self.hip_force_ramp,
+                "must be finite and >= 0",
             ));
         }
         if let Some(n) = &self.impact_noise {
@@ -1033,12 +1044,17 @@ impl<M: Model> Walker<M> {
             |_t: f64, x: &Aug| self.may_have_fallen(x) && self.fall_reason(&state_of(x)).is_some();
         let hooks = Hooks::new().events(events).abort(abort);
         let x0 = aug_of(x, 0.0);
-        // The push's step has a right-hand side of its own, so that every other step runs
-        // the unpushed one.
+        // A step with a push or a rising hip force has a right-hand side of its own, so that
+        // every other step runs the plain one.
+        let ramp = (cfg.hip_force != 0.0 && t_start < cfg.hip_force_ramp).then_some(Ramp {
+            t_start,
+            duration: cfg.hip_force_ramp,
+            force: cfg.hip_force,
+        });
         macro_rules! solve_with {
             ($hooks:expr) => {
-                match push {
-                    None => self.solve(
+                if push.is_none() && ramp.is_none() {
+                    self.solve(
                         SwingRhs::<M, C, NoPush> {
                             ctrl,
                             step: k,
@@ -1049,19 +1065,20 @@ impl<M: Model> Walker<M> {
                         },
                         x0,
                         $hooks,
-                    ),
-                    Some(p) => self.solve(
-                        SwingRhs::<M, C, Push> {
+                    )
+                } else {
+                    self.solve(
+                        SwingRhs::<M, C, Extra> {
                             ctrl,
                             step: k,
                             u_max,
                             hip_force: cfg.hip_force,
-                            push: p,
+                            push: Extra { push, ramp },
                             _model: PhantomData,
                         },
                         x0,
                         $hooks,
-                    ),
+                    )
                 }
             };
         }
@@ -1124,7 +1141,7 @@ struct SwingRhs<'a, M, C, P> {
     step: usize,
     u_max: f64,
     hip_force: f64,
-    /// The push of this step ([`NoPush`] in every other).
+    /// The push or rising force of this step ([`NoPush`] in every other).
     push: P,
     _model: PhantomData<M>,
 }
@@ -1145,10 +1162,29 @@ impl PushForce for NoPush {
     }
 }
 
-impl PushForce for Push {
+/// The hip force's shortfall while it rises: `F·(min(1, (t₀ + t)/duration) − 1)` at `t` into a
+/// step that started at `t₀`.
+#[derive(Clone, Copy)]
+struct Ramp {
+    t_start: f64,
+    duration: f64,
+    force: f64,
+}
+
+/// The extra force of a step with a push, a rising hip force, or both.
+struct Extra {
+    push: Option<Push>,
+    ramp: Option<Ramp>,
+}
+
+impl PushForce for Extra {
     #[inline(always)]
     fn at(&self, step: usize, t: f64) -> f64 {
-        self.force(step, t)
+        let push = self.push.map_or(0.0, |p| p.force(step, t));
+        let ramp = self.ramp.map_or(0.0, |r| {
+            r.force * (((r.t_start + t) / r.duration).min(1.0) - 1.0)
+        });
+        push + ramp
     }
 }
 

@@ -1,4 +1,4 @@
-//! The hip force of report §3.5.1 against the work–energy theorem, the push against the
+//! The hip force of report §3.5.1 (at once or rising) against the work–energy theorem, the push against the
 //! impulse–momentum theorem, uneven terrain against the footfall heights, and the noise
 //! generator's statistics and its effect on a walk.
 
@@ -52,6 +52,80 @@ fn a_constant_hip_force_does_work_f_times_the_hip_displacement() {
             }
         }
     }
+}
+
+#[test]
+fn a_rising_hip_force_does_the_work_of_its_ramp() {
+    // ΔE = ∫ (P_motor dt + F(t) dx_hip) with F(t) = F·min(1, t/R), t from the walk's start,
+    // P_motor = u₁(q̇₁ − q̇₃) + u₂(q̇₂ − q̇₃): summed by the trapezoidal rule over 0.1 ms samples
+    // of each swing phase of the standard controller's walk. R = 1.2 s ends in the second
+    // step (the first lasts ~1 s), so the rise across an impact and the full force both count.
+    let p = row("velocity-0.9").unwrap().params();
+    let x0 = p.x0();
+    let (force, ramp) = (10.0, 1.2);
+    let walk = |ramp: f64| {
+        let cfg = WalkConfig {
+            steps: 2,
+            hip_force: force,
+            hip_force_ramp: ramp,
+            integrator: Integrator::Dopri {
+                rtol: 1e-11,
+                atol: 1e-12,
+            },
+            output_period: Some(0.0001),
+            ..WalkConfig::default()
+        };
+        Walker::<M>::new(cfg)
+            .unwrap()
+            .run(&x0, &mut p.controller.build())
+    };
+    let power =
+        |x: &biped_sim::State, u: &Vector2<f64>| u[0] * (x[3] - x[5]) + u[1] * (x[4] - x[5]);
+    // The largest |ΔE − ∫(P dt + f dx)| over both steps' samples, for the force history `f`
+    // of (time since the walk's start, time since the step's start).
+    let imbalance = |w: &biped_sim::Walk, f: &dyn Fn(f64, f64) -> f64| {
+        let mut worst = 0.0f64;
+        for step in [1, 2] {
+            let s: Vec<_> = w.samples.iter().filter(|s| s.step == step).collect();
+            assert!(s.len() > 1000, "step {step}: {}", w.outcome);
+            let (e0, _) = energy_and_hip(&s[0].x);
+            let mut work = 0.0;
+            for w in s.windows(2) {
+                let (_, h0) = energy_and_hip(&w[0].x);
+                let (e1, h1) = energy_and_hip(&w[1].x);
+                work += 0.5 * (f(w[0].t, w[0].t_step) + f(w[1].t, w[1].t_step)) * (h1 - h0)
+                    + 0.5 * (power(&w[0].x, &w[0].u) + power(&w[1].x, &w[1].u)) * (w[1].t - w[0].t);
+                worst = worst.max((e1 - e0 - work).abs());
+            }
+        }
+        worst
+    };
+    let rising = |t: f64, _: f64| force * (t / ramp).min(1.0);
+    let (ramped, onset) = (walk(ramp), walk(0.0));
+    // The force is still rising when step 2 starts and at full strength before it ends.
+    let step2 = |t: &dyn Fn(f64) -> bool| ramped.samples.iter().any(|s| s.step == 2 && t(s.t));
+    assert!(step2(&|t| t < ramp) && step2(&|t| t > ramp));
+    let at_once = |_: f64, _: f64| force;
+    let e = imbalance(&ramped, &rising);
+    assert!(e < 1e-4, "ramped walk: {e} J");
+    let e = imbalance(&onset, &at_once);
+    assert!(e < 1e-4, "step onset: {e} J");
+    // The balance tells the histories apart: neither the force at once nor a ramp restarted
+    // at every step accounts for the ramped walk.
+    let per_step = |_: f64, t_step: f64| force * (t_step / ramp).min(1.0);
+    for (name, f) in [
+        ("at once", &at_once as &dyn Fn(f64, f64) -> f64),
+        ("restarted every step", &per_step),
+    ] {
+        let e = imbalance(&ramped, f);
+        assert!(e > 1e-2, "{name}: {e} J");
+    }
+    // A negative ramp is refused.
+    let cfg = WalkConfig {
+        hip_force_ramp: -1.0,
+        ..WalkConfig::default()
+    };
+    assert!(Walker::<M>::new(cfg).is_err());
 }
 
 #[test]

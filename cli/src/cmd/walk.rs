@@ -60,7 +60,7 @@ pub struct Args {
 }
 
 /// What a walking command writes and prints: `--out`, `--no-files`, `--sample-dt`,
-/// `--realtime-factor`, `--skip`, `--json`, and the hip force `--hip-force`.
+/// `--realtime-factor`, `--skip`, `--json`, and the hip force `--hip-force` (`--hip-force-ramp`).
 #[derive(clap::Args)]
 pub(crate) struct OutputArgs {
     /// A constant horizontal force on the hip, N (+ forwards; report §3.5.1).
@@ -71,6 +71,15 @@ pub(crate) struct OutputArgs {
         allow_hyphen_values = true
     )]
     pub hip_force: f64,
+    /// Seconds over which the hip force rises linearly from 0 to --hip-force from the walk's
+    /// start (0: at full strength from t = 0).
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub hip_force_ramp: f64,
     /// Output folder [default: out/<command>-<row or file stem>].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -125,7 +134,14 @@ impl OutputArgs {
                 self.hip_force
             );
         }
+        if !(self.hip_force_ramp.is_finite() && self.hip_force_ramp >= 0.0) {
+            bail!(
+                "--hip-force-ramp: must be a finite number of seconds >= 0, got {}",
+                self.hip_force_ramp
+            );
+        }
         cfg.hip_force = self.hip_force;
+        cfg.hip_force_ramp = self.hip_force_ramp;
         let out_dir = (!self.no_files).then(|| {
             self.out
                 .clone()
