@@ -153,6 +153,7 @@ def walk(
     x_start: Optional[ArrayLike] = None,
     model: Optional[str] = None,
     hip_force: float = 0.0,
+    hip_force_ramp: float = 0.0,
     sample_dt: Optional[float] = 0.002,
 ) -> Walk:
     """Walks with the standard controller (report §2.4–2.6) as ``biped walk`` does.
@@ -162,7 +163,7 @@ def walk(
     (``dopri``, ``rk4``, ``semi-implicit``, ``euler``; ``dt`` for the fixed-step ones,
     ``rtol``/``atol`` for dopri), ``q0``, ``dq0`` and ``gains`` = (k1P, k2P, k1D, k2D, α)
     override the parameters; ``x_start`` starts at that state instead; ``hip_force`` pushes
-    the hip (N); ``sample_dt`` (s) is the trajectory's period (None: no trajectory).
+    the hip (N), rising linearly from 0 over the first ``hip_force_ramp`` s; ``sample_dt`` (s) is the trajectory's period (None: no trajectory).
     """
 
 class Tuned:
@@ -470,6 +471,7 @@ def ilqr_walk(
     atol: Optional[float] = None,
     x_start: Optional[ArrayLike] = None,
     hip_force: float = 0.0,
+    hip_force_ramp: float = 0.0,
     sample_dt: Optional[float] = 0.002,
 ) -> IlqrWalk:
     """Walks with the report's iLQR controller (§3.2–3.4, eq 40) as ``biped ilqr-walk``
@@ -481,7 +483,7 @@ def ilqr_walk(
     ``hold`` (the plan and its own gains, the report's controller) or ``replan`` (re-solved
     from each post-impact state) [default: the file's, else periodic]; ``interpolation``:
     ``phase``, ``linear`` or ``zoh`` [default: the file's, else phase]; ``steps``,
-    ``integrator``, ``dt``, ``rtol``, ``atol``, ``hip_force``, ``sample_dt`` as for
+    ``integrator``, ``dt``, ``rtol``, ``atol``, ``hip_force``, ``hip_force_ramp``, ``sample_dt`` as for
     :func:`walk`; ``x_start`` starts there with the plan solved from x0."""
 
 class MpcWalk(Walk):
@@ -539,6 +541,7 @@ def mpc_walk(
     estimator: str = "none",
     noise_seed: int = 0,
     hip_force: float = 0.0,
+    hip_force_ramp: float = 0.0,
     sample_dt: Optional[float] = 0.002,
 ) -> MpcWalk:
     """Walks with the model-predictive controller as ``biped mpc-walk`` does: the report's

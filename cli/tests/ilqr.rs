@@ -311,6 +311,11 @@ fn the_force_schedule_finds_the_force_and_walks_where_one_gait_falls() {
     let s = &w["schedule"];
     let f = s["force_estimate"].as_f64().unwrap();
     assert!((f + 30.0).abs() < 1.0, "estimate {f} N");
+    let mean = s["force_estimate_last_step_mean"].as_f64().unwrap();
+    assert!(
+        (mean + 30.0).abs() < 0.6,
+        "last step's mean estimate {mean} N"
+    );
     let gaits = s["gaits"].as_array().unwrap();
     let planned =
         |i: &serde_json::Value| gaits[i.as_u64().unwrap() as usize]["planned_force"].clone();

@@ -136,6 +136,10 @@ pub struct ForceScheduled<C, M: Model = DefaultModel> {
     switches: Vec<Switch>,
     // Ticks since the last switch (or the start).
     since_switch: usize,
+    // Sum and count of this step's force estimates, and the last finished step's mean.
+    step_sum: f64,
+    step_ticks: usize,
+    last_step_mean: Option<f64>,
 }
 
 impl<C: Controller, M: Model> ForceScheduled<C, M> {
@@ -162,6 +166,9 @@ impl<C: Controller, M: Model> ForceScheduled<C, M> {
             active: start,
             switches: Vec::with_capacity(64),
             since_switch: 0,
+            step_sum: 0.0,
+            step_ticks: 0,
+            last_step_mean: None,
         })
     }
 
@@ -183,6 +190,14 @@ impl<C: Controller, M: Model> ForceScheduled<C, M> {
     /// The filter.
     pub fn filter(&self) -> &ForceFilter<M> {
         &self.filter
+    }
+
+    /// The mean of the force estimates over the last finished step (N), `None` before the
+    /// first touchdown. The filter's 1 ms model step errs most in the fast end of a swing, so
+    /// a single tick's estimate strays there (a few percent of the force, behind the 0.1 ms
+    /// plant); the step's mean is within 2 % of a constant force.
+    pub fn last_step_mean_force(&self) -> Option<f64> {
+        self.last_step_mean
     }
 
     /// The settings.
@@ -266,6 +281,7 @@ impl<C: Controller, M: Model> Controller for ForceScheduled<C, M> {
         self.filter.reset(step);
         self.switches.clear();
         self.since_switch = 0;
+        (self.step_sum, self.step_ticks, self.last_step_mean) = (0.0, 0, None);
         self.active = self.start;
         self.gaits[self.active].controller.reset(step, x0);
     }
@@ -276,6 +292,8 @@ impl<C: Controller, M: Model> Controller for ForceScheduled<C, M> {
             Observation::Tick => {
                 let x = self.filter.state();
                 self.since_switch += 1;
+                self.step_sum += self.filter.force();
+                self.step_ticks += 1;
                 if self.settings.switch_at == SwitchAt::Tick
                     && self.since_switch >= self.settings.dwell_ticks
                 {
@@ -288,6 +306,10 @@ impl<C: Controller, M: Model> Controller for ForceScheduled<C, M> {
     }
 
     fn on_impact(&mut self, step: usize, x_plus: &SimState) {
+        if self.step_ticks > 0 {
+            self.last_step_mean = Some(self.step_sum / self.step_ticks as f64);
+        }
+        (self.step_sum, self.step_ticks) = (0.0, 0);
         self.filter.impact(step);
         self.gaits[self.active].controller.on_impact(step, x_plus);
         if self.settings.switch_at == SwitchAt::Touchdown {

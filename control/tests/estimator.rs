@@ -139,3 +139,91 @@ fn the_force_filter_finds_a_constant_hip_force() {
     );
     assert!((f.state() - xs[249]).amax() < 1e-3);
 }
+
+/// The force filter behind the iLQR controller on the hybrid walk (impacts included), noiseless,
+/// under ±10 N: with the plant stepping as the filter's model does (semi-implicit Euler at the
+/// 1 ms tick) the estimate is the true force at every tick from step 3 on; with the 0.1 ms plant
+/// of `schedule-walk` each step's mean estimate is within 2 % of it, while the 1 ms model's
+/// discretisation error, largest in the fast end of a swing, pulls single ticks off by more.
+#[test]
+fn the_force_filter_is_exact_on_its_own_step_through_impacts() {
+    use biped_control::estimator::{ForceFilter, Observation};
+    use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
+    use biped_sim::control::State as SimState;
+    use biped_sim::{Integrator, WalkConfig, Walker};
+
+    struct Probe {
+        filter: ForceFilter<M>,
+        inner: IlqrController<M>,
+        // (step, estimate) at every tick.
+        log: Vec<(usize, f64)>,
+    }
+    impl Controller for Probe {
+        fn reset(&mut self, step: usize, x0: &SimState) {
+            self.filter.reset(step);
+            self.inner.reset(step, x0);
+        }
+        fn control(&mut self, t: f64, z: &SimState, step: usize) -> Vector2<f64> {
+            match self.filter.observe(t, z, step) {
+                Observation::Hold(u) => u,
+                Observation::Tick => {
+                    self.log.push((step, self.filter.force()));
+                    let u = self.inner.control(t, &self.filter.state(), step);
+                    self.filter.record(u)
+                }
+            }
+        }
+        fn on_impact(&mut self, step: usize, x: &SimState) {
+            self.filter.impact(step);
+            self.inner.on_impact(step, x);
+        }
+    }
+    let p = IlqrParams::row("robust-0.8").unwrap();
+    let walk = |force: f64, dt: f64| {
+        let s = EkfSettings::for_sensors([0.0; 3], [0.0; 3], 30.0);
+        let mut probe = Probe {
+            filter: ForceFilter::<M>::new_with_force(&p.ocp(), s, 30.0, 0.5),
+            inner: IlqrController::<M>::new(&p, ImpactPolicy::Periodic).unwrap(),
+            log: Vec::new(),
+        };
+        let cfg = WalkConfig {
+            steps: 8,
+            hip_force: force,
+            integrator: Integrator::SemiImplicit { dt },
+            ..WalkConfig::default()
+        };
+        let w = Walker::<M>::new(cfg).unwrap().run(&p.x0(), &mut probe);
+        assert!(
+            w.outcome.is_completed(),
+            "F = {force}, dt = {dt}: {}",
+            w.outcome
+        );
+        probe.log
+    };
+    for force in [10.0, -10.0] {
+        let exact = walk(force, 1e-3);
+        let worst = exact
+            .iter()
+            .filter(|l| l.0 >= 2)
+            .map(|l| (l.1 - force).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-3,
+            "F = {force}: off by {worst} N on the model's step"
+        );
+        let fine = walk(force, 1e-4);
+        let mut spread = 0.0f64;
+        for step in 2..8 {
+            let v: Vec<f64> = fine.iter().filter(|l| l.0 == step).map(|l| l.1).collect();
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            assert!(
+                (mean - force).abs() < 0.02 * force.abs(),
+                "F = {force}, step {}: mean estimate {mean}",
+                step + 1
+            );
+            spread = v.iter().fold(spread, |s, e| s.max((e - force).abs()));
+        }
+        // The discretisation is what the finer plant adds: its ticks stray beyond 2 %.
+        assert!(spread > 0.02 * force.abs(), "F = {force}: spread {spread}");
+    }
+}

@@ -225,12 +225,13 @@ pub fn periodic_json(ctrl: &IlqrController<M>) -> Option<Value> {
 /// `row`: a Table 2 row, `robust-0.8` or a preset of `ILQR_PRESETS` (default
 /// `vel-0.877-cycle`), or `params`: an iLQR parameters file. `impact`: `periodic`, `hold` or
 /// `replan` (default: the file's, else periodic); `interpolation`: `phase`, `linear` or `zoh`;
-/// `steps`, `integrator`, `dt`, `rtol`, `atol`, `hip_force`, `sample_dt` as for `walk`;
+/// `steps`, `integrator`, `dt`, `rtol`, `atol`, `hip_force`, `hip_force_ramp`, `sample_dt` as
+/// for `walk`;
 /// `x_start` starts there with the plan solved from x0. Returns an `IlqrWalk`.
 #[pyfunction]
 #[pyo3(signature = (row = None, *, params = None, steps = None, impact = None,
     interpolation = None, integrator = None, dt = None, rtol = None, atol = None,
-    x_start = None, hip_force = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
+    x_start = None, hip_force = 0.0, hip_force_ramp = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
 pub fn ilqr_walk(
     py: Python<'_>,
     row: Option<&str>,
@@ -244,6 +245,7 @@ pub fn ilqr_walk(
     atol: Option<f64>,
     x_start: Option<&Bound<'_, PyAny>>,
     hip_force: f64,
+    hip_force_ramp: f64,
     sample_dt: Option<f64>,
 ) -> PyResult<Py<PyIlqrWalk>> {
     if let Some(i) = interpolation {
@@ -273,7 +275,7 @@ pub fn ilqr_walk(
         integrator,
         ..WalkConfig::default()
     };
-    crate::walk::output(&mut cfg, hip_force, sample_dt)?;
+    crate::walk::output(&mut cfg, hip_force, hip_force_ramp, sample_dt)?;
     let policy = policy(impact, p.impact)?;
     let mut ctrl = IlqrController::<M>::new(&p, policy)
         .map_err(|e| value_error(format!("iLQR parameters: {e}")))?;

@@ -71,7 +71,7 @@ const _: () = assert!(
 #[pyo3(signature = (row = None, *, params = None, steps = None, horizon = None,
     rate = 1000.0, iterations = 1, time_budget = 0.5, index = "time", substeps = 10,
     x_start = None, noise_q = None, noise_dq = None, estimator = "none", noise_seed = 0,
-    hip_force = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
+    hip_force = 0.0, hip_force_ramp = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
 pub fn mpc_walk(
     py: Python<'_>,
     row: Option<&str>,
@@ -89,6 +89,7 @@ pub fn mpc_walk(
     estimator: &str,
     noise_seed: i64,
     hip_force: f64,
+    hip_force_ramp: f64,
     sample_dt: Option<f64>,
 ) -> PyResult<Py<PyMpcWalk>> {
     // The values the tool's parser checks first.
@@ -149,7 +150,7 @@ pub fn mpc_walk(
         integrator: plant,
         ..WalkConfig::default()
     };
-    crate::walk::output(&mut cfg, hip_force, sample_dt)?;
+    crate::walk::output(&mut cfg, hip_force, hip_force_ramp, sample_dt)?;
 
     let mut ctrl = MpcController::<M>::new(&p, settings).map_err(|e| match e {
         MpcError::Ocp(e) => value_error(format!("iLQR parameters: {e}")),

@@ -56,15 +56,26 @@ impl PyWalk {
     }
 }
 
-/// Sets the hip force (`--hip-force`) and the trajectory's period (`--sample-dt`, none with
-/// None) of `cfg` as the tool's output flags do.
-pub fn output(cfg: &mut WalkConfig, hip_force: f64, sample_dt: Option<f64>) -> PyResult<()> {
+/// Sets the hip force (`--hip-force`, rising over `--hip-force-ramp`) and the trajectory's
+/// period (`--sample-dt`, none with None) of `cfg` as the tool's output flags do.
+pub fn output(
+    cfg: &mut WalkConfig,
+    hip_force: f64,
+    hip_force_ramp: f64,
+    sample_dt: Option<f64>,
+) -> PyResult<()> {
     if !hip_force.is_finite() {
         return Err(value_error(format!(
             "--hip-force: must be a finite number, got {hip_force}"
         )));
     }
+    if !(hip_force_ramp.is_finite() && hip_force_ramp >= 0.0) {
+        return Err(value_error(format!(
+            "--hip-force-ramp: must be a finite number of seconds >= 0, got {hip_force_ramp}"
+        )));
+    }
     cfg.hip_force = hip_force;
+    cfg.hip_force_ramp = hip_force_ramp;
     if let Some(s) = sample_dt {
         positive("--sample-dt", s)?;
         cfg.output_period = Some(cfg.snap_output_period(s));
@@ -119,7 +130,7 @@ fn source(
 #[pyfunction]
 #[pyo3(signature = (row = None, *, params = None, steps = None, integrator = None, dt = None,
     rtol = None, atol = None, q0 = None, dq0 = None, gains = None, x_start = None, model = None,
-    hip_force = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
+    hip_force = 0.0, hip_force_ramp = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
 pub fn walk(
     py: Python<'_>,
     row: Option<&str>,
@@ -135,6 +146,7 @@ pub fn walk(
     x_start: Option<&Bound<'_, PyAny>>,
     model: Option<&str>,
     hip_force: f64,
+    hip_force_ramp: f64,
     sample_dt: Option<f64>,
 ) -> PyResult<PyWalk> {
     let x_start = x_start
@@ -178,7 +190,7 @@ pub fn walk(
         integrator,
         ..WalkConfig::default()
     };
-    output(&mut cfg, hip_force, sample_dt)?;
+    output(&mut cfg, hip_force, hip_force_ramp, sample_dt)?;
     p.steps = Some(steps);
     p.integrator = Some(integrator);
     p.model = Some(model.to_string());

@@ -91,6 +91,7 @@ def test_plan_is_the_ocp_and_the_torque_eq_40():
         (["--integrator", "euler", "--rtol", "1e-6"], dict(integrator="euler", rtol=1e-6)),
         (["--sample-dt", "-1"], dict(sample_dt=-1.0)),
         (["--hip-force", "inf"], dict(hip_force=float("inf"))),
+        (["--hip-force-ramp", "-1"], dict(hip_force_ramp=-1.0)),
         (["--params", "/no/such/file.toml"], dict(params="/no/such/file.toml")),
         (["--params", STANDARD], dict(params=STANDARD)),
     ],

@@ -45,6 +45,8 @@ def test_default_row_equals_cli(cli):
         (["--row", "step-length-0.4", "--steps", "4", "--rtol", "1e-6", "--atol", "1e-9", "--hip-force", "5"],
          dict(row="step-length-0.4", steps=4, rtol=1e-6, atol=1e-9, hip_force=5.0)),
         (["--steps", "4", "--model", "heavy_torso"], dict(steps=4, model="heavy_torso")),
+        (["--steps", "3", "--hip-force", "10", "--hip-force-ramp", "0.5"],
+         dict(steps=3, hip_force=10.0, hip_force_ramp=0.5)),
         (["--steps", "3", "--x-start", "-0.3,0.35,0.1,0.8,-1.2,3.5"],
          dict(steps=3, x_start=[-0.3, 0.35, 0.1, 0.8, -1.2, 3.5])),
         (["--row", "velocity-0.2", "--steps", "5", "--integrator", "semi-implicit", "--q0", "-0.2,0.25,0.1"],

@@ -300,6 +300,7 @@ pub fn run(a: Args) -> Result<()> {
     let metrics = Metrics::of(&walk);
     let force = sched.filter().force();
     let sigma = sched.filter().force_sigma();
+    let step_mean = sched.last_step_mean_force();
     let switches = sched.switches().to_vec();
 
     let mut fields = serde_json::Map::new();
@@ -320,6 +321,7 @@ pub fn run(a: Args) -> Result<()> {
             "settings": settings, "start_gait": start,
             "switches": switches, "final_gait": sched.active(),
             "force_estimate": force, "force_sigma": sigma,
+            "force_estimate_last_step_mean": step_mean,
         }),
     );
     if let Some(x) = &x_start {
@@ -347,7 +349,10 @@ pub fn run(a: Args) -> Result<()> {
         ));
     }
     footer.push(format!(
-        "estimated hip force at the end: {force:.2} ± {sigma:.2} N (gait {})",
+        "estimated hip force at the end: {force:.2} ± {sigma:.2} N{} (gait {})",
+        step_mean.map_or(String::new(), |m| format!(
+            ", mean over the last step {m:.2} N"
+        )),
         specs[sched.active()].name
     ));
     let described = Described {
