@@ -556,3 +556,45 @@ def mpc_walk(
     (σ per joint, rad and rad/s, clipped at ±3σ, seeded by ``noise_seed``) measure the state
     through noise, ``estimator="ekf"`` filters it. More than one iteration per tick depends
     on the wall time through the budget."""
+
+class ScheduleWalk(Walk):
+    """The result of :func:`schedule_walk`: a :class:`Walk` (whose ``params`` are the library's
+    gaits) plus the schedule's switches and force estimate."""
+
+    @property
+    def schedule(self) -> Dict[str, Any]:
+        """``name``, ``controller``, ``gaits`` (``name``, ``planned_force``, ``from``, ``to``,
+        ``impact``), ``settings``, ``start_gait``, ``switches`` (``step``, ``t``, ``from``,
+        ``to``, ``force``), ``final_gait``, ``force_estimate``, ``force_sigma``,
+        ``force_estimate_last_step_mean``."""
+    @property
+    def noise(self) -> Optional[Dict[str, Any]]:
+        """The measurement noise: ``sigma_q``, ``sigma_dq``, ``clip``, ``period``, ``seed``."""
+    @property
+    def x_start(self) -> Optional[Array]: ...
+
+def schedule_walk(
+    schedule: str = "forced",
+    *,
+    controller: str = "ilqr",
+    switch: str = "tick",
+    dwell: int = 50,
+    steps: Optional[int] = None,
+    x_start: Optional[ArrayLike] = None,
+    noise_q: Optional[ArrayLike] = None,
+    noise_dq: Optional[ArrayLike] = None,
+    noise_seed: int = 0,
+    hip_force: float = 0.0,
+    hip_force_ramp: float = 0.0,
+    sample_dt: Optional[float] = 0.002,
+) -> ScheduleWalk:
+    """Walks with a force schedule as ``biped schedule-walk`` does: the gaits of the library
+    ``schedule`` (``forced``, built in: robust-0.8 and gaits planned under −20 to −51 N; or a
+    schedule file of ``[[gait]]`` tables with ``params``, ``impact``, ``from``, ``to``) behind
+    a Kalman filter of the state and the hip force; when the estimate leaves the active gait's
+    band, the neighbouring gait on its side takes over.
+
+    ``controller``: ``ilqr`` (each gait's impact policy) or ``mpc`` (the tracking MPC);
+    ``switch``: at any ``tick`` (at least ``dwell`` ms apart) or at a ``touchdown``;
+    ``steps``, ``x_start``, ``noise_q``, ``noise_dq``, ``noise_seed``, ``hip_force``,
+    ``hip_force_ramp``, ``sample_dt`` as for :func:`mpc_walk`."""

@@ -6,6 +6,8 @@
 //! its side takes over, at that tick or at the next touchdown ([`SwitchAt`]; the gaits read
 //! their plans by phase, so any tick of a step is a place to switch).
 
+pub mod library;
+
 use biped_dynamics::{DefaultModel, Model};
 use biped_sim::control::{Controller, State as SimState};
 use nalgebra::Vector2;

@@ -6,6 +6,7 @@ mod params_fuzz;
 mod periodic;
 mod poincare;
 mod robustness_suite;
+mod schedule_library;
 mod step_jacobian;
 mod tune;
 mod walking;

@@ -1,7 +1,8 @@
 //! Python bindings of the three-link biped (`import biped`): the generated dynamics
 //! ([`model`]), hybrid walking with the standard controller ([`walk`]), its tuning
 //! ([`tune`]), the report's optimal-control problem ([`ocp`]), walking with the iLQR
-//! controller ([`ilqr`]) and the MPC ([`mpc`]) and the limit-cycle analysis of a gait
+//! controller ([`ilqr`]), the MPC ([`mpc`]) and the force schedule ([`schedule`]) and the
+//! limit-cycle analysis of a gait
 //! ([`cycle`]), over the workspace's crates as the `biped` tool calls them, with
 //! its messages as `ValueError`s.
 
@@ -13,6 +14,7 @@ mod model;
 mod mpc;
 mod ocp;
 mod params;
+mod schedule;
 mod tune;
 mod walk;
 
@@ -36,11 +38,13 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<cycle::PyCycle>()?;
     m.add_class::<ilqr::PyIlqrWalk>()?;
     m.add_class::<mpc::PyMpcWalk>()?;
+    m.add_class::<schedule::PyScheduleWalk>()?;
     m.add_function(wrap_pyfunction!(walk::walk, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(ocp::ocp, m)?)?;
     m.add_function(wrap_pyfunction!(cycle::cycle, m)?)?;
     m.add_function(wrap_pyfunction!(ilqr::ilqr_walk, m)?)?;
     m.add_function(wrap_pyfunction!(mpc::mpc_walk, m)?)?;
+    m.add_function(wrap_pyfunction!(schedule::schedule_walk, m)?)?;
     Ok(())
 }

@@ -37,7 +37,7 @@ pub struct PyMpcWalk {
 }
 
 /// The σ of `--noise-q` or `--noise-dq` (zero without it).
-fn sigma(flag: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<[f64; 3]> {
+pub(crate) fn sigma(flag: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<[f64; 3]> {
     let Some(v) = v else {
         return Ok([0.0; 3]);
     };

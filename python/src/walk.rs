@@ -4,6 +4,7 @@
 use crate::arrays::to_array;
 use crate::error::{from_error, value_error};
 use crate::params::{path, positive, standard_params, table1_row, to_py};
+use biped_control::schedule::library::GaitSpec;
 use biped_control::walking::IlqrParams;
 use biped_dynamics::{with_model, Model};
 use biped_sim::control::State;
@@ -34,6 +35,8 @@ pub enum Walked {
     Standard(WalkParams),
     /// `biped ilqr-walk`'s and `biped mpc-walk`'s.
     Ilqr(IlqrParams),
+    /// `biped schedule-walk`'s: the library's gaits (its `schedule.json`).
+    Schedule(Vec<GaitSpec>),
 }
 
 impl PyWalk {
@@ -401,15 +404,20 @@ impl PyWalk {
         match &self.params {
             Walked::Standard(p) => to_py(py, p),
             Walked::Ilqr(p) => to_py(py, p),
+            Walked::Schedule(g) => to_py(py, g),
         }
     }
 
     /// The parameters file's text (`params.toml` of `biped walk`; `ilqr_params.toml` of
-    /// `biped ilqr-walk` and `biped mpc-walk`).
-    fn params_toml(&self) -> String {
+    /// `biped ilqr-walk` and `biped mpc-walk`); a schedule walk has none (its gaits are
+    /// `params`).
+    fn params_toml(&self) -> PyResult<String> {
         match &self.params {
-            Walked::Standard(p) => p.to_toml(),
-            Walked::Ilqr(p) => p.to_toml(),
+            Walked::Standard(p) => Ok(p.to_toml()),
+            Walked::Ilqr(p) => Ok(p.to_toml()),
+            Walked::Schedule(_) => Err(value_error(
+                "a schedule walk has no parameters file: its gaits are `params`",
+            )),
         }
     }
 

@@ -57,8 +57,9 @@ def test_functions_and_methods_match():
 
 
 def test_docstrings():
-    for name in ("walk", "tune", "ocp", "cycle", "ilqr_walk", "mpc_walk", "Model", "Walk", "Ocp",
-                 "IlqrWalk", "MpcWalk"):
+    for name in ("walk", "tune", "ocp", "cycle", "ilqr_walk", "mpc_walk", "schedule_walk", "Model",
+                 "Walk", "Ocp", "IlqrWalk", "MpcWalk", "ScheduleWalk"):
         assert getattr(biped, name).__doc__
     assert "eq 18" in biped.Model.forward_dynamics.__doc__
     assert issubclass(biped.IlqrWalk, biped.Walk) and issubclass(biped.MpcWalk, biped.Walk)
+    assert issubclass(biped.ScheduleWalk, biped.Walk)

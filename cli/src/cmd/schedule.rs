@@ -5,55 +5,20 @@
 use crate::cmd::mpc::Progressed;
 use crate::cmd::walk::{self, Described, Output, OutputArgs};
 use crate::perturb::{self, PerturbationArgs, FILTERED_PLANT_DT};
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use biped_control::estimator::EkfSettings;
-use biped_control::mpc::{MpcController, MpcCost, MpcSettings, PlanIndex};
-use biped_control::schedule::{
-    start_gait, ForceScheduled, ScheduleSettings, ScheduledGait, SwitchAt,
-};
-use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
+use biped_control::schedule::library::Library;
+use biped_control::schedule::{ForceScheduled, ScheduleSettings, ScheduledGait, SwitchAt};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::{Controller, U_MAX};
 use biped_sim::disturbance::NoisyController;
 use biped_sim::{Integrator, Metrics, WalkConfig, Walker};
-use serde::Deserialize;
 use serde_json::json;
-use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// The built-in library `forced` and the files it names.
-const FORCED: [(&str, &str); 6] = [
-    (
-        "schedule.toml",
-        include_str!("../../presets/forced/schedule.toml"),
-    ),
-    (
-        "ilqr-robust-0.8-force-10.toml",
-        include_str!("../../presets/forced/ilqr-robust-0.8-force-10.toml"),
-    ),
-    (
-        "ilqr-robust-0.8-force-20.toml",
-        include_str!("../../presets/forced/ilqr-robust-0.8-force-20.toml"),
-    ),
-    (
-        "ilqr-robust-0.8-force-30.toml",
-        include_str!("../../presets/forced/ilqr-robust-0.8-force-30.toml"),
-    ),
-    (
-        "ilqr-robust-0.8-force-40.toml",
-        include_str!("../../presets/forced/ilqr-robust-0.8-force-40.toml"),
-    ),
-    (
-        "ilqr-robust-0.8-force-51.toml",
-        include_str!("../../presets/forced/ilqr-robust-0.8-force-51.toml"),
-    ),
-];
-
-/// Where the built-in library's files live in the source tree (for messages).
-const FORCED_DIR: &str = "cli/presets/forced";
 
 /// The horizon of the scheduled tracking MPC (s), the suite's.
 pub const MPC_HORIZON: f64 = crate::cmd::suite::TRACK_HORIZON;
+const _: () = assert!(MPC_HORIZON == biped_control::schedule::library::MPC_HORIZON);
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -90,139 +55,17 @@ pub struct Args {
     output: OutputArgs,
 }
 
-/// A `[[gait]]` of a schedule file.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct GaitEntry {
-    params: String,
-    impact: Option<String>,
-    from: Option<f64>,
-    to: Option<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ScheduleFile {
-    gait: Vec<GaitEntry>,
-}
-
-/// A gait of the library as read.
-#[derive(Clone, Debug, serde::Serialize)]
-pub(crate) struct GaitSpec {
-    pub name: String,
-    pub params: IlqrParams,
-    pub impact: ImpactPolicy,
-    pub band: (f64, f64),
-}
-
-/// Reads the library `spec` (`forced` or a file), naming the file and key of what is wrong: its
-/// label, its gaits and the one the schedule starts on.
-pub(crate) fn load(spec: &str) -> Result<(String, Vec<GaitSpec>, usize)> {
-    let (label, origin, text, builtin) = if spec == "forced" {
-        (
-            "forced".to_string(),
-            PathBuf::from(FORCED_DIR).join("schedule.toml"),
-            FORCED[0].1.to_string(),
-            true,
-        )
-    } else {
-        let path = PathBuf::from(spec);
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("--schedule: cannot read {}", path.display()))?;
-        let label = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "schedule".into());
-        (label, path, text, false)
-    };
-    let file: ScheduleFile = toml::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("--schedule {}: {}", origin.display(), e.message()))?;
-    if file.gait.is_empty() {
-        bail!("--schedule {}: no [[gait]]", origin.display());
-    }
-    let dir = origin.parent().unwrap_or(Path::new("."));
-    let mut gaits = Vec::with_capacity(file.gait.len());
-    for (i, g) in file.gait.iter().enumerate() {
-        let at = format!("--schedule {}: gait {}", origin.display(), i + 1);
-        let params = if let Ok(p) = IlqrParams::row(&g.params) {
-            p
-        } else if builtin {
-            let text = FORCED
-                .iter()
-                .find(|f| f.0 == g.params)
-                .with_context(|| format!("{at}: params = `{}` is not built in", g.params))?
-                .1;
-            IlqrParams::from_toml(text, &dir.join(&g.params))?
-        } else {
-            let path = dir.join(&g.params);
-            crate::args::ilqr_params(&format!("{at}: params"), "biped ilqr-walk --params", &path)?
-        };
-        let impact = match &g.impact {
-            Some(s) => s
-                .parse()
-                .map_err(|e: String| anyhow::anyhow!("{at}: impact: {e}"))?,
-            None => ImpactPolicy::default(),
-        };
-        let band = (
-            g.from.unwrap_or(f64::NEG_INFINITY),
-            g.to.unwrap_or(f64::INFINITY),
-        );
-        let name = g
-            .params
-            .strip_suffix(".toml")
-            .unwrap_or(&g.params)
-            .to_string();
-        gaits.push(GaitSpec {
-            name,
-            params,
-            impact,
-            band,
-        });
-    }
-    let bands: Vec<(f64, f64)> = gaits.iter().map(|g| g.band).collect();
-    let start =
-        start_gait(&bands).map_err(|e| anyhow::anyhow!("--schedule {}: {e}", origin.display()))?;
-    Ok((label, gaits, start))
-}
-
-/// The tracking MPC of a scheduled gait.
-pub(crate) fn mpc_settings() -> MpcSettings {
-    MpcSettings {
-        horizon: MPC_HORIZON,
-        index: PlanIndex::Phase,
-        cost: MpcCost::Track,
-        time_budget: f64::INFINITY,
-        ..MpcSettings::default()
-    }
+/// Reads the library `spec` (`forced` or a file), naming the file and key of what is wrong.
+pub(crate) fn load(spec: &str) -> Result<Library> {
+    Library::load(spec, "--schedule").map_err(|e| anyhow::anyhow!(e.message("--schedule")))
 }
 
 /// The controllers of a library (`mpc`: the tracking MPC, else the iLQR controller).
 pub(crate) fn build(
-    gaits: &[GaitSpec],
+    library: &Library,
     mpc: bool,
 ) -> Result<Vec<ScheduledGait<Box<dyn Controller + Send>>>> {
-    gaits
-        .iter()
-        .map(|g| {
-            let controller: Box<dyn Controller + Send> = if mpc {
-                Box::new(
-                    MpcController::<M>::new(&g.params, mpc_settings())
-                        .map_err(|e| anyhow::anyhow!("gait {}: {e}", g.name))?,
-                )
-            } else {
-                Box::new(
-                    IlqrController::<M>::new(&g.params, g.impact)
-                        .map_err(|e| anyhow::anyhow!("gait {}: iLQR parameters: {e}", g.name))?,
-                )
-            };
-            Ok(ScheduledGait {
-                name: g.name.clone(),
-                planned_force: g.params.hip_force,
-                band: g.band,
-                controller,
-            })
-        })
-        .collect()
+    library.build(mpc).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The band in words: `[−25, −10) N`, `≥ −10 N`, `< −45.5 N`.
@@ -241,7 +84,8 @@ pub fn run(a: Args) -> Result<()> {
         .as_deref()
         .map(|s| walk::x_start("--x-start", s))
         .transpose()?;
-    let (label, specs, start) = load(&a.schedule)?;
+    let library = load(&a.schedule)?;
+    let (label, specs, start) = (&library.label, &library.gaits, library.start);
     let mpc = a.controller == "mpc";
     let steps = walk::steps(&a.steps, None)?;
     let mut cfg = WalkConfig {
@@ -268,7 +112,7 @@ pub fn run(a: Args) -> Result<()> {
         ..ScheduleSettings::new(EkfSettings::for_sensors(sq, sdq, U_MAX))
     };
     let ocp = specs[start].params.ocp();
-    let mut sched = ForceScheduled::<_, M>::new(build(&specs, mpc)?, &ocp, settings)
+    let mut sched = ForceScheduled::<_, M>::new(build(&library, mpc)?, &ocp, settings)
         .map_err(|e| anyhow::anyhow!("--schedule {}: {e}", a.schedule))?;
     let x0 = x_start.unwrap_or_else(|| specs[start].params.x0());
     let walker = Walker::<M>::new(cfg)?;
@@ -392,7 +236,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     walk::report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
         let path = dir.join("schedule.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&specs)? + "\n")
+        std::fs::write(&path, serde_json::to_string_pretty(specs)? + "\n")
             .with_context(|| format!("cannot write {}", path.display()))?;
         Ok(path)
     })

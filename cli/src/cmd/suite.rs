@@ -240,11 +240,11 @@ fn with_controller<R>(
             MpcController::<M>::new(ilqr, mpc_settings).map_err(|e| anyhow::anyhow!("{e}"))?;
         }
         Kind::Scheduled(mpc) => {
-            let (_, specs, _) = crate::cmd::schedule::load("forced")?;
-            crate::cmd::schedule::build(&specs, mpc)?;
+            let library = crate::cmd::schedule::load("forced")?;
+            crate::cmd::schedule::build(&library, mpc)?;
             let ocp = ilqr.ocp();
             let make = move || -> Box<dyn Controller + Send> {
-                let gaits = crate::cmd::schedule::build(&specs, mpc).expect("built above");
+                let gaits = crate::cmd::schedule::build(&library, mpc).expect("built above");
                 Box::new(
                     ForceScheduled::<_, M>::new(gaits, &ocp, ScheduleSettings::new(ekf_settings()))
                         .expect("the built-in schedule holds 0 N"),
