@@ -579,6 +579,7 @@ def schedule_walk(
     controller: str = "ilqr",
     switch: str = "tick",
     dwell: int = 50,
+    band_sigmas: float = 1.0,
     steps: Optional[int] = None,
     x_start: Optional[ArrayLike] = None,
     noise_q: Optional[ArrayLike] = None,
@@ -596,5 +597,7 @@ def schedule_walk(
 
     ``controller``: ``ilqr`` (each gait's impact policy) or ``mpc`` (the tracking MPC);
     ``switch``: at any ``tick`` (at least ``dwell`` ms apart) or at a ``touchdown``;
+    ``band_sigmas``: how many standard deviations of the estimate, besides 2 N, it must leave
+    the active gait's band by;
     ``steps``, ``x_start``, ``noise_q``, ``noise_dq``, ``noise_seed``, ``hip_force``,
     ``hip_force_ramp``, ``sample_dt`` as for :func:`mpc_walk`."""

@@ -52,9 +52,12 @@ pub struct ScheduleSettings {
     pub sigma_force: f64,
     /// Standard deviation of the force's change per tick (N).
     pub sigma_force_walk: f64,
-    /// How far (N) beyond one standard deviation the estimate must leave the active gait's
-    /// band before another takes over.
+    /// How far (N) beyond `sigmas` standard deviations the estimate must leave the active
+    /// gait's band before another takes over.
     pub hysteresis: f64,
+    /// How many standard deviations of the estimate it must leave the band by, besides the
+    /// hysteresis.
+    pub sigmas: f64,
     /// When another gait may take over.
     pub switch_at: SwitchAt,
     /// With [`SwitchAt::Tick`], the fewest ticks between two switches.
@@ -80,6 +83,7 @@ impl ScheduleSettings {
             sigma_force: 30.0,
             sigma_force_walk: 0.5,
             hysteresis: 2.0,
+            sigmas: 1.0,
             switch_at: SwitchAt::Tick,
             dwell_ticks: 50,
         }
@@ -210,8 +214,9 @@ impl<C: Controller, M: Model> ForceScheduled<C, M> {
     fn schedule(&mut self, t: f64, x: &SimState, step: usize) {
         let f = self.filter.force();
         let (lo, hi) = self.gaits[self.active].band;
-        // Leaving the band takes the hysteresis plus one standard deviation of the estimate.
-        let h = self.settings.hysteresis + self.filter.force_sigma();
+        // Leaving the band takes the hysteresis plus `sigmas` standard deviations of the
+        // estimate.
+        let h = self.settings.hysteresis + self.settings.sigmas * self.filter.force_sigma();
         if f >= lo - h && f < hi + h {
             return;
         }

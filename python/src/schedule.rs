@@ -36,11 +36,12 @@ pub struct PyScheduleWalk {
 /// the gait whose band holds the estimate driving.
 ///
 /// `controller` (`ilqr`, `mpc`), `switch` (`tick`, `touchdown`), `dwell` (ms between
-/// switches), `steps`, `x_start`, `noise_q`, `noise_dq`, `noise_seed`, `hip_force`,
+/// switches), `band_sigmas` (standard deviations of the estimate, besides 2 N, that it must
+/// leave a band by), `steps`, `x_start`, `noise_q`, `noise_dq`, `noise_seed`, `hip_force`,
 /// `hip_force_ramp`, `sample_dt` as for `mpc_walk`. Returns a `ScheduleWalk`.
 #[pyfunction]
 #[pyo3(signature = (schedule = "forced", *, controller = "ilqr", switch = "tick", dwell = 50,
-    steps = None, x_start = None, noise_q = None, noise_dq = None, noise_seed = 0,
+    band_sigmas = 1.0, steps = None, x_start = None, noise_q = None, noise_dq = None, noise_seed = 0,
     hip_force = 0.0, hip_force_ramp = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
 pub fn schedule_walk(
     py: Python<'_>,
@@ -48,6 +49,7 @@ pub fn schedule_walk(
     controller: &str,
     switch: &str,
     dwell: i64,
+    band_sigmas: f64,
     steps: Option<i64>,
     x_start: Option<&Bound<'_, PyAny>>,
     noise_q: Option<&Bound<'_, PyAny>>,
@@ -66,6 +68,11 @@ pub fn schedule_walk(
     let x_start = x_start
         .map(|x| crate::arrays::fixed::<6>(x, "--x-start"))
         .transpose()?;
+    if !(band_sigmas.is_finite() && band_sigmas >= 0.0) {
+        return Err(value_error(format!(
+            "--band-sigmas: must be a finite number >= 0, got {band_sigmas}"
+        )));
+    }
     let library =
         Library::load(schedule, "--schedule").map_err(|e| value_error(e.message("--schedule")))?;
     let mpc = controller == "mpc";
@@ -96,6 +103,7 @@ pub fn schedule_walk(
             SwitchAt::Touchdown
         },
         dwell_ticks: dwell,
+        sigmas: band_sigmas,
         ..ScheduleSettings::new(EkfSettings::for_sensors(sq, sdq, U_MAX))
     };
     let (specs, start) = (&library.gaits, library.start);

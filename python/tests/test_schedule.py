@@ -40,15 +40,16 @@ def test_a_schedule_file_with_noise_at_touchdowns_equals_cli(cli, tmp_path):
     )
     args = ["--schedule", f, "--switch", "touchdown", "--steps", "2", "--hip-force", "-15",
             "--noise-q", "0.01,0.015,0.01", "--noise-dq", "0.3,0.2,0.12", "--noise-seed", "2",
-            "--sample-dt", "0.004", "--hip-force-ramp", "0.2"]
+            "--sample-dt", "0.004", "--hip-force-ramp", "0.2", "--band-sigmas", "2.5"]
     w = biped.schedule_walk(str(f), switch="touchdown", steps=2, hip_force=-15.0,
                             noise_q=[0.01, 0.015, 0.01], noise_dq=[0.3, 0.2, 0.12], noise_seed=2,
-                            sample_dt=0.004, hip_force_ramp=0.2)
+                            sample_dt=0.004, hip_force_ramp=0.2, band_sigmas=2.5)
     j = cli.json("schedule-walk", "--out", tmp_path / "out", "--quiet", *args)
     assert_same_schedule(w, j)
     assert w.stats["samples"] == j["stats"]["samples"]
     assert w.schedule["name"] == "two" and w.noise["seed"] == 2
     assert all(s["t"] == 0.0 for s in w.schedule["switches"])
+    assert w.schedule["settings"]["sigmas"] == 2.5
 
 
 @pytest.mark.parametrize(
@@ -60,6 +61,7 @@ def test_a_schedule_file_with_noise_at_touchdowns_equals_cli(cli, tmp_path):
         (["--schedule", "cli/presets/ilqr-vel-0.877-cycle.toml"],
          dict(schedule=str(ROOT / "cli/presets/ilqr-vel-0.877-cycle.toml"))),
         (["--hip-force-ramp", "-1"], dict(hip_force_ramp=-1.0)),
+        (["--band-sigmas", "-1"], dict(band_sigmas=-1.0)),
         (["--noise-q", "-0.1,0.1,0.1"], dict(noise_q=[-0.1, 0.1, 0.1])),
     ],
 )

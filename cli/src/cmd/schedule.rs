@@ -39,6 +39,15 @@ pub struct Args {
     /// With --switch tick, the shortest time between two switches, ms.
     #[arg(long, value_name = "MS", default_value_t = 50, value_parser = crate::args::whole_in(1, 10_000), allow_hyphen_values = true)]
     dwell: u64,
+    /// How many standard deviations of the force estimate, besides 2 N, it must leave the
+    /// active gait's band by before another gait takes over.
+    #[arg(
+        long,
+        value_name = "K",
+        default_value_t = 1.0,
+        allow_hyphen_values = true
+    )]
+    band_sigmas: f64,
     /// Steps (impacts) to walk.
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     steps: Option<String>,
@@ -84,6 +93,12 @@ pub fn run(a: Args) -> Result<()> {
         .as_deref()
         .map(|s| walk::x_start("--x-start", s))
         .transpose()?;
+    if !(a.band_sigmas.is_finite() && a.band_sigmas >= 0.0) {
+        anyhow::bail!(
+            "--band-sigmas: must be a finite number >= 0, got {}",
+            a.band_sigmas
+        );
+    }
     let library = load(&a.schedule)?;
     let (label, specs, start) = (&library.label, &library.gaits, library.start);
     let mpc = a.controller == "mpc";
@@ -109,6 +124,7 @@ pub fn run(a: Args) -> Result<()> {
             SwitchAt::Touchdown
         },
         dwell_ticks: a.dwell as usize,
+        sigmas: a.band_sigmas,
         ..ScheduleSettings::new(EkfSettings::for_sensors(sq, sdq, U_MAX))
     };
     let ocp = specs[start].params.ocp();
