@@ -240,35 +240,35 @@ fn with_controller<R>(
             MpcController::<M>::new(ilqr, mpc_settings).map_err(|e| anyhow::anyhow!("{e}"))?;
         }
         Kind::Scheduled(mpc) => {
-            let library = crate::cmd::schedule::load("forced")?;
-            crate::cmd::schedule::build(&library, mpc)?;
-            let ocp = ilqr.ocp();
-            let make = move || -> Box<dyn Controller + Send> {
-                let gaits = crate::cmd::schedule::build(&library, mpc).expect("built above");
-                Box::new(
-                    ForceScheduled::<_, M>::new(gaits, &ocp, ScheduleSettings::new(ekf_settings()))
-                        .expect("the built-in schedule holds 0 N"),
-                )
-            };
-            return Ok(f(&make));
+            crate::cmd::schedule::build(&crate::cmd::schedule::load("forced")?, mpc)?;
         }
     }
+    let library = match kind {
+        Kind::Scheduled(_) => Some(crate::cmd::schedule::load("forced")?),
+        _ => None,
+    };
     let ocp = ilqr.ocp();
-    let bare = move || -> Box<dyn Controller + Send> {
-        match kind {
+    let make = move || -> Box<dyn Controller + Send> {
+        let bare: Box<dyn Controller + Send> = match kind {
             Kind::Standard => Box::new(standard.controller.build()),
             Kind::Ilqr(p) => Box::new(IlqrController::<M>::new(ilqr, p).expect("built above")),
             Kind::Mpc(_) => {
                 Box::new(MpcController::<M>::new(ilqr, mpc_settings).expect("built above"))
             }
-            Kind::Scheduled(_) => unreachable!("returned above"),
-        }
-    };
-    let make = move || -> Box<dyn Controller + Send> {
+            // The schedule carries its own filter, of the state and the hip force.
+            Kind::Scheduled(mpc) => {
+                let library = library.as_ref().expect("loaded above for this kind");
+                let gaits = library.build(mpc).expect("built above");
+                return Box::new(
+                    ForceScheduled::<_, M>::new(gaits, &ocp, ScheduleSettings::new(ekf_settings()))
+                        .expect("the built-in schedule holds 0 N"),
+                );
+            }
+        };
         if ekf {
-            Box::new(Ekf::<_, M>::new(bare(), &ocp, ekf_settings()))
+            Box::new(Ekf::<_, M>::new(bare, &ocp, ekf_settings()))
         } else {
-            bare()
+            bare
         }
     };
     Ok(f(&make))
