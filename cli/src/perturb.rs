@@ -156,8 +156,7 @@ pub(crate) struct EstimatorArgs {
     pub estimator: String,
 }
 
-/// The plant step of a walk behind the filter (s): ten per 1 ms tick, as `mpc-walk`'s.
-pub const FILTERED_PLANT_DT: f64 = 1e-4;
+pub use biped_control::estimator::FILTERED_PLANT_DT;
 
 impl EstimatorArgs {
     /// The filter's settings for sensors of `noise` (none without `--estimator ekf`); sets the

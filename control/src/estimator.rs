@@ -26,6 +26,9 @@ use box_fddp::action::{RunningData, RunningModel};
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 
 use crate::ocp::{BipedRunning, Control, DynamicsCache, OcpParams, State, NU, NX};
+
+/// The plant step of a walk behind the filter (s): ten per 1 ms tick, as `mpc-walk`'s.
+pub const FILTERED_PLANT_DT: f64 = 1e-4;
 use crate::Matrix;
 
 /// The longest step the tick memory is sized for (s): the walker's step timeout.

@@ -6,7 +6,7 @@
 use crate::error::{from_error, value_error};
 use crate::params::{choice, to_py, whole_in};
 use crate::walk::{PyWalk, Walked};
-use biped_control::estimator::EkfSettings;
+use biped_control::estimator::{EkfSettings, FILTERED_PLANT_DT};
 use biped_control::schedule::library::Library;
 use biped_control::schedule::{ForceScheduled, ScheduleSettings, SwitchAt};
 use biped_dynamics::DefaultModel as M;
@@ -16,11 +16,8 @@ use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
 use biped_sim::{Integrator, WalkConfig, Walker};
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::time::Instant;
-
-/// The plant step behind the filter (s), the tool's: ten per 1 ms tick.
-const PLANT_DT: f64 = 1e-4;
 
 /// The result of `biped.schedule_walk`: the walk (a `Walk`) and the schedule's library,
 /// switches and force estimate.
@@ -79,7 +76,9 @@ pub fn schedule_walk(
     let steps = crate::params::steps(steps, None)?;
     let mut cfg = WalkConfig {
         steps,
-        integrator: Integrator::SemiImplicit { dt: PLANT_DT },
+        integrator: Integrator::SemiImplicit {
+            dt: FILTERED_PLANT_DT,
+        },
         ..WalkConfig::default()
     };
     crate::walk::output(&mut cfg, hip_force, hip_force_ramp, sample_dt)?;
@@ -123,22 +122,7 @@ pub fn schedule_walk(
         };
         (walk, clock.elapsed().as_secs_f64())
     });
-    let gaits_json: Vec<_> = specs
-        .iter()
-        .map(|g| {
-            json!({"name": g.name, "planned_force": g.params.hip_force,
-                   "from": g.band.0.is_finite().then_some(g.band.0),
-                   "to": g.band.1.is_finite().then_some(g.band.1),
-                   "impact": (!mpc).then_some(g.impact)})
-        })
-        .collect();
-    let schedule_json = json!({
-        "name": library.label, "controller": controller, "gaits": gaits_json,
-        "settings": settings, "start_gait": start,
-        "switches": sched.switches(), "final_gait": sched.active(),
-        "force_estimate": sched.filter().force(), "force_sigma": sched.filter().force_sigma(),
-        "force_estimate_last_step_mean": sched.last_step_mean_force(),
-    });
+    let schedule_json = library.report(mpc, &sched);
     let base = PyWalk::new(walk, cfg, Walked::Schedule(library.gaits.clone()), wall);
     let result = PyScheduleWalk {
         schedule: schedule_json,

@@ -165,25 +165,7 @@ pub fn run(a: Args) -> Result<()> {
 
     let mut fields = serde_json::Map::new();
     fields.insert("controller".into(), json!("schedule"));
-    let gaits_json: Vec<_> = specs
-        .iter()
-        .map(|g| {
-            json!({"name": g.name, "planned_force": g.params.hip_force,
-                   "from": g.band.0.is_finite().then_some(g.band.0),
-                   "to": g.band.1.is_finite().then_some(g.band.1),
-                   "impact": (!mpc).then_some(g.impact)})
-        })
-        .collect();
-    fields.insert(
-        "schedule".into(),
-        json!({
-            "name": label, "controller": a.controller, "gaits": gaits_json,
-            "settings": settings, "start_gait": start,
-            "switches": switches, "final_gait": sched.active(),
-            "force_estimate": force, "force_sigma": sigma,
-            "force_estimate_last_step_mean": step_mean,
-        }),
-    );
+    fields.insert("schedule".into(), library.report(mpc, &sched));
     if let Some(x) = &x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }

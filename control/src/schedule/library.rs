@@ -5,12 +5,12 @@
 
 use std::path::{Path, PathBuf};
 
-use biped_dynamics::DefaultModel as M;
+use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::Controller;
 use biped_sim::params::ParamsError;
 use serde::Deserialize;
 
-use super::{start_gait, ScheduleError, ScheduledGait};
+use super::{start_gait, ForceScheduled, ScheduleError, ScheduledGait};
 use crate::files::{read_ilqr, KindError};
 use crate::mpc::{MpcController, MpcCost, MpcError, MpcSettings, PlanIndex};
 use crate::walking::{IlqrController, IlqrParams, ImpactPolicy};
@@ -309,6 +309,37 @@ impl Library {
                 })
             })
             .collect()
+    }
+}
+
+impl Library {
+    /// The run of `sched` on this library's gaits (played by the tracking MPC with `mpc`, else
+    /// the iLQR controller), as `biped schedule-walk --json`'s `schedule`: `name`,
+    /// `controller`, `gaits` (`name`, `planned_force`, `from`, `to`, `impact`), `settings`,
+    /// `start_gait`, `switches`, `final_gait`, `force_estimate`, `force_sigma`,
+    /// `force_estimate_last_step_mean`.
+    pub fn report<C: Controller, P: Model>(
+        &self,
+        mpc: bool,
+        sched: &ForceScheduled<C, P>,
+    ) -> serde_json::Value {
+        let gaits: Vec<_> = self
+            .gaits
+            .iter()
+            .map(|g| {
+                serde_json::json!({"name": g.name, "planned_force": g.params.hip_force,
+                       "from": g.band.0.is_finite().then_some(g.band.0),
+                       "to": g.band.1.is_finite().then_some(g.band.1),
+                       "impact": (!mpc).then_some(g.impact)})
+            })
+            .collect();
+        serde_json::json!({
+            "name": self.label, "controller": if mpc { "mpc" } else { "ilqr" }, "gaits": gaits,
+            "settings": sched.settings(), "start_gait": self.start,
+            "switches": sched.switches(), "final_gait": sched.active(),
+            "force_estimate": sched.filter().force(), "force_sigma": sched.filter().force_sigma(),
+            "force_estimate_last_step_mean": sched.last_step_mean_force(),
+        })
     }
 }
 
