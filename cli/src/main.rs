@@ -46,6 +46,8 @@ enum Command {
     MpcWalk(cmd::mpc::Args),
     /// Walk with a library of gaits planned under constant hip forces, switched on the force a filter estimates from the sensors; outputs as `walk` plus the switches and the estimate.
     ScheduleWalk(cmd::schedule::Args),
+    /// Whether a gait planned under a hip force can be walked into from another state with the force known from t = 0: a grid of first steps, each solved over a two-step horizon that keeps the swing foot clear, then walked.
+    Transition(cmd::transition::Args),
     /// Standard vs iLQR controller at matched speed: cost of transport and the largest joint-state noise and hip force survived (report §3.5.1).
     Robustness(cmd::robustness::Args),
     /// A gait as a periodic orbit: fixed point of the step map, Floquet multipliers, gait sensitivity norm and basin estimate, for the standard or the iLQR controller.
@@ -87,6 +89,7 @@ fn main() -> ExitCode {
         Command::IlqrTune(a) => cmd::ilqr::run_tune(a),
         Command::MpcWalk(a) => cmd::mpc::run(a),
         Command::ScheduleWalk(a) => cmd::schedule::run(a),
+        Command::Transition(a) => cmd::transition::run(a),
         Command::Robustness(a) => cmd::robustness::run(a),
         Command::Cycle(a) => cmd::cycle::run(a),
         Command::Report(a) => cmd::report::run(a),

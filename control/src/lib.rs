@@ -15,6 +15,8 @@
 //!   sensitivity norm and basin of the step map of any controller;
 //! * [`robustness`] — the perturbation tests of §3.5.1;
 //! * [`schedule`] — gaits planned under hip forces, switched on the force a filter estimates;
+//! * [`transition`] — whether a forced gait can be walked into with the force known from the
+//!   start: first steps solved over a two-step horizon that keeps the swing foot clear;
 //! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
 //! * [`files`] — reading a controller's parameters file as the kind a command needs;
 //! * [`limits`] — the bounds of the inputs, shared by the library, the files and the flags.
@@ -30,6 +32,7 @@ pub mod periodic;
 pub mod poincare;
 pub mod robustness;
 pub mod schedule;
+pub mod transition;
 pub mod tune;
 pub mod walking;
 

@@ -8,5 +8,6 @@ mod poincare;
 mod robustness_suite;
 mod schedule_library;
 mod step_jacobian;
+mod transition;
 mod tune;
 mod walking;

@@ -12,5 +12,6 @@ pub mod report;
 pub mod robustness;
 pub mod schedule;
 pub mod suite;
+pub mod transition;
 pub mod tune;
 pub mod walk;

@@ -1,0 +1,283 @@
+//! `biped transition`: can a gait planned under a hip force be walked into from another
+//! state, with the force known from t = 0? A grid of first steps, each solved with the gait's
+//! step over a two-step hybrid horizon with a swing-foot clearance penalty, then walked on
+//! the hybrid simulator (`biped_control::transition`).
+
+use anyhow::{bail, Context, Result};
+use biped_control::schedule::library::{GaitSpec, Library};
+use biped_control::transition::{self, TransitionResult, TransitionSettings};
+use biped_dynamics::DefaultModel as M;
+use serde_json::json;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use crate::cmd::walk;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The gait library the target gait and the start come from: `forced` (built in) or a
+    /// schedule file, as `schedule-walk --schedule` reads it.
+    #[arg(long, value_name = "NAME|FILE", default_value = "forced")]
+    schedule: String,
+    /// The gait to walk into, by name [default: the library's gait planned under the force
+    /// nearest --hip-force].
+    #[arg(long, value_name = "NAME")]
+    gait: Option<String>,
+    /// The constant horizontal hip force from t = 0, N (+ forwards), in the plan and the plant.
+    #[arg(long, value_name = "N", default_value_t = -51.0, allow_hyphen_values = true)]
+    hip_force: f64,
+    /// The start state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) [default: the x0 of the
+    /// library's gait for 0 N].
+    #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3,D1,D2,D3")]
+    x_start: Option<String>,
+    /// Candidate torso angles α₁ of the first step, rad.
+    #[arg(
+        long,
+        value_name = "A1,A2,…",
+        default_value = "0.2,0.4,0.6,0.8,1.0",
+        allow_hyphen_values = true
+    )]
+    alpha: String,
+    /// Candidate step lengths of the first step, m.
+    #[arg(
+        long,
+        value_name = "L1,L2,…",
+        default_value = "0.1,0.15,0.2,0.25,0.3",
+        allow_hyphen_values = true
+    )]
+    step_length: String,
+    /// Candidate durations T₁ of the first step, s.
+    #[arg(
+        long,
+        value_name = "T1,T2,…",
+        default_value = "0.25,0.3,0.35,0.4,0.45,0.5",
+        allow_hyphen_values = true
+    )]
+    horizon: String,
+    /// Lowest swing-foot height before the last 30 nodes of each step, m (the ground event
+    /// is at −0.01).
+    #[arg(long, value_name = "Z", default_value_t = -0.008, allow_hyphen_values = true)]
+    clearance: f64,
+    /// Weight of the clearance penalty (0: none, the report's costs alone).
+    #[arg(
+        long,
+        value_name = "W",
+        default_value_t = 1e7,
+        allow_hyphen_values = true
+    )]
+    clearance_weight: f64,
+    /// Solver iterations per candidate.
+    #[arg(long, value_name = "K", default_value_t = 400, value_parser = crate::args::whole_in(1, 10_000), allow_hyphen_values = true)]
+    iterations: u64,
+    /// Steps of each candidate's walk on the simulator.
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    steps: Option<String>,
+    /// How many of the best candidates the text lists.
+    #[arg(long, value_name = "N", default_value_t = 10, value_parser = crate::args::whole_in(0, 100_000), allow_hyphen_values = true)]
+    show: u64,
+    /// Print JSON (every candidate) instead of text.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Most candidates a grid may hold.
+const MAX_CANDIDATES: usize = 10_000;
+
+/// The numbers of `flag`'s list, each finite and in `[lo, hi]` (`what` says in which unit).
+fn list(flag: &str, text: &str, lo: f64, hi: f64, what: &str) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    for part in text.split(',').map(str::trim) {
+        let x: f64 = part
+            .parse()
+            .with_context(|| format!("{flag}: `{part}` is not a number"))?;
+        if !(x.is_finite() && (lo..=hi).contains(&x)) {
+            bail!("{flag}: {part} is outside [{lo}, {hi}] {what}");
+        }
+        v.push(x);
+    }
+    Ok(v)
+}
+
+/// The target gait: `--gait NAME`, else the one planned under the force nearest `force`.
+fn target<'a>(library: &'a Library, name: Option<&str>, force: f64) -> Result<&'a GaitSpec> {
+    if let Some(name) = name {
+        return library
+            .gaits
+            .iter()
+            .find(|g| g.name == name)
+            .with_context(|| {
+                format!(
+                    "--gait: `{name}` is not a gait of the library `{}` ({})",
+                    library.label,
+                    library
+                        .gaits
+                        .iter()
+                        .map(|g| g.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            });
+    }
+    let gap = |g: &GaitSpec| (g.params.hip_force - force).abs();
+    library
+        .gaits
+        .iter()
+        .min_by(|a, b| gap(a).total_cmp(&gap(b)))
+        .context("--schedule: the library has no gait")
+}
+
+pub fn run(a: Args) -> Result<()> {
+    if !a.hip_force.is_finite() || a.hip_force.abs() > 1e4 {
+        bail!(
+            "--hip-force: must be a finite force within ±10000 N, got {}",
+            a.hip_force
+        );
+    }
+    if !(a.clearance.is_finite() && (-0.01..=0.1).contains(&a.clearance)) {
+        bail!(
+            "--clearance: must be a height in [-0.01, 0.1] m, got {}",
+            a.clearance
+        );
+    }
+    if !(a.clearance_weight.is_finite() && a.clearance_weight >= 0.0) {
+        bail!(
+            "--clearance-weight: must be a finite number >= 0, got {}",
+            a.clearance_weight
+        );
+    }
+    let settings = TransitionSettings {
+        alphas: list("--alpha", &a.alpha, -1.5, 1.5, "rad")?,
+        step_lengths: list("--step-length", &a.step_length, 0.01, 1.0, "m")?,
+        horizons: list("--horizon", &a.horizon, 0.05, 2.0, "s")?,
+        z_min: a.clearance,
+        weight: a.clearance_weight,
+        max_iter: a.iterations as usize,
+        walk_steps: walk::steps(&a.steps, None)?,
+        ..TransitionSettings::default()
+    };
+    let n = settings.alphas.len() * settings.step_lengths.len() * settings.horizons.len();
+    if n > MAX_CANDIDATES {
+        bail!("--alpha, --step-length, --horizon: {n} candidates, at most {MAX_CANDIDATES}");
+    }
+    let library = crate::cmd::schedule::load(&a.schedule)?;
+    let gait = target(&library, a.gait.as_deref(), a.hip_force)?;
+    let start = match &a.x_start {
+        Some(s) => walk::x_start("--x-start", s)?,
+        None => library.gaits[library.start].params.x0(),
+    };
+
+    let bar = crate::progress::bar(
+        a.quiet || a.json,
+        "{spinner} [{elapsed_precise}] candidate {pos}/{len} {msg}",
+    );
+    bar.set_length(n as u64);
+    let done = AtomicUsize::new(0);
+    let clock = Instant::now();
+    let results = transition::search::<M>(
+        &start,
+        a.hip_force,
+        &gait.params,
+        gait.impact,
+        &settings,
+        &|| {
+            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+            bar.set_position(k as u64);
+        },
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", gait.name))?;
+    bar.finish_and_clear();
+    let wall = clock.elapsed().as_secs_f64();
+
+    let plans_walk = results.iter().filter(|r| r.plan_walks).count();
+    let feasible = results.iter().filter(|r| r.feasible).count();
+    let walked = results
+        .iter()
+        .filter(|r| r.steps_walked == settings.walk_steps)
+        .count();
+    let mut order: Vec<&TransitionResult> = results.iter().collect();
+    order.sort_by(|a, b| {
+        b.steps_walked
+            .cmp(&a.steps_walked)
+            .then(b.plan_walks.cmp(&a.plan_walks))
+            .then(a.cost.total_cmp(&b.cost))
+    });
+    let best = order.first().copied();
+
+    if a.json {
+        let v = json!({
+            "hip_force": a.hip_force,
+            "start": start.as_slice(),
+            "gait": gait.name,
+            "gait_plan_force": gait.params.hip_force,
+            "impact": gait.impact.name(),
+            "settings": settings,
+            "candidates": n,
+            "feasible": feasible,
+            "plans_walk": plans_walk,
+            "walked": walked,
+            "best_steps_walked": best.map_or(0, |r| r.steps_walked),
+            "best": best,
+            "results": results,
+            "seconds": wall,
+        });
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
+        return Ok(());
+    }
+    outln!(
+        "entering {} (planned under {} N, impacts: {}) under {} N from t = 0",
+        gait.name,
+        gait.params.hip_force,
+        gait.impact,
+        a.hip_force
+    )?;
+    outln!("  start x = {:?}", start.as_slice())?;
+    outln!(
+        "  {n} first steps (α₁ × step length × T₁), each solved with the gait's step over a two-step horizon \
+         ({} iterations at most; swing foot above {} m but in the last {} nodes, weight {:e}), then walked {} steps",
+        settings.max_iter,
+        settings.z_min,
+        settings.landing_nodes,
+        settings.weight,
+        settings.walk_steps
+    )?;
+    outln!(
+        "  {feasible} solved feasible; {plans_walk} plan a step that keeps the foot clear and lands ahead on the ground; \
+         {walked} walk {} steps ({wall:.1} s)",
+        settings.walk_steps
+    )?;
+    let show = (a.show as usize).min(order.len());
+    if show > 0 {
+        outln!(
+            "{:>6} {:>6} {:>6} {:>5} {:>9} {:>9} {:>8} {:>8}  {:>5}  outcome",
+            "α₁",
+            "L₁ (m)",
+            "T₁ (s)",
+            "iter",
+            "cost",
+            "z low",
+            "x land",
+            "z land",
+            "steps"
+        )?;
+    }
+    for r in &order[..show] {
+        let c = r.candidate;
+        outln!(
+            "{:>6.2} {:>6.2} {:>6.2} {:>5} {:>9.2} {:>9.4} {:>8.3} {:>8.4}  {:>5}  {}",
+            c.alpha,
+            c.step,
+            c.horizon,
+            r.iterations,
+            r.cost,
+            r.z_lowest,
+            r.landing[0],
+            r.landing[1],
+            r.steps_walked,
+            r.outcome
+        )?;
+    }
+    Ok(())
+}

@@ -1,0 +1,378 @@
+//! Entering a gait from a state off its orbit, with the hip force known: the feasibility
+//! study of how a force that acts at full strength from t = 0 can be walked into.
+//!
+//! The problem is the hybrid horizon of [`crate::mpc`] over two steps, solved offline to
+//! convergence: a first step with the report's costs (§3.3) and its own torso angle `α₁`,
+//! step length and duration `T₁` from the start state, an impact node (eqs 19–28) with the
+//! periodicity term towards the target gait's `x0`, the target gait's whole step and impact,
+//! and its value function at the end. Every running node also charges a swing-foot
+//! clearance penalty `w·min(0, z_swf − z_min)²`, so that the foot stays above the ground
+//! until the last nodes of each step: the report's running cost alone lets a plan dip the
+//! foot through the ground, which the hybrid simulator takes as an early touchdown.
+//!
+//! Each candidate `(α₁, step, T₁)` of a grid is solved, then walked on the hybrid simulator
+//! under the same force: the plan's first step with its feedback gains (read by time), then,
+//! from the first impact, the target gait's iLQR controller.
+
+use biped_dynamics::{DefaultModel, Model, Trig};
+use biped_sim::control::Controller;
+use biped_sim::{Outcome, WalkConfig, Walker};
+use box_fddp::action::{RunningData, RunningModel};
+use box_fddp::fddp::{BoxFddp, SolveSummary};
+use box_fddp::problem::ShootingProblem;
+use nalgebra::{Vector2, Vector3};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::mpc::{CyclePlan, ImpactNode, MpcNode, ValueTerminal};
+use crate::ocp::{
+    ocp_settings, running_models, BipedOcp, BipedTerminal, Control, DynamicsCache, Gain, OcpError,
+    OcpParams, State, NU, NX,
+};
+use crate::walking::{IlqrController, IlqrParams, ImpactPolicy};
+
+/// A node of the transition problem: a node of the hybrid horizon plus the clearance penalty
+/// `weight·min(0, z_swf − z_min)²` (a Gauss–Newton term; `weight = 0` switches it off).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClearanceNode<M: Model = DefaultModel> {
+    /// The node.
+    pub node: MpcNode<M>,
+    /// Lowest swing-foot height charged nothing (m).
+    pub z_min: f64,
+    /// Weight of the penalty (not ×dt).
+    pub weight: f64,
+}
+
+impl<M: Model> ClearanceNode<M> {
+    /// The penalty's residual `min(0, z_swf − z_min)` and `∂z_swf/∂q` at `x`.
+    #[inline]
+    fn residual(&self, x: &State) -> (f64, Vector3<f64>) {
+        let tr = Trig::new(&Vector3::new(x[0], x[1], x[2]));
+        let z = M::swing_foot(&tr)[1];
+        let j = M::swing_foot_jacobian(&tr).row(1).transpose();
+        ((z - self.z_min).min(0.0), j)
+    }
+}
+
+impl<M: Model> RunningModel<NX, NU> for ClearanceNode<M> {
+    type Extra = DynamicsCache;
+
+    fn create_extra(&self) -> DynamicsCache {
+        DynamicsCache::empty()
+    }
+
+    #[inline]
+    fn calc(&self, d: &mut RunningData<NX, NU, DynamicsCache>, x: &State, u: &Control) {
+        self.node.calc(d, x, u);
+        if self.weight > 0.0 {
+            let (r, _) = self.residual(x);
+            d.cost += self.weight * r * r;
+        }
+    }
+
+    #[inline]
+    fn calc_diff(&self, d: &mut RunningData<NX, NU, DynamicsCache>, x: &State, u: &Control) {
+        self.node.calc_diff(d, x, u);
+        if self.weight > 0.0 {
+            let (r, j) = self.residual(x);
+            if r < 0.0 {
+                let g = 2.0 * self.weight;
+                for a in 0..3 {
+                    d.lx[a] += g * r * j[a];
+                    for b in 0..3 {
+                        d.lxx[(a, b)] += g * j[a] * j[b];
+                    }
+                }
+            }
+        }
+    }
+
+    fn u_lb(&self) -> Control {
+        self.node.u_lb()
+    }
+
+    fn u_ub(&self) -> Control {
+        self.node.u_ub()
+    }
+
+    fn has_control_limits(&self) -> bool {
+        self.node.has_control_limits()
+    }
+
+    fn cost_is_nonnegative(&self) -> bool {
+        // The impact node's periodicity term has either sign.
+        false
+    }
+}
+
+/// The settings of a transition search.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TransitionSettings {
+    /// Candidate torso angles `α₁` of the first step (rad).
+    pub alphas: Vec<f64>,
+    /// Candidate step lengths of the first step (m).
+    pub step_lengths: Vec<f64>,
+    /// Candidate durations `T₁` of the first step (s).
+    pub horizons: Vec<f64>,
+    /// The clearance height `z_min` (m; the ground event is at −0.01).
+    pub z_min: f64,
+    /// The clearance penalty's weight.
+    pub weight: f64,
+    /// Nodes at the end of each step without the penalty (where the foot comes down), ≥ 1.
+    pub landing_nodes: usize,
+    /// Solver iterations per candidate.
+    pub max_iter: usize,
+    /// Steps of the closed-loop check.
+    pub walk_steps: usize,
+}
+
+impl Default for TransitionSettings {
+    fn default() -> Self {
+        Self {
+            alphas: vec![0.2, 0.4, 0.6, 0.8, 1.0],
+            step_lengths: vec![0.1, 0.15, 0.2, 0.25, 0.3],
+            horizons: vec![0.25, 0.3, 0.35, 0.4, 0.45, 0.5],
+            z_min: -0.008,
+            weight: 1e7,
+            landing_nodes: 30,
+            max_iter: 400,
+            walk_steps: 30,
+        }
+    }
+}
+
+/// One candidate first step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Candidate {
+    /// Torso angle `α₁` (rad).
+    pub alpha: f64,
+    /// Step length (m).
+    pub step: f64,
+    /// Duration `T₁` (s).
+    pub horizon: f64,
+}
+
+/// A solved transition: the two-step trajectory and its feedback gains.
+#[derive(Clone, Debug)]
+pub struct TransitionPlan {
+    /// The first step's running nodes `N₁`.
+    pub n1: usize,
+    /// States `x_0 … x_H` (the first impact node is `N₁`, its post-impact state `N₁ + 1`).
+    pub xs: Vec<State>,
+    /// Controls.
+    pub us: Vec<Control>,
+    /// Crocoddyl's gains, `u = u* − K (x − x*)`.
+    pub gains: Vec<Gain>,
+    /// The solver's summary.
+    pub summary: SolveSummary,
+}
+
+/// What a candidate gave.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TransitionResult {
+    /// The candidate.
+    #[serde(flatten)]
+    pub candidate: Candidate,
+    /// Solver iterations.
+    pub iterations: usize,
+    /// Cost of the solution.
+    pub cost: f64,
+    /// Whether the solution is dynamically feasible (no gaps).
+    pub feasible: bool,
+    /// The plan's lowest swing foot in its first step before the landing nodes (m).
+    pub z_lowest: f64,
+    /// The plan's swing foot `(x, z)` at its first impact (m).
+    pub landing: [f64; 2],
+    /// The plan keeps the foot clear (`z_lowest ≥ z_min − 0.5 mm`), lands ahead of the
+    /// stance foot (x > 0) and on the ground event (`z ≤ −0.0095`).
+    pub plan_walks: bool,
+    /// Steps walked by the closed loop on the simulator.
+    pub steps_walked: usize,
+    /// How that walk ended.
+    pub outcome: Outcome,
+}
+
+/// Solves candidate `c` from `start` under `force` into the gait `target`.
+pub fn plan<M: Model>(
+    start: &State,
+    force: f64,
+    target: &CyclePlan<M>,
+    c: &Candidate,
+    s: &TransitionSettings,
+) -> Result<TransitionPlan, OcpError> {
+    let q = Vector3::new(start[0], start[1], start[2]);
+    let dq = Vector3::new(start[3], start[4], start[5]);
+    let p1 = OcpParams {
+        hip_force: force,
+        ..OcpParams::new(q, dq, c.alpha, c.step, c.horizon)
+    };
+    p1.validate()?;
+    let first = running_models::<M>(&p1);
+    let (n1, n2) = (first.len(), target.nodes());
+    let penalised = |k: usize, n: usize| {
+        if k + s.landing_nodes < n {
+            s.weight
+        } else {
+            0.0
+        }
+    };
+    let mut nodes: Vec<ClearanceNode<M>> = Vec::with_capacity(n1 + n2 + 2);
+    nodes.extend(first.iter().enumerate().map(|(k, m)| ClearanceNode {
+        node: MpcNode::Run(*m),
+        z_min: s.z_min,
+        weight: penalised(k, n1),
+    }));
+    let last = first[n1 - 1];
+    nodes.push(ClearanceNode {
+        node: MpcNode::Impact(ImpactNode {
+            step_cost: BipedTerminal::from_params(&p1),
+            next_x: target.state(0),
+            next_vx: target.value(0).vx,
+            w_control: last.dt * last.w_control,
+            u_max: last.u_max,
+        }),
+        z_min: s.z_min,
+        weight: 0.0,
+    });
+    nodes.extend((0..=n2).map(|p| ClearanceNode {
+        node: target.node(p),
+        z_min: s.z_min,
+        weight: if p < n2 { penalised(p, n2) } else { 0.0 },
+    }));
+    let h = nodes.len();
+    let terminal: ValueTerminal = target.value(0);
+    let mut settings = ocp_settings();
+    settings.max_iter = s.max_iter;
+    settings.record_iterations = false;
+    let mut solver =
+        BoxFddp::with_settings(ShootingProblem::new(*start, nodes, terminal), settings);
+    // Guess: the start held over the first step, then the target gait's plan (infeasible).
+    let mut xs = vec![*start; n1 + 1];
+    let mut us = vec![Control::zeros(); n1 + 1];
+    xs.extend((0..=n2).map(|p| target.state(p)));
+    xs.push(target.state(0));
+    us.extend((0..=n2).map(|p| target.control(p)));
+    debug_assert_eq!((xs.len(), us.len()), (h + 1, h));
+    let summary = solver.solve(&xs, &us, false);
+    Ok(TransitionPlan {
+        n1,
+        xs: solver.xs().to_vec(),
+        us: solver.us().to_vec(),
+        gains: solver.feedback_gains().to_vec(),
+        summary,
+    })
+}
+
+/// Plays a transition's first step (its controls and gains, read by time, the last node's
+/// law held past `T₁`), then the target gait's controller from the first impact on.
+pub struct TransitionController<C> {
+    plan: TransitionPlan,
+    dt: f64,
+    u_max: f64,
+    /// The target gait's controller.
+    pub next: C,
+}
+
+impl<C> TransitionController<C> {
+    /// `plan` (nodes `dt` apart, torques within `±u_max`), then `next`.
+    pub fn new(plan: TransitionPlan, dt: f64, u_max: f64, next: C) -> Self {
+        Self {
+            plan,
+            dt,
+            u_max,
+            next,
+        }
+    }
+}
+
+impl<C: Controller> Controller for TransitionController<C> {
+    fn reset(&mut self, step: usize, x0: &State) {
+        self.next.reset(step, x0)
+    }
+
+    fn control(&mut self, t: f64, x: &State, step: usize) -> Vector2<f64> {
+        if step > 0 {
+            return self.next.control(t, x, step);
+        }
+        let k = ((t / self.dt).max(0.0) as usize).min(self.plan.n1 - 1);
+        let p = &self.plan;
+        let u = p.us[k] - p.gains[k] * (x - p.xs[k]);
+        let m = self.u_max;
+        Vector2::new(u[0].clamp(-m, m), u[1].clamp(-m, m))
+    }
+
+    fn on_impact(&mut self, step: usize, x_plus: &State) {
+        self.next.on_impact(step, x_plus)
+    }
+}
+
+/// Every candidate of the settings' grid, in the order α, step length, duration.
+pub fn candidates(s: &TransitionSettings) -> Vec<Candidate> {
+    let mut v = Vec::new();
+    for &alpha in &s.alphas {
+        for &step in &s.step_lengths {
+            for &horizon in &s.horizons {
+                v.push(Candidate {
+                    alpha,
+                    step,
+                    horizon,
+                });
+            }
+        }
+    }
+    v
+}
+
+/// Solves and walks every candidate (in parallel): from `start` under the constant `force`,
+/// into `target` (planned under its own `hip_force`, played from the first impact with
+/// `policy`). `done` is called after each candidate.
+pub fn search<M: Model>(
+    start: &State,
+    force: f64,
+    target: &IlqrParams,
+    policy: ImpactPolicy,
+    s: &TransitionSettings,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<TransitionResult>, OcpError> {
+    let mut ocp = BipedOcp::<M>::new(target.ocp())?;
+    ocp.solve();
+    let gait = CyclePlan::from_ocp(&ocp);
+    let cfg = WalkConfig {
+        steps: s.walk_steps,
+        hip_force: force,
+        ..WalkConfig::default()
+    };
+    let walker = Walker::<M>::new(cfg).map_err(|e| OcpError(e.to_string()))?;
+    let u_max = target.ocp().u_max;
+    candidates(s)
+        .par_iter()
+        .map(|c| {
+            let p = plan(start, force, &gait, c, s)?;
+            let x1 = p.xs[p.n1];
+            let tr = Trig::new(&Vector3::new(x1[0], x1[1], x1[2]));
+            let landing = M::swing_foot(&tr);
+            let z_lowest = p.xs[1..p.n1.saturating_sub(s.landing_nodes).max(2)]
+                .iter()
+                .map(|x| M::swing_foot(&Trig::new(&Vector3::new(x[0], x[1], x[2])))[1])
+                .fold(f64::INFINITY, f64::min);
+            let summary = p.summary;
+            let plan_walks =
+                z_lowest >= s.z_min - 5e-4 && landing[0] > 0.0 && landing[1] <= -0.0095;
+            let next = IlqrController::<M>::new(target, policy)?;
+            let mut ctrl = TransitionController::new(p, gait.dt(), u_max, next);
+            let walk = walker.run(start, &mut ctrl);
+            done();
+            Ok(TransitionResult {
+                candidate: *c,
+                iterations: summary.iterations,
+                cost: summary.cost,
+                feasible: summary.is_feasible,
+                z_lowest,
+                landing: [landing[0], landing[1]],
+                plan_walks,
+                steps_walked: walk.steps.len(),
+                outcome: walk.outcome,
+            })
+        })
+        .collect()
+}
