@@ -364,6 +364,39 @@ fn the_suite_measures_the_schedule_beyond_its_first_gait() {
     assert!(min(s) < min(p) - 10.0, "{} vs {}", min(s), min(p));
 }
 
+/// `transition`: one planned first step from robust-0.8's x0 walks into the −30 N gait with
+/// the force known from t = 0; the JSON holds the candidate with its plan and its walk.
+#[test]
+fn a_planned_first_step_enters_the_minus_30_newton_gait() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = json(
+        &[
+            "transition",
+            "--hip-force",
+            "-30",
+            "--alpha",
+            "0.4",
+            "--step-length",
+            "0.15",
+            "--horizon",
+            "0.5",
+            "--steps",
+            "10",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(j["gait"], "ilqr-robust-0.8-force-30");
+    assert_eq!(j["candidates"], 1);
+    let r = &j["results"][0];
+    assert_eq!(r["alpha"], 0.4);
+    assert_eq!(r["plan_walks"], true, "{r}");
+    assert!(r["touchdown"][1].as_f64().unwrap() > 0.0, "{r}");
+    assert_eq!(r["steps_walked"], 10, "{r}");
+    assert_eq!(r["outcome"]["kind"], "completed");
+    assert_eq!(j["walked"], 1);
+}
+
 #[test]
 fn bad_input_is_named() {
     fails_with(
@@ -458,6 +491,17 @@ fn bad_input_is_named() {
     fails_with(&["ilqr-walk", "--estimator", "kalman"], &["--estimator"]);
     fails_with(&["ilqr-walk", "--plan-force", "nan"], &["--plan-force"]);
     fails_with(&["mpc-walk", "--plan-force", "inf"], &["--plan-force"]);
+    fails_with(&["transition", "--alpha", "0.2,x"], &["--alpha", "`x`"]);
+    fails_with(
+        &["transition", "--horizon", "3"],
+        &["--horizon", "[0.05, 2]"],
+    );
+    fails_with(
+        &["transition", "--gait", "fast"],
+        &["--gait", "`fast`", "ilqr-robust-0.8-force-51"],
+    );
+    fails_with(&["transition", "--clearance", "-0.02"], &["--clearance"]);
+    fails_with(&["transition", "--hip-force", "nan"], &["--hip-force"]);
     fails_with(&["mpc-walk", "--cost", "effort"], &["--cost"]);
     fails_with(
         &["robustness", "--standard", "walk-fast"],

@@ -181,15 +181,21 @@ pub struct TransitionResult {
     pub feasible: bool,
     /// The plan's lowest swing foot in its first step before the landing nodes (m).
     pub z_lowest: f64,
-    /// The plan's swing foot `(x, z)` at its first impact (m).
+    /// The plan's swing foot `(x, z)` at its first impact node (m).
     pub landing: [f64; 2],
-    /// The plan keeps the foot clear (`z_lowest ≥ z_min − 0.5 mm`), lands ahead of the
-    /// stance foot (x > 0) and on the ground event (`z ≤ −0.0095`).
+    /// The plan's touchdown in its first step: the time (s) and the swing foot's `x` (m) where
+    /// the foot first crosses the ground event downwards (`None`: it does not).
+    pub touchdown: Option<[f64; 2]>,
+    /// The plan keeps the foot clear (`z_lowest ≥ z_min − 0.5 mm`) and touches down within
+    /// the landing nodes, ahead of the stance foot.
     pub plan_walks: bool,
     /// Steps walked by the closed loop on the simulator.
     pub steps_walked: usize,
     /// How that walk ended.
     pub outcome: Outcome,
+    /// The closed loop's state just after its first impact, where a next transition would
+    /// start (`None`: no impact).
+    pub x_plus: Option<[f64; 6]>,
 }
 
 /// Solves candidate `c` from `start` under `force` into the gait `target`.
@@ -306,6 +312,11 @@ impl<C: Controller> Controller for TransitionController<C> {
     }
 }
 
+/// The swing foot `(x, z)` at `x`.
+fn swing_foot<M: Model>(x: &State) -> Vector2<f64> {
+    M::swing_foot(&Trig::new(&Vector3::new(x[0], x[1], x[2])))
+}
+
 /// Every candidate of the settings' grid, in the order α, step length, duration.
 pub fn candidates(s: &TransitionSettings) -> Vec<Candidate> {
     let mut v = Vec::new();
@@ -342,22 +353,26 @@ pub fn search<M: Model>(
         hip_force: force,
         ..WalkConfig::default()
     };
+    let ground = cfg.ground;
     let walker = Walker::<M>::new(cfg).map_err(|e| OcpError(e.to_string()))?;
     let u_max = target.ocp().u_max;
     candidates(s)
         .par_iter()
         .map(|c| {
             let p = plan(start, force, &gait, c, s)?;
-            let x1 = p.xs[p.n1];
-            let tr = Trig::new(&Vector3::new(x1[0], x1[1], x1[2]));
-            let landing = M::swing_foot(&tr);
-            let z_lowest = p.xs[1..p.n1.saturating_sub(s.landing_nodes).max(2)]
+            let feet: Vec<Vector2<f64>> = p.xs[..=p.n1].iter().map(swing_foot::<M>).collect();
+            let landing = feet[p.n1];
+            let window = p.n1.saturating_sub(s.landing_nodes).max(2);
+            let z_lowest = feet[1..window]
                 .iter()
-                .map(|x| M::swing_foot(&Trig::new(&Vector3::new(x[0], x[1], x[2])))[1])
+                .map(|f| f[1])
                 .fold(f64::INFINITY, f64::min);
+            let crossing =
+                (1..=p.n1).find(|&k| feet[k][1] <= ground && feet[k][1] < feet[k - 1][1]);
+            let touchdown = crossing.map(|k| [k as f64 * gait.dt(), feet[k][0]]);
             let summary = p.summary;
-            let plan_walks =
-                z_lowest >= s.z_min - 5e-4 && landing[0] > 0.0 && landing[1] <= -0.0095;
+            let plan_walks = z_lowest >= s.z_min - 5e-4
+                && crossing.is_some_and(|k| k >= window && feet[k][0] > 0.0);
             let next = IlqrController::<M>::new(target, policy)?;
             let mut ctrl = TransitionController::new(p, gait.dt(), u_max, next);
             let walk = walker.run(start, &mut ctrl);
@@ -370,8 +385,10 @@ pub fn search<M: Model>(
                 z_lowest,
                 landing: [landing[0], landing[1]],
                 plan_walks,
+                touchdown,
                 steps_walked: walk.steps.len(),
                 outcome: walk.outcome,
+                x_plus: walk.steps.first().map(|r| r.x_plus),
             })
         })
         .collect()

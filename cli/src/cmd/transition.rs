@@ -72,7 +72,9 @@ pub struct Args {
     /// Steps of each candidate's walk on the simulator.
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     steps: Option<String>,
-    /// How many of the best candidates the text lists.
+    /// How many of the best candidates the text lists (most steps walked first; "z low" is
+    /// the plan's lowest swing foot before its landing nodes, "t down", "x down" where its
+    /// foot first reaches the ground).
     #[arg(long, value_name = "N", default_value_t = 10, value_parser = crate::args::whole_in(0, 100_000), allow_hyphen_values = true)]
     show: u64,
     /// Print JSON (every candidate) instead of text.
@@ -244,7 +246,7 @@ pub fn run(a: Args) -> Result<()> {
         settings.walk_steps
     )?;
     outln!(
-        "  {feasible} solved feasible; {plans_walk} plan a step that keeps the foot clear and lands ahead on the ground; \
+        "  {feasible} solved feasible; {plans_walk} plan a step that keeps the foot clear and touches down ahead of the stance foot at its end; \
          {walked} walk {} steps ({wall:.1} s)",
         settings.walk_steps
     )?;
@@ -258,23 +260,24 @@ pub fn run(a: Args) -> Result<()> {
             "iter",
             "cost",
             "z low",
-            "x land",
-            "z land",
+            "t down",
+            "x down",
             "steps"
         )?;
     }
     for r in &order[..show] {
         let c = r.candidate;
+        let (t, x) = r.touchdown.map_or(("-".into(), "-".into()), |[t, x]| {
+            (format!("{t:.3}"), format!("{x:.3}"))
+        });
         outln!(
-            "{:>6.2} {:>6.2} {:>6.2} {:>5} {:>9.2} {:>9.4} {:>8.3} {:>8.4}  {:>5}  {}",
+            "{:>6.2} {:>6.2} {:>6.2} {:>5} {:>9.2} {:>9.4} {t:>8} {x:>8}  {:>5}  {}",
             c.alpha,
             c.step,
             c.horizon,
             r.iterations,
             r.cost,
             r.z_lowest,
-            r.landing[0],
-            r.landing[1],
             r.steps_walked,
             r.outcome
         )?;
