@@ -601,3 +601,29 @@ def schedule_walk(
     the active gait's band by;
     ``steps``, ``x_start``, ``noise_q``, ``noise_dq``, ``noise_seed``, ``hip_force``,
     ``hip_force_ramp``, ``sample_dt`` as for :func:`mpc_walk`."""
+
+def transition(
+    hip_force: float = -51.0,
+    *,
+    schedule: str = "forced",
+    gait: Optional[str] = None,
+    x_start: Optional[ArrayLike] = None,
+    alpha: Optional[Sequence[float]] = None,
+    step_length: Optional[Sequence[float]] = None,
+    horizon: Optional[Sequence[float]] = None,
+    clearance: float = -0.008,
+    clearance_weight: float = 1e7,
+    iterations: int = 400,
+    steps: Optional[int] = None,
+    then: str = "ilqr",
+) -> Dict[str, Any]:
+    """Whether a gait of the library ``schedule`` (default: the one whose band holds
+    ``hip_force``; or ``gait`` by name) can be walked into from ``x_start`` (default: the x0 of
+    the library's gait for 0 N) with the force known from t = 0, as ``biped transition``
+    measures it: each first step of the grid ``alpha`` × ``step_length`` × ``horizon``
+    (``None``: the tool's defaults) is solved with the gait's step over a two-step hybrid
+    horizon that keeps the swing foot above ``clearance`` (penalty weight
+    ``clearance_weight``, at most ``iterations`` solver iterations), then walked ``steps``
+    steps, the gait played after the first impact by ``then`` (``ilqr`` or ``mpc``). Returns
+    ``biped transition --json`` without its ``seconds``: the counts (``plans_walk``,
+    ``walked``, ``best_steps_walked``), ``best`` and every candidate in ``results``."""

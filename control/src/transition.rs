@@ -12,11 +12,11 @@
 //!
 //! Each candidate `(α₁, step, T₁)` of a grid is solved, then walked on the hybrid simulator
 //! under the same force: the plan's first step with its feedback gains (read by time), then,
-//! from the first impact, the target gait's iLQR controller.
+//! from the first impact, the target gait's iLQR controller or its tracking MPC.
 
 use biped_dynamics::{DefaultModel, Model, Trig};
 use biped_sim::control::Controller;
-use biped_sim::{Outcome, WalkConfig, Walker};
+use biped_sim::{Integrator, Outcome, WalkConfig, Walker};
 use box_fddp::action::{RunningData, RunningModel};
 use box_fddp::fddp::{BoxFddp, SolveSummary};
 use box_fddp::problem::ShootingProblem;
@@ -24,11 +24,13 @@ use nalgebra::{Vector2, Vector3};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::mpc::{CyclePlan, ImpactNode, MpcNode, ValueTerminal};
+use crate::estimator::FILTERED_PLANT_DT;
+use crate::mpc::{CyclePlan, ImpactNode, MpcController, MpcNode, ValueTerminal};
 use crate::ocp::{
     ocp_settings, running_models, BipedOcp, BipedTerminal, Control, DynamicsCache, Gain, OcpError,
     OcpParams, State, NU, NX,
 };
+use crate::schedule::library::{mpc_settings, GaitSpec, Library};
 use crate::walking::{IlqrController, IlqrParams, ImpactPolicy};
 
 /// A node of the transition problem: a node of the hybrid horizon plus the clearance penalty
@@ -334,25 +336,51 @@ pub fn candidates(s: &TransitionSettings) -> Vec<Candidate> {
     v
 }
 
+/// What plays the target gait from the first impact on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FollowUp {
+    /// The iLQR controller with this impact policy, on the default (adaptive) integrator.
+    Ilqr(ImpactPolicy),
+    /// The schedule's tracking MPC ([`mpc_settings`]), on the plant that makes it a
+    /// zero-order hold at 1 kHz (semi-implicit Euler at [`FILTERED_PLANT_DT`], as
+    /// `schedule-walk`'s).
+    Mpc,
+}
+
+impl FollowUp {
+    /// `ilqr` or `mpc`.
+    pub fn name(self) -> &'static str {
+        match self {
+            FollowUp::Ilqr(_) => "ilqr",
+            FollowUp::Mpc => "mpc",
+        }
+    }
+}
+
 /// Solves and walks every candidate (in parallel): from `start` under the constant `force`,
-/// into `target` (planned under its own `hip_force`, played from the first impact with
-/// `policy`). `done` is called after each candidate.
+/// into `target` (planned under its own `hip_force`, played from the first impact by
+/// `then`). `done` is called after each candidate.
 pub fn search<M: Model>(
     start: &State,
     force: f64,
     target: &IlqrParams,
-    policy: ImpactPolicy,
+    then: FollowUp,
     s: &TransitionSettings,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<TransitionResult>, OcpError> {
     let mut ocp = BipedOcp::<M>::new(target.ocp())?;
     ocp.solve();
     let gait = CyclePlan::from_ocp(&ocp);
-    let cfg = WalkConfig {
+    let mut cfg = WalkConfig {
         steps: s.walk_steps,
         hip_force: force,
         ..WalkConfig::default()
     };
+    if then == FollowUp::Mpc {
+        cfg.integrator = Integrator::SemiImplicit {
+            dt: FILTERED_PLANT_DT,
+        };
+    }
     let ground = cfg.ground;
     let walker = Walker::<M>::new(cfg).map_err(|e| OcpError(e.to_string()))?;
     let u_max = target.ocp().u_max;
@@ -373,7 +401,13 @@ pub fn search<M: Model>(
             let summary = p.summary;
             let plan_walks = z_lowest >= s.z_min - 5e-4
                 && crossing.is_some_and(|k| k >= window && feet[k][0] > 0.0);
-            let next = IlqrController::<M>::new(target, policy)?;
+            let next: Box<dyn Controller + Send> = match then {
+                FollowUp::Ilqr(policy) => Box::new(IlqrController::<M>::new(target, policy)?),
+                FollowUp::Mpc => Box::new(
+                    MpcController::<M>::new(target, mpc_settings())
+                        .map_err(|e| OcpError(e.to_string()))?,
+                ),
+            };
             let mut ctrl = TransitionController::new(p, gait.dt(), u_max, next);
             let walk = walker.run(start, &mut ctrl);
             done();
@@ -392,4 +426,186 @@ pub fn search<M: Model>(
             })
         })
         .collect()
+}
+
+/// Most candidates a grid may hold.
+pub const MAX_CANDIDATES: usize = 10_000;
+
+/// The ranges the settings' values must lie in, with the flags that set them:
+/// `(flag, lowest, highest, unit)`.
+pub const RANGES: [(&str, f64, f64, &str); 3] = [
+    ("--alpha", -1.5, 1.5, "rad"),
+    ("--step-length", 0.01, 1.0, "m"),
+    ("--horizon", 0.05, 2.0, "s"),
+];
+
+impl TransitionSettings {
+    /// Checks every value; an error names the flag (`--alpha`, …) and what is wrong.
+    pub fn check(&self) -> Result<(), String> {
+        let lists = [&self.alphas, &self.step_lengths, &self.horizons];
+        for ((flag, lo, hi, unit), values) in RANGES.iter().zip(lists) {
+            if values.is_empty() {
+                return Err(format!("{flag}: needs at least one value"));
+            }
+            if let Some(v) = values
+                .iter()
+                .find(|v| !(v.is_finite() && (*lo..=*hi).contains(*v)))
+            {
+                return Err(format!("{flag}: {v} is outside [{lo}, {hi}] {unit}"));
+            }
+        }
+        let n = self.grid_size();
+        if n > MAX_CANDIDATES {
+            return Err(format!(
+                "--alpha, --step-length, --horizon: {n} candidates, at most {MAX_CANDIDATES}"
+            ));
+        }
+        if !(self.z_min.is_finite() && (-0.01..=0.1).contains(&self.z_min)) {
+            return Err(format!(
+                "--clearance: must be a height in [-0.01, 0.1] m, got {}",
+                self.z_min
+            ));
+        }
+        if !(self.weight.is_finite() && self.weight >= 0.0) {
+            return Err(format!(
+                "--clearance-weight: must be a finite number >= 0, got {}",
+                self.weight
+            ));
+        }
+        Ok(())
+    }
+
+    /// The number of candidates of the grid.
+    pub fn grid_size(&self) -> usize {
+        self.alphas.len() * self.step_lengths.len() * self.horizons.len()
+    }
+}
+
+/// The hip force's check: finite and within ±10 kN.
+pub fn check_force(force: f64) -> Result<(), String> {
+    if !force.is_finite() || force.abs() > 1e4 {
+        return Err(format!(
+            "--hip-force: must be a finite force within ±10000 N, got {force}"
+        ));
+    }
+    Ok(())
+}
+
+/// The target gait of `library`: the one named `name`, else the one whose band holds `force`
+/// (the schedule's gait for it). An error names `--gait` or `--hip-force`.
+pub fn target_gait<'a>(
+    library: &'a Library,
+    name: Option<&str>,
+    force: f64,
+) -> Result<&'a GaitSpec, String> {
+    if let Some(name) = name {
+        return library
+            .gaits
+            .iter()
+            .find(|g| g.name == name)
+            .ok_or_else(|| {
+                format!(
+                    "--gait: `{name}` is not a gait of the library `{}` ({})",
+                    library.label,
+                    library
+                        .gaits
+                        .iter()
+                        .map(|g| g.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            });
+    }
+    library
+        .gaits
+        .iter()
+        .find(|g| g.band.0 <= force && force < g.band.1)
+        .ok_or_else(|| {
+            format!(
+                "--hip-force: no gait of the library `{}` has {force} N in its band; name one with --gait",
+                library.label
+            )
+        })
+}
+
+/// A search's results with their counts, as `biped transition --json` prints them.
+#[derive(Clone, Debug, Serialize)]
+pub struct TransitionReport {
+    /// The constant hip force (N).
+    pub hip_force: f64,
+    /// The start state.
+    pub start: [f64; 6],
+    /// The target gait's name.
+    pub gait: String,
+    /// The force its plan is made under (N).
+    pub gait_plan_force: f64,
+    /// Its impact policy in the library.
+    pub impact: &'static str,
+    /// What plays it after the first impact (`ilqr`, `mpc`).
+    pub then: &'static str,
+    /// The search's settings.
+    pub settings: TransitionSettings,
+    /// Candidates solved.
+    pub candidates: usize,
+    /// Solutions without gaps.
+    pub feasible: usize,
+    /// Plans that step ([`TransitionResult::plan_walks`]).
+    pub plans_walk: usize,
+    /// Walks that completed every step.
+    pub walked: usize,
+    /// The most steps a walk completed.
+    pub best_steps_walked: usize,
+    /// The best candidate: most steps walked, then a plan that steps, then the lowest cost.
+    pub best: Option<TransitionResult>,
+    /// Every candidate, in the grid's order.
+    pub results: Vec<TransitionResult>,
+}
+
+impl TransitionReport {
+    /// The report of `results` of a search from `start` under `force` into `gait`.
+    pub fn new(
+        gait: &GaitSpec,
+        then: FollowUp,
+        force: f64,
+        start: &State,
+        settings: &TransitionSettings,
+        results: Vec<TransitionResult>,
+    ) -> Self {
+        let best = results.iter().min_by(|a, b| Self::rank(a, b)).cloned();
+        Self {
+            hip_force: force,
+            start: (*start).into(),
+            gait: gait.name.clone(),
+            gait_plan_force: gait.params.hip_force,
+            impact: gait.impact.name(),
+            then: then.name(),
+            settings: settings.clone(),
+            candidates: results.len(),
+            feasible: results.iter().filter(|r| r.feasible).count(),
+            plans_walk: results.iter().filter(|r| r.plan_walks).count(),
+            walked: results
+                .iter()
+                .filter(|r| r.steps_walked == settings.walk_steps)
+                .count(),
+            best_steps_walked: best.as_ref().map_or(0, |r| r.steps_walked),
+            best,
+            results,
+        }
+    }
+
+    /// The order of the candidates, best first: most steps walked, then a plan that steps,
+    /// then the lowest cost.
+    pub fn rank(a: &TransitionResult, b: &TransitionResult) -> std::cmp::Ordering {
+        b.steps_walked
+            .cmp(&a.steps_walked)
+            .then(b.plan_walks.cmp(&a.plan_walks))
+            .then(a.cost.total_cmp(&b.cost))
+    }
+
+    /// The candidates, best first.
+    pub fn ranked(&self) -> Vec<&TransitionResult> {
+        let mut v: Vec<&TransitionResult> = self.results.iter().collect();
+        v.sort_by(|a, b| Self::rank(a, b));
+        v
+    }
 }

@@ -4,7 +4,7 @@
 use biped_control::mpc::MpcNode;
 use biped_control::ocp::{running_models, Control, DynamicsCache, State};
 use biped_control::schedule::library::{Library, FORCED};
-use biped_control::transition::{search, ClearanceNode, TransitionSettings};
+use biped_control::transition::{search, ClearanceNode, FollowUp, TransitionSettings};
 use biped_control::walking::IlqrParams;
 use biped_dynamics::{DefaultModel as M, Model, Trig};
 use box_fddp::action::{RunningData, RunningModel};
@@ -60,15 +60,14 @@ fn the_clearance_penalty_adds_its_exact_gradient_to_the_running_node() {
     assert_eq!(e.cost, plain.cost);
 }
 
-/// One candidate first step from robust-0.8's x0 into the library gait planned nearest
+/// One candidate first step from robust-0.8's x0 into the library gait whose band holds
 /// `force`.
 fn one(force: f64, alpha: f64, step: f64, horizon: f64, weight: f64) -> (f64, bool, usize) {
     let lib = Library::load(FORCED, "--schedule").unwrap();
-    let gap = |f: f64| (f - force).abs();
     let gait = lib
         .gaits
         .iter()
-        .min_by(|a, b| gap(a.params.hip_force).total_cmp(&gap(b.params.hip_force)))
+        .find(|g| g.band.0 <= force && force < g.band.1)
         .unwrap();
     let s = TransitionSettings {
         alphas: vec![alpha],
@@ -78,7 +77,8 @@ fn one(force: f64, alpha: f64, step: f64, horizon: f64, weight: f64) -> (f64, bo
         ..TransitionSettings::default()
     };
     let start = lib.gaits[lib.start].params.x0();
-    let r = search::<M>(&start, force, &gait.params, gait.impact, &s, &|| {}).unwrap();
+    let then = FollowUp::Ilqr(gait.impact);
+    let r = search::<M>(&start, force, &gait.params, then, &s, &|| {}).unwrap();
     assert_eq!(r.len(), 1);
     assert!(r[0].feasible && r[0].cost.is_finite());
     (r[0].z_lowest, r[0].plan_walks, r[0].steps_walked)

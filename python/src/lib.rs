@@ -1,7 +1,8 @@
 //! Python bindings of the three-link biped (`import biped`): the generated dynamics
 //! ([`model`]), hybrid walking with the standard controller ([`walk`]), its tuning
 //! ([`tune`]), the report's optimal-control problem ([`ocp`]), walking with the iLQR
-//! controller ([`ilqr`]), the MPC ([`mpc`]) and the force schedule ([`schedule`]) and the
+//! controller ([`ilqr`]), the MPC ([`mpc`]), the force schedule ([`schedule`]), the entry into
+//! its gaits ([`transition`]) and the
 //! limit-cycle analysis of a gait
 //! ([`cycle`]), over the workspace's crates as the `biped` tool calls them, with
 //! its messages as `ValueError`s.
@@ -15,6 +16,7 @@ mod mpc;
 mod ocp;
 mod params;
 mod schedule;
+mod transition;
 mod tune;
 mod walk;
 
@@ -46,5 +48,6 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ilqr::ilqr_walk, m)?)?;
     m.add_function(wrap_pyfunction!(mpc::mpc_walk, m)?)?;
     m.add_function(wrap_pyfunction!(schedule::schedule_walk, m)?)?;
+    m.add_function(wrap_pyfunction!(transition::transition, m)?)?;
     Ok(())
 }

@@ -3,9 +3,8 @@
 //! step over a two-step hybrid horizon with a swing-foot clearance penalty, then walked on
 //! the hybrid simulator (`biped_control::transition`).
 
-use anyhow::{bail, Context, Result};
-use biped_control::schedule::library::{GaitSpec, Library};
-use biped_control::transition::{self, TransitionResult, TransitionSettings};
+use anyhow::{Context, Result};
+use biped_control::transition::{self, FollowUp, TransitionReport, TransitionSettings};
 use biped_dynamics::DefaultModel as M;
 use serde_json::json;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -19,8 +18,8 @@ pub struct Args {
     /// schedule file, as `schedule-walk --schedule` reads it.
     #[arg(long, value_name = "NAME|FILE", default_value = "forced")]
     schedule: String,
-    /// The gait to walk into, by name [default: the library's gait planned under the force
-    /// nearest --hip-force].
+    /// The gait to walk into, by name [default: the library's gait whose band holds
+    /// --hip-force, the one the schedule plays under it].
     #[arg(long, value_name = "NAME")]
     gait: Option<String>,
     /// The constant horizontal hip force from t = 0, N (+ forwards), in the plan and the plant.
@@ -66,6 +65,10 @@ pub struct Args {
         allow_hyphen_values = true
     )]
     clearance_weight: f64,
+    /// What plays the gait from the first impact on: `ilqr` (its iLQR controller with the
+    /// library's impact policy) or `mpc` (the schedule's tracking MPC, on the 0.1 ms plant).
+    #[arg(long, value_parser = ["ilqr", "mpc"], default_value = "ilqr")]
+    then: String,
     /// Solver iterations per candidate.
     #[arg(long, value_name = "K", default_value_t = 400, value_parser = crate::args::whole_in(1, 10_000), allow_hyphen_values = true)]
     iterations: u64,
@@ -85,92 +88,44 @@ pub struct Args {
     quiet: bool,
 }
 
-/// Most candidates a grid may hold.
-const MAX_CANDIDATES: usize = 10_000;
-
-/// The numbers of `flag`'s list, each finite and in `[lo, hi]` (`what` says in which unit).
-fn list(flag: &str, text: &str, lo: f64, hi: f64, what: &str) -> Result<Vec<f64>> {
-    let mut v = Vec::new();
-    for part in text.split(',').map(str::trim) {
-        let x: f64 = part
-            .parse()
-            .with_context(|| format!("{flag}: `{part}` is not a number"))?;
-        if !(x.is_finite() && (lo..=hi).contains(&x)) {
-            bail!("{flag}: {part} is outside [{lo}, {hi}] {what}");
-        }
-        v.push(x);
-    }
-    Ok(v)
-}
-
-/// The target gait: `--gait NAME`, else the one planned under the force nearest `force`.
-fn target<'a>(library: &'a Library, name: Option<&str>, force: f64) -> Result<&'a GaitSpec> {
-    if let Some(name) = name {
-        return library
-            .gaits
-            .iter()
-            .find(|g| g.name == name)
-            .with_context(|| {
-                format!(
-                    "--gait: `{name}` is not a gait of the library `{}` ({})",
-                    library.label,
-                    library
-                        .gaits
-                        .iter()
-                        .map(|g| g.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            });
-    }
-    let gap = |g: &GaitSpec| (g.params.hip_force - force).abs();
-    library
-        .gaits
-        .iter()
-        .min_by(|a, b| gap(a).total_cmp(&gap(b)))
-        .context("--schedule: the library has no gait")
+/// The numbers of `flag`'s list.
+fn list(flag: &str, text: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(str::trim)
+        .map(|part| {
+            part.parse()
+                .with_context(|| format!("{flag}: `{part}` is not a number"))
+        })
+        .collect()
 }
 
 pub fn run(a: Args) -> Result<()> {
-    if !a.hip_force.is_finite() || a.hip_force.abs() > 1e4 {
-        bail!(
-            "--hip-force: must be a finite force within ±10000 N, got {}",
-            a.hip_force
-        );
-    }
-    if !(a.clearance.is_finite() && (-0.01..=0.1).contains(&a.clearance)) {
-        bail!(
-            "--clearance: must be a height in [-0.01, 0.1] m, got {}",
-            a.clearance
-        );
-    }
-    if !(a.clearance_weight.is_finite() && a.clearance_weight >= 0.0) {
-        bail!(
-            "--clearance-weight: must be a finite number >= 0, got {}",
-            a.clearance_weight
-        );
-    }
+    transition::check_force(a.hip_force).map_err(anyhow::Error::msg)?;
     let settings = TransitionSettings {
-        alphas: list("--alpha", &a.alpha, -1.5, 1.5, "rad")?,
-        step_lengths: list("--step-length", &a.step_length, 0.01, 1.0, "m")?,
-        horizons: list("--horizon", &a.horizon, 0.05, 2.0, "s")?,
+        alphas: list("--alpha", &a.alpha)?,
+        step_lengths: list("--step-length", &a.step_length)?,
+        horizons: list("--horizon", &a.horizon)?,
         z_min: a.clearance,
         weight: a.clearance_weight,
         max_iter: a.iterations as usize,
         walk_steps: walk::steps(&a.steps, None)?,
         ..TransitionSettings::default()
     };
-    let n = settings.alphas.len() * settings.step_lengths.len() * settings.horizons.len();
-    if n > MAX_CANDIDATES {
-        bail!("--alpha, --step-length, --horizon: {n} candidates, at most {MAX_CANDIDATES}");
-    }
+    settings.check().map_err(anyhow::Error::msg)?;
+    let n = settings.grid_size();
     let library = crate::cmd::schedule::load(&a.schedule)?;
-    let gait = target(&library, a.gait.as_deref(), a.hip_force)?;
+    let gait = transition::target_gait(&library, a.gait.as_deref(), a.hip_force)
+        .map_err(anyhow::Error::msg)?;
     let start = match &a.x_start {
         Some(s) => walk::x_start("--x-start", s)?,
         None => library.gaits[library.start].params.x0(),
     };
 
+    let then = if a.then == "mpc" {
+        FollowUp::Mpc
+    } else {
+        FollowUp::Ilqr(gait.impact)
+    };
     let bar = crate::progress::bar(
         a.quiet || a.json,
         "{spinner} [{elapsed_precise}] candidate {pos}/{len} {msg}",
@@ -178,61 +133,32 @@ pub fn run(a: Args) -> Result<()> {
     bar.set_length(n as u64);
     let done = AtomicUsize::new(0);
     let clock = Instant::now();
-    let results = transition::search::<M>(
-        &start,
-        a.hip_force,
-        &gait.params,
-        gait.impact,
-        &settings,
-        &|| {
+    let results =
+        transition::search::<M>(&start, a.hip_force, &gait.params, then, &settings, &|| {
             let k = done.fetch_add(1, Ordering::Relaxed) + 1;
             bar.set_position(k as u64);
-        },
-    )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", gait.name))?;
+        })
+        .map_err(|e| anyhow::anyhow!("{}: {e}", gait.name))?;
     bar.finish_and_clear();
     let wall = clock.elapsed().as_secs_f64();
 
-    let plans_walk = results.iter().filter(|r| r.plan_walks).count();
-    let feasible = results.iter().filter(|r| r.feasible).count();
-    let walked = results
-        .iter()
-        .filter(|r| r.steps_walked == settings.walk_steps)
-        .count();
-    let mut order: Vec<&TransitionResult> = results.iter().collect();
-    order.sort_by(|a, b| {
-        b.steps_walked
-            .cmp(&a.steps_walked)
-            .then(b.plan_walks.cmp(&a.plan_walks))
-            .then(a.cost.total_cmp(&b.cost))
-    });
-    let best = order.first().copied();
-
+    let report = TransitionReport::new(gait, then, a.hip_force, &start, &settings, results);
     if a.json {
-        let v = json!({
-            "hip_force": a.hip_force,
-            "start": start.as_slice(),
-            "gait": gait.name,
-            "gait_plan_force": gait.params.hip_force,
-            "impact": gait.impact.name(),
-            "settings": settings,
-            "candidates": n,
-            "feasible": feasible,
-            "plans_walk": plans_walk,
-            "walked": walked,
-            "best_steps_walked": best.map_or(0, |r| r.steps_walked),
-            "best": best,
-            "results": results,
-            "seconds": wall,
-        });
+        let mut v = serde_json::to_value(&report)?;
+        v["seconds"] = json!(wall);
         outln!("{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(());
     }
+    let (feasible, plans_walk, walked) = (report.feasible, report.plans_walk, report.walked);
+    let order = report.ranked();
+    let played = match then {
+        FollowUp::Ilqr(policy) => format!("iLQR controller, impacts: {policy}"),
+        FollowUp::Mpc => "tracking MPC".into(),
+    };
     outln!(
-        "entering {} (planned under {} N, impacts: {}) under {} N from t = 0",
+        "entering {} (planned under {} N, {played}) under {} N from t = 0",
         gait.name,
         gait.params.hip_force,
-        gait.impact,
         a.hip_force
     )?;
     outln!("  start x = {:?}", start.as_slice())?;
