@@ -31,7 +31,7 @@ use crate::ocp::{
     OcpParams, State, NU, NX,
 };
 use crate::schedule::library::{mpc_settings, GaitSpec, Library};
-use crate::walking::{IlqrController, IlqrParams, ImpactPolicy};
+use crate::walking::{IlqrController, IlqrParams, ImpactPolicy, KeptPlan};
 
 /// A node of the transition problem: a node of the hybrid horizon plus the clearance penalty
 /// `weight·min(0, z_swf − z_min)²` (a Gauss–Newton term; `weight = 0` switches it off).
@@ -407,6 +407,11 @@ pub fn search<M: Model>(
                     MpcController::<M>::new(target, mpc_settings())
                         .map_err(|e| OcpError(e.to_string()))?,
                 ),
+            };
+            // The gait's controller sees its own x0 at the start (no re-plan from `start`).
+            let next = KeptPlan {
+                inner: next,
+                x0: target.x0(),
             };
             let mut ctrl = TransitionController::new(p, gait.dt(), u_max, next);
             let walk = walker.run(start, &mut ctrl);
