@@ -163,8 +163,9 @@ pub fn run(a: Args) -> Result<()> {
     )?;
     outln!("  start x = {:?}", start.as_slice())?;
     outln!(
-        "  {n} first steps (α₁ × step length × T₁), each solved with the gait's step over a two-step horizon \
+        "  {n} first step{} (α₁ × step length × T₁), each solved with the gait's step over a two-step horizon \
          ({} iterations at most; swing foot above {} m but in the last {} nodes, weight {:e}), then walked {} steps",
+        if n == 1 { "" } else { "s" },
         settings.max_iter,
         settings.z_min,
         settings.landing_nodes,
