@@ -128,8 +128,14 @@ pub fn start_gait(bands: &[(f64, f64)]) -> Result<usize, ScheduleError> {
     }
     bands
         .iter()
-        .position(|&(lo, hi)| lo <= 0.0 && 0.0 < hi)
+        .position(|&b| band_holds(b, 0.0))
         .ok_or(ScheduleError::NoStart)
+}
+
+/// Whether the band `[lo, hi)` holds `force`.
+#[inline]
+pub fn band_holds((lo, hi): (f64, f64), force: f64) -> bool {
+    lo <= force && force < hi
 }
 
 /// The controller: the force filter, and the library's gaits switched on its estimate.

@@ -14,6 +14,7 @@
 //! under the same force: the plan's first step with its feedback gains (read by time), then,
 //! from the first impact, the target gait's iLQR controller or its tracking MPC.
 
+use biped_dynamics::dynamics::swing_foot;
 use biped_dynamics::{DefaultModel, Model, Trig};
 use biped_sim::control::Controller;
 use biped_sim::{Integrator, Outcome, WalkConfig, Walker};
@@ -30,6 +31,7 @@ use crate::ocp::{
     ocp_settings, running_models, BipedOcp, BipedTerminal, Control, DynamicsCache, Gain, OcpError,
     OcpParams, State, NU, NX,
 };
+use crate::schedule::band_holds;
 use crate::schedule::library::{mpc_settings, GaitSpec, Library};
 use crate::walking::{IlqrController, IlqrParams, ImpactPolicy, KeptPlan};
 
@@ -314,11 +316,6 @@ impl<C: Controller> Controller for TransitionController<C> {
     }
 }
 
-/// The swing foot `(x, z)` at `x`.
-fn swing_foot<M: Model>(x: &State) -> Vector2<f64> {
-    M::swing_foot(&Trig::new(&Vector3::new(x[0], x[1], x[2])))
-}
-
 /// Every candidate of the settings' grid, in the order α, step length, duration.
 pub fn candidates(s: &TransitionSettings) -> Vec<Candidate> {
     let mut v = Vec::new();
@@ -388,7 +385,10 @@ pub fn search<M: Model>(
         .par_iter()
         .map(|c| {
             let p = plan(start, force, &gait, c, s)?;
-            let feet: Vec<Vector2<f64>> = p.xs[..=p.n1].iter().map(swing_foot::<M>).collect();
+            let feet: Vec<Vector2<f64>> = p.xs[..=p.n1]
+                .iter()
+                .map(|x| swing_foot::<M>(&x.fixed_rows::<3>(0).into()))
+                .collect();
             let landing = feet[p.n1];
             let window = p.n1.saturating_sub(s.landing_nodes).max(2);
             let z_lowest = feet[1..window]
@@ -524,7 +524,7 @@ pub fn target_gait<'a>(
     library
         .gaits
         .iter()
-        .find(|g| g.band.0 <= force && force < g.band.1)
+        .find(|g| band_holds(g.band, force))
         .ok_or_else(|| {
             format!(
                 "--hip-force: no gait of the library `{}` has {force} N in its band; name one with --gait",

@@ -4,14 +4,14 @@
 use biped_control::mpc::MpcNode;
 use biped_control::ocp::{running_models, Control, DynamicsCache, State};
 use biped_control::schedule::library::{Library, FORCED};
-use biped_control::transition::{search, ClearanceNode, FollowUp, TransitionSettings};
+use biped_control::transition::{search, target_gait, ClearanceNode, FollowUp, TransitionSettings};
 use biped_control::walking::IlqrParams;
-use biped_dynamics::{DefaultModel as M, Model, Trig};
+use biped_dynamics::dynamics::swing_foot;
+use biped_dynamics::DefaultModel as M;
 use box_fddp::action::{RunningData, RunningModel};
-use nalgebra::Vector3;
 
 fn foot_height(x: &State) -> f64 {
-    M::swing_foot(&Trig::new(&Vector3::new(x[0], x[1], x[2])))[1]
+    swing_foot::<M>(&x.fixed_rows::<3>(0).into())[1]
 }
 
 #[test]
@@ -64,11 +64,7 @@ fn the_clearance_penalty_adds_its_exact_gradient_to_the_running_node() {
 /// `force`.
 fn one(force: f64, alpha: f64, step: f64, horizon: f64, weight: f64) -> (f64, bool, usize) {
     let lib = Library::load(FORCED, "--schedule").unwrap();
-    let gait = lib
-        .gaits
-        .iter()
-        .find(|g| g.band.0 <= force && force < g.band.1)
-        .unwrap();
+    let gait = target_gait(&lib, None, force).unwrap();
     let s = TransitionSettings {
         alphas: vec![alpha],
         step_lengths: vec![step],
