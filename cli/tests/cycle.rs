@@ -121,7 +121,7 @@ fn cycle_bad_input_names_the_flag() {
     // An iLQR file given as a standard controller's.
     let preset = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/presets/ilqr-vel-0.877-cycle.toml"
+        "/../presets/ilqr-vel-0.877-cycle.toml"
     );
     fails_with(&["cycle", "--params", preset], &["--params", "--ilqr"]);
 }

@@ -237,11 +237,11 @@ fn behind_the_filter_the_periodic_ilqr_walks_through_the_reports_noise() {
 
 #[test]
 fn a_gait_planned_under_the_reports_backward_force_walks_under_it_and_the_same_unplanned_falls() {
-    // cli/presets/forced/: the limit cycle ilqr-tune found with −51 N in the planner's model.
+    // presets/forced/: the limit cycle ilqr-tune found with −51 N in the planner's model.
     let dir = tempfile::tempdir().unwrap();
     let file = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/presets/forced/ilqr-robust-0.8-force-51.toml"
+        "/../presets/forced/ilqr-robust-0.8-force-51.toml"
     );
     let walk = |plan_force: &str| {
         json(

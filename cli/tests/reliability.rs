@@ -16,11 +16,11 @@ use std::time::{Duration, Instant};
 const BIN: &str = env!("CARGO_BIN_EXE_biped");
 const ILQR_PRESET: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/presets/ilqr-vel-0.877-cycle.toml"
+    "/../presets/ilqr-vel-0.877-cycle.toml"
 );
 const STANDARD_PRESET: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/presets/standard-matched-0.88.toml"
+    "/../presets/standard-matched-0.88.toml"
 );
 
 /// How long a cheap command may take (dev profile, a loaded 2-core machine).

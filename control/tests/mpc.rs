@@ -26,8 +26,8 @@ const ROW: &str = "vel-0.877";
 
 /// The limit cycle `biped ilqr-walk` walks by default (`Δ(x*_N) = x0` to 7e-7).
 fn cycle() -> IlqrParams {
-    let file = "cli/presets/ilqr-vel-0.877-cycle.toml";
-    let text = include_str!("../../cli/presets/ilqr-vel-0.877-cycle.toml");
+    let file = "presets/ilqr-vel-0.877-cycle.toml";
+    let text = include_str!("../../presets/ilqr-vel-0.877-cycle.toml");
     IlqrParams::from_toml(text, std::path::Path::new(file)).unwrap()
 }
 

@@ -1,5 +1,5 @@
 //! Fuzz-style test of the iLQR parameters-file parser: random bytes and mutations of valid
-//! files — the limit-cycle presets under `cli/presets/` and a file as `ilqr-tune --save`
+//! files — the limit-cycle presets under `presets/` and a file as `ilqr-tune --save`
 //! writes it — seeded, the same cases every run. No input panics; an accepted file has the
 //! domain the controller needs and writes back to itself; a refused one is an error naming the
 //! file and the line or the key.
@@ -13,12 +13,12 @@ use biped_sim::ParamsError;
 use test_support::fuzz::{mutation_cases, names_line_or_key, random_cases, show};
 
 const PRESETS: [&str; 2] = [
-    include_str!("../../cli/presets/ilqr-vel-0.877-cycle.toml"),
-    include_str!("../../cli/presets/ilqr-freq-1.7-cycle.toml"),
+    include_str!("../../presets/ilqr-vel-0.877-cycle.toml"),
+    include_str!("../../presets/ilqr-freq-1.7-cycle.toml"),
 ];
 
 /// A standard controller's file: the other kind, which this parser must refuse.
-const OTHER_KIND: &str = include_str!("../../cli/presets/standard-matched-0.88.toml");
+const OTHER_KIND: &str = include_str!("../../presets/standard-matched-0.88.toml");
 
 const KEYS: [&str; 12] = [
     "name",

@@ -13,7 +13,7 @@ use nalgebra::Vector6;
 /// The 0.88 m/s limit cycle found by `biped ilqr-tune` (the preset of `ilqr-walk`).
 fn cycle_088() -> IlqrParams {
     IlqrParams::from_toml(
-        include_str!("../../cli/presets/ilqr-vel-0.877-cycle.toml"),
+        include_str!("../../presets/ilqr-vel-0.877-cycle.toml"),
         std::path::Path::new("ilqr-vel-0.877-cycle.toml"),
     )
     .unwrap()

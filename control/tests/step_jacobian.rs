@@ -99,7 +99,7 @@ fn analytic_and_finite_difference_spectral_radii_agree_at_the_fixed_point() {
 /// 1e-13, relative step 1e-5).
 #[test]
 fn analytic_jacobian_of_the_ilqr_controller_matches_finite_differences() {
-    let text = include_str!("../../cli/presets/ilqr-vel-0.877-cycle.toml");
+    let text = include_str!("../../presets/ilqr-vel-0.877-cycle.toml");
     let p = IlqrParams::from_toml(text, std::path::Path::new("ilqr-vel-0.877-cycle.toml")).unwrap();
     let x0 = p.x0();
     let map_with = |rtol: f64| {

@@ -25,13 +25,13 @@ use std::time::Instant;
 pub const CYCLE_PRESETS: [(&str, &str, &str); 2] = [
     (
         "vel-0.877-cycle",
-        "cli/presets/ilqr-vel-0.877-cycle.toml",
-        include_str!("../../cli/presets/ilqr-vel-0.877-cycle.toml"),
+        "presets/ilqr-vel-0.877-cycle.toml",
+        include_str!("../../presets/ilqr-vel-0.877-cycle.toml"),
     ),
     (
         "freq-1.7-cycle",
-        "cli/presets/ilqr-freq-1.7-cycle.toml",
-        include_str!("../../cli/presets/ilqr-freq-1.7-cycle.toml"),
+        "presets/ilqr-freq-1.7-cycle.toml",
+        include_str!("../../presets/ilqr-freq-1.7-cycle.toml"),
     ),
 ];
 

@@ -93,7 +93,7 @@ def test_ilqr_preset_equals_cli(cli):
 
 
 def test_ilqr_file_hold_equals_cli(cli):
-    f = ROOT / "cli/presets/ilqr-freq-1.7-cycle.toml"
+    f = ROOT / "presets/ilqr-freq-1.7-cycle.toml"
     c = biped.cycle(ilqr=f, impact="hold", **ILQR_KW)
     assert_same_ilqr_cycle(c, cli.json("cycle", "--ilqr", f, "--impact", "hold", *ILQR_ARGS))
     assert c.periodic_gains is None
@@ -109,8 +109,8 @@ def test_ilqr_file_hold_equals_cli(cli):
         (["--row", "velocity-0.9", "--ilqr", "vel-0.877"], dict(row="velocity-0.9", ilqr="vel-0.877")),
         (["--params", "p.toml", "--ilqr", "vel-0.877"], dict(params="p.toml", ilqr="vel-0.877")),
         (["--ilqr", "/no/such/file.toml"], dict(ilqr="/no/such/file.toml")),
-        (["--ilqr", str(ROOT / "cli/presets/standard-matched-0.88.toml")],
-         dict(ilqr=ROOT / "cli/presets/standard-matched-0.88.toml")),
+        (["--ilqr", str(ROOT / "presets/standard-matched-0.88.toml")],
+         dict(ilqr=ROOT / "presets/standard-matched-0.88.toml")),
         (["--impact", "hold"], dict(impact="hold")),
     ],
 )

@@ -9,7 +9,7 @@ from conftest import ROOT, message
 from test_walk import assert_same_walk
 
 
-STANDARD = str(ROOT / "cli/presets/standard-matched-0.88.toml")
+STANDARD = str(ROOT / "presets/standard-matched-0.88.toml")
 
 
 def assert_same_ilqr(w, j):

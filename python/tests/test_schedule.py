@@ -8,7 +8,7 @@ import biped
 from conftest import ROOT, message
 from test_walk import assert_same_walk
 
-FORCED = ROOT / "cli/presets/forced"
+FORCED = ROOT / "presets/forced"
 
 
 def assert_same_schedule(w, j):
@@ -58,8 +58,8 @@ def test_a_schedule_file_with_noise_at_touchdowns_equals_cli(cli, tmp_path):
         (["--steps", "0"], dict(steps=0)),
         (["--dwell", "0"], dict(dwell=0)),
         (["--schedule", "/no/such.toml"], dict(schedule="/no/such.toml")),
-        (["--schedule", "cli/presets/ilqr-vel-0.877-cycle.toml"],
-         dict(schedule=str(ROOT / "cli/presets/ilqr-vel-0.877-cycle.toml"))),
+        (["--schedule", "presets/ilqr-vel-0.877-cycle.toml"],
+         dict(schedule=str(ROOT / "presets/ilqr-vel-0.877-cycle.toml"))),
         (["--hip-force-ramp", "-1"], dict(hip_force_ramp=-1.0)),
         (["--band-sigmas", "-1"], dict(band_sigmas=-1.0)),
         (["--noise-q", "-0.1,0.1,0.1"], dict(noise_q=[-0.1, 0.1, 0.1])),

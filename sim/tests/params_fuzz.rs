@@ -1,6 +1,6 @@
 //! Fuzz-style test of the standard controller's parameters-file parser: random bytes and
 //! mutations of valid files — the `params.toml` that `biped walk` writes (`tests/data/`,
-//! written by the tool) and the presets under `cli/presets/` — seeded, the same cases every
+//! written by the tool) and the presets under `presets/` — seeded, the same cases every
 //! run. No input panics; an accepted file walks (the walker accepts its steps and
 //! integrator) and writes back to itself; a refused one is an error naming the file and the
 //! line or the key.
@@ -15,12 +15,12 @@ use test_support::fuzz::{mutation_cases, names_line_or_key, random_cases, show};
 const VALID: [&str; 4] = [
     include_str!("data/walk-velocity-0.9.toml"),
     include_str!("data/walk-frequency-3.7-rk4.toml"),
-    include_str!("../../cli/presets/standard-matched-0.88.toml"),
-    include_str!("../../cli/presets/standard-matched-0.63.toml"),
+    include_str!("../../presets/standard-matched-0.88.toml"),
+    include_str!("../../presets/standard-matched-0.63.toml"),
 ];
 
 /// An iLQR file: the other kind, which this parser must refuse (with a line or a key).
-const OTHER_KIND: &str = include_str!("../../cli/presets/ilqr-vel-0.877-cycle.toml");
+const OTHER_KIND: &str = include_str!("../../presets/ilqr-vel-0.877-cycle.toml");
 
 const KEYS: [&str; 17] = [
     "name",

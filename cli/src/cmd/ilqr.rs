@@ -23,20 +23,20 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Limit cycles found by `biped ilqr-tune` (`--row` name, file under cli/presets/, text):
+/// Limit cycles found by `biped ilqr-tune` (`--row` name, file under presets/, text):
 /// from Table 2's vel-0.877 row with a velocity target (0.880 m/s, step-map spectral radius
 /// 1.07: walks from its own state, not robust), and from freq-1.7 with the stability term
 /// (0.632 m/s, spectral radius 0.09).
 pub const CYCLE_PRESETS: [(&str, &str, &str); 2] = [
     (
         "vel-0.877-cycle",
-        "cli/presets/ilqr-vel-0.877-cycle.toml",
-        include_str!("../../presets/ilqr-vel-0.877-cycle.toml"),
+        "presets/ilqr-vel-0.877-cycle.toml",
+        include_str!("../../../presets/ilqr-vel-0.877-cycle.toml"),
     ),
     (
         "freq-1.7-cycle",
-        "cli/presets/ilqr-freq-1.7-cycle.toml",
-        include_str!("../../presets/ilqr-freq-1.7-cycle.toml"),
+        "presets/ilqr-freq-1.7-cycle.toml",
+        include_str!("../../../presets/ilqr-freq-1.7-cycle.toml"),
     ),
 ];
 /// The default of `ilqr-walk`.

@@ -17,18 +17,18 @@ use std::path::Path;
 pub const STANDARD_PRESETS: [(&str, &str, &str); 3] = [
     (
         "matched-0.88",
-        "cli/presets/standard-matched-0.88.toml",
-        include_str!("../../presets/standard-matched-0.88.toml"),
+        "presets/standard-matched-0.88.toml",
+        include_str!("../../../presets/standard-matched-0.88.toml"),
     ),
     (
         "matched-0.63",
-        "cli/presets/standard-matched-0.63.toml",
-        include_str!("../../presets/standard-matched-0.63.toml"),
+        "presets/standard-matched-0.63.toml",
+        include_str!("../../../presets/standard-matched-0.63.toml"),
     ),
     (
         "matched-0.8",
-        "cli/presets/standard-matched-0.8.toml",
-        include_str!("../../presets/standard-matched-0.8.toml"),
+        "presets/standard-matched-0.8.toml",
+        include_str!("../../../presets/standard-matched-0.8.toml"),
     ),
 ];
 

@@ -23,7 +23,7 @@ const _: () = assert!(MPC_HORIZON == biped_control::schedule::library::MPC_HORIZ
 #[derive(clap::Args)]
 pub struct Args {
     /// The gait library: `forced` (built in: robust-0.8 and the gaits planned under −20 to
-    /// −51 N, cli/presets/forced/schedule.toml) or a schedule file (TOML: [[gait]] tables with
+    /// −51 N, presets/forced/schedule.toml) or a schedule file (TOML: [[gait]] tables with
     /// `params` (a report row or a parameters file, relative to the schedule file), `impact`,
     /// and the band `from`, `to` of estimated forces in N).
     #[arg(long, value_name = "NAME|FILE", default_value = "forced")]

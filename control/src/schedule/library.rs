@@ -1,6 +1,6 @@
 //! Gait libraries of the force schedule: schedule files (TOML `[[gait]]` tables with `params`,
 //! `impact` and the band `from`, `to` of estimated forces, N) and the built-in library
-//! `forced` (robust-0.8 and the gaits planned under −20 to −51 N, `cli/presets/forced/`), read
+//! `forced` (robust-0.8 and the gaits planned under −20 to −51 N, `presets/forced/`), read
 //! into [`GaitSpec`]s and built into the controllers of a [`ForceScheduled`](super::ForceScheduled).
 
 use std::path::{Path, PathBuf};
@@ -22,32 +22,32 @@ pub const FORCED: &str = "forced";
 const FORCED_FILES: [(&str, &str); 6] = [
     (
         "schedule.toml",
-        include_str!("../../../cli/presets/forced/schedule.toml"),
+        include_str!("../../../presets/forced/schedule.toml"),
     ),
     (
         "ilqr-robust-0.8-force-10.toml",
-        include_str!("../../../cli/presets/forced/ilqr-robust-0.8-force-10.toml"),
+        include_str!("../../../presets/forced/ilqr-robust-0.8-force-10.toml"),
     ),
     (
         "ilqr-robust-0.8-force-20.toml",
-        include_str!("../../../cli/presets/forced/ilqr-robust-0.8-force-20.toml"),
+        include_str!("../../../presets/forced/ilqr-robust-0.8-force-20.toml"),
     ),
     (
         "ilqr-robust-0.8-force-30.toml",
-        include_str!("../../../cli/presets/forced/ilqr-robust-0.8-force-30.toml"),
+        include_str!("../../../presets/forced/ilqr-robust-0.8-force-30.toml"),
     ),
     (
         "ilqr-robust-0.8-force-40.toml",
-        include_str!("../../../cli/presets/forced/ilqr-robust-0.8-force-40.toml"),
+        include_str!("../../../presets/forced/ilqr-robust-0.8-force-40.toml"),
     ),
     (
         "ilqr-robust-0.8-force-51.toml",
-        include_str!("../../../cli/presets/forced/ilqr-robust-0.8-force-51.toml"),
+        include_str!("../../../presets/forced/ilqr-robust-0.8-force-51.toml"),
     ),
 ];
 
 /// Where the built-in library's files live in the source tree (for messages).
-const FORCED_DIR: &str = "cli/presets/forced";
+const FORCED_DIR: &str = "presets/forced";
 
 /// The horizon of a scheduled gait's tracking MPC (s): the robustness suite's `mpc-track`.
 pub const MPC_HORIZON: f64 = 0.1;
