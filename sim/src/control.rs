@@ -14,11 +14,22 @@
 //! * a model-predictive controller re-plans from the post-impact state in
 //!   [`Controller::on_impact`] (and may re-plan from the initial state in `reset`).
 //!
-//! **Contract.** Within a step, `control` must be a deterministic function of its arguments:
-//! the adaptive integrator evaluates it at trial states of rejected steps and at stage times
-//! that are not in increasing order, and the torques written to the trajectory are
-//! re-evaluated from the controller at the sample states after each step. State that changes
-//! (a plan, a schedule) must change only in `reset` and `on_impact`.
+//! **Two kinds of controller.**
+//!
+//! * A *continuous* feedback law ([`Controller::period`] is `None`, the default) is evaluated at
+//!   every right-hand-side evaluation. Within a step, `control` must then be a deterministic
+//!   function of its arguments: the adaptive integrator evaluates it at trial states of
+//!   rejected steps and at stage times that are not in increasing order, and the torques
+//!   written to the trajectory are re-evaluated from the controller at the sample states after
+//!   each step. State that changes (a plan, a schedule) must change only in `reset` and
+//!   `on_impact`.
+//! * A *sampled-data* controller ([`Controller::period`] is `Some(h)`: an MPC, a filter) is
+//!   updated at the ticks `t = k·h` of every step (the time since the step started). The
+//!   walker stops there as it stops at events, calls `control` once with the state at the
+//!   tick, and holds the torque until the next tick or the touchdown (zero-order hold), on
+//!   every integrator. Such a controller may keep state between calls: it is called once per
+//!   tick, in increasing time order (and, when the run records its trajectory, once more
+//!   at the start of the step after the last impact, for the final sample).
 
 use nalgebra::{Matrix2x6, Vector2};
 use serde::{Deserialize, Serialize};
@@ -41,6 +52,14 @@ pub trait Controller {
     /// post-impact state `x_plus` (relabelled, so `q1` is the new stance leg). The place to
     /// re-plan. Called after every impact, the last one of a run included.
     fn on_impact(&mut self, _step: usize, _x_plus: &State) {}
+
+    /// The sampling period `h` (s) of a sampled-data controller during step `step`
+    /// (0-based, as in [`control`](Self::control)): the walker calls
+    /// [`control`](Self::control) once at each tick `k·h` of a step and holds its torque in
+    /// between (see the module docs). `None` (the default): a continuous feedback law.
+    fn period(&self, _step: usize) -> Option<f64> {
+        None
+    }
 
     /// `∂u/∂x` of [`control`](Self::control) at the same arguments, 2×6: the feedback the
     /// variational equations of the closed loop need. By default central differences of
@@ -85,6 +104,9 @@ impl<C: Controller + ?Sized> Controller for &mut C {
     fn on_impact(&mut self, step: usize, x_plus: &State) {
         (**self).on_impact(step, x_plus)
     }
+    fn period(&self, step: usize) -> Option<f64> {
+        (**self).period(step)
+    }
     fn control_jacobian(&mut self, t: f64, x: &State, step: usize) -> Matrix2x6<f64> {
         (**self).control_jacobian(t, x, step)
     }
@@ -100,6 +122,9 @@ impl<C: Controller + ?Sized> Controller for Box<C> {
     }
     fn on_impact(&mut self, step: usize, x_plus: &State) {
         (**self).on_impact(step, x_plus)
+    }
+    fn period(&self, step: usize) -> Option<f64> {
+        (**self).period(step)
     }
     fn control_jacobian(&mut self, t: f64, x: &State, step: usize) -> Matrix2x6<f64> {
         (**self).control_jacobian(t, x, step)

@@ -82,18 +82,15 @@ impl StateNoise {
     }
 
     /// Checks that the σ are finite and ≥ 0, the clip and period finite and > 0.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), DisturbanceError> {
         if self.sigma().iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err("noise standard deviations must be finite and >= 0".into());
+            return Err(DisturbanceError::NoiseSigma);
         }
         if !(self.clip.is_finite() && self.clip > 0.0) {
-            return Err(format!("noise clip {} must be finite and > 0", self.clip));
+            return Err(DisturbanceError::NoiseClip(self.clip));
         }
         if !(self.period.is_finite() && self.period > 0.0) {
-            return Err(format!(
-                "noise period {} must be finite and > 0",
-                self.period
-            ));
+            return Err(DisturbanceError::NoisePeriod(self.period));
         }
         Ok(())
     }
@@ -140,21 +137,18 @@ impl Push {
     }
 
     /// Checks the impulse is finite, the step ≥ 1, the start finite and ≥ 0, the length > 0.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), DisturbanceError> {
         if !self.impulse.is_finite() {
-            return Err(format!("push impulse {} must be finite", self.impulse));
+            return Err(DisturbanceError::PushImpulse(self.impulse));
         }
         if self.step == 0 {
-            return Err("push step must be at least 1".into());
+            return Err(DisturbanceError::PushStep);
         }
         if !(self.t.is_finite() && self.t >= 0.0) {
-            return Err(format!("push time {} must be finite and >= 0", self.t));
+            return Err(DisturbanceError::PushTime(self.t));
         }
         if !(self.duration.is_finite() && self.duration > 0.0) {
-            return Err(format!(
-                "push duration {} must be finite and > 0",
-                self.duration
-            ));
+            return Err(DisturbanceError::PushDuration(self.duration));
         }
         Ok(())
     }
@@ -192,15 +186,42 @@ impl Terrain {
     }
 
     /// Checks the amplitude is finite and ≥ 0.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), DisturbanceError> {
         if !(self.amplitude.is_finite() && self.amplitude >= 0.0) {
-            return Err(format!(
-                "terrain amplitude {} must be finite and >= 0",
-                self.amplitude
-            ));
+            return Err(DisturbanceError::TerrainAmplitude(self.amplitude));
         }
         Ok(())
     }
+}
+
+/// A [`StateNoise`], [`Push`] or [`Terrain`] out of its domain: the quantity at fault and
+/// its value.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum DisturbanceError {
+    /// A standard deviation of the noise is negative or not finite.
+    #[error("noise standard deviations must be finite and >= 0")]
+    NoiseSigma,
+    /// The noise's clip (in σ) is not finite and > 0.
+    #[error("noise clip {0} must be finite and > 0")]
+    NoiseClip(f64),
+    /// The noise's sample period (s) is not finite and > 0.
+    #[error("noise period {0} must be finite and > 0")]
+    NoisePeriod(f64),
+    /// The push's impulse (N·s) is not finite.
+    #[error("push impulse {0} must be finite")]
+    PushImpulse(f64),
+    /// The push's step is 0 (steps are 1-based).
+    #[error("push step must be at least 1")]
+    PushStep,
+    /// The push's start within its step (s) is not finite and >= 0.
+    #[error("push time {0} must be finite and >= 0")]
+    PushTime(f64),
+    /// The push's length (s) is not finite and > 0.
+    #[error("push duration {0} must be finite and > 0")]
+    PushDuration(f64),
+    /// The terrain's amplitude (m) is not finite and >= 0.
+    #[error("terrain amplitude {0} must be finite and >= 0")]
+    TerrainAmplitude(f64),
 }
 
 /// A controller that measures the state through [`StateNoise`].
@@ -281,6 +302,10 @@ impl<C: Controller> Controller for NoisyController<C> {
     fn on_impact(&mut self, step: usize, x_plus: &State) {
         self.start_step(step);
         self.inner.on_impact(step, x_plus);
+    }
+
+    fn period(&self, step: usize) -> Option<f64> {
+        self.inner.period(step)
     }
 }
 

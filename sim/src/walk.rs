@@ -901,12 +901,22 @@ impl<M: Model> Walker<M> {
         for k in 0..cfg.steps {
             let step = k + 1;
             let first_sample = walk.samples.len();
-            let sol = self.phase(k, &x, ctrl, t, r0, work_total, &mut walk.samples);
+            let (sol, held) = match ctrl.period(k) {
+                None => {
+                    let sol = self.phase(k, &x, ctrl, t, r0, work_total, &mut walk.samples);
+                    // Torques at the samples of this phase (see the Controller contract).
+                    for s in &mut walk.samples[first_sample..] {
+                        s.u = saturate(ctrl.control(s.t_step, &s.x, k), cfg.u_max);
+                    }
+                    (sol, None)
+                }
+                Some(h) => {
+                    let (sol, u) =
+                        self.sampled_phase(k, &x, ctrl, h, t, r0, work_total, &mut walk.samples);
+                    (sol, Some(u))
+                }
+            };
             add_stats(&mut walk.stats, &sol.stats);
-            // Torques at the samples of this phase (see the Controller contract).
-            for s in &mut walk.samples[first_sample..] {
-                s.u = saturate(ctrl.control(s.t_step, &s.x, k), cfg.u_max);
-            }
             let x_end = state_of(&sol.x);
             let t_end = t + sol.t;
             walk.t_end = t_end;
@@ -935,7 +945,10 @@ impl<M: Model> Walker<M> {
             // Impact.
             let q_minus = Vector3::new(x_end[0], x_end[1], x_end[2]);
             let dq_minus = Vector3::new(x_end[3], x_end[4], x_end[5]);
-            let u_minus = saturate(ctrl.control(sol.t, &x_end, k), cfg.u_max);
+            let u_minus = match held {
+                Some(u) => u,
+                None => saturate(ctrl.control(sol.t, &x_end, k), cfg.u_max),
+            };
             if self.cfg.output_period.is_some() {
                 walk.samples.push(Sample {
                     t: t_end,
@@ -1112,6 +1125,159 @@ impl<M: Model> Walker<M> {
         })
     }
 
+    /// Integrate the swing phase of step `k` (0-based) from `x` under a sampled-data
+    /// controller of period `h`: the phase is integrated in segments that end at the ticks
+    /// `j·h` and at the output times, the controller is called once at each tick with the
+    /// state there, and its torque is held until the next tick (zero-order hold). Returns the
+    /// phase's solution and the torque held at its end.
+    #[allow(clippy::too_many_arguments)]
+    fn sampled_phase<C: Controller>(
+        &self,
+        k: usize,
+        x: &State,
+        ctrl: &mut C,
+        h: f64,
+        t_start: f64,
+        r0: f64,
+        work_before: f64,
+        samples: &mut Vec<Sample>,
+    ) -> (Solution<7>, Vector2<f64>) {
+        let cfg = &self.cfg;
+        let u_max = cfg.u_max;
+        let step = k + 1;
+        let push = cfg.push.filter(|p| p.step == step);
+        let ground = cfg.ground + cfg.terrain.map_or(0.0, |g| g.rise(step));
+        let ramp = (cfg.hip_force != 0.0 && t_start < cfg.hip_force_ramp).then_some(Ramp {
+            t_start,
+            duration: cfg.hip_force_ramp,
+            force: cfg.hip_force,
+        });
+        let t_end = cfg.step_timeout;
+        // A tick or an output time within this of a segment's end falls on it.
+        let slack = |period: f64| 1e-9 * period;
+        let mut t = 0.0;
+        let mut xa = aug_of(x, 0.0);
+        let mut stats = Stats::default();
+        let mut u = Vector2::zeros();
+        let (mut tick, mut out) = (0usize, 0usize);
+        let end = |t: f64, x: Aug, outcome: IntOutcome, stats: Stats| Solution {
+            t,
+            x,
+            outcome,
+            last_event: None,
+            n_events: 0,
+            stats,
+        };
+        loop {
+            if t >= tick as f64 * h - slack(h) {
+                u = saturate(ctrl.control(t, &state_of(&xa), k), u_max);
+                tick += 1;
+            }
+            if let Some(p) = cfg.output_period {
+                if t >= out as f64 * p - slack(p) {
+                    samples.push(Sample {
+                        t: t_start + t,
+                        step,
+                        t_step: t,
+                        r0,
+                        x: state_of(&xa),
+                        u,
+                        work: work_before + xa[6],
+                        pre_impact: false,
+                    });
+                    out += 1;
+                }
+            }
+            if t >= t_end {
+                return (end(t, xa, IntOutcome::Completed, stats), u);
+            }
+            let next_out = cfg.output_period.map_or(f64::INFINITY, |p| out as f64 * p);
+            let stop = (tick as f64 * h).min(next_out).min(t_end);
+            let Some(budget) = cfg
+                .phase_evaluations
+                .checked_sub(stats.n_rhs)
+                .filter(|&b| b > 0)
+            else {
+                return (end(t, xa, IntOutcome::BudgetExhausted, stats), u);
+            };
+            let events = event(
+                move |_t, x: &Aug| {
+                    let q = Vector3::new(x[0], x[1], x[2]);
+                    M::swing_foot(&Trig::new(&q))[1] - ground
+                },
+                Direction::Falling,
+                true,
+            );
+            let abort = |_t: f64, x: &Aug| {
+                self.may_have_fallen(x) && self.fall_reason(&state_of(x)).is_some()
+            };
+            let hooks = Hooks::new().events(events).abort(abort);
+            let mut held = Held(u);
+            macro_rules! segment {
+                ($push:expr, $P:ty) => {
+                    self.solve_segment(
+                        SwingRhs::<M, Held, $P> {
+                            ctrl: &mut held,
+                            step: k,
+                            u_max,
+                            hip_force: cfg.hip_force,
+                            push: $push,
+                            _model: PhantomData,
+                        },
+                        t,
+                        xa,
+                        stop,
+                        hooks,
+                        budget,
+                    )
+                };
+            }
+            let result = if push.is_none() && ramp.is_none() {
+                segment!(NoPush, NoPush)
+            } else {
+                segment!(Extra { push, ramp }, Extra)
+            };
+            // The configuration was validated in `new`, so the integrators accept it.
+            let Ok(sol) = result else {
+                return (end(t, xa, IntOutcome::StepTooSmall, stats), u);
+            };
+            add_stats(&mut stats, &sol.stats);
+            match sol.outcome {
+                IntOutcome::Completed => {
+                    t = stop;
+                    xa = sol.x;
+                }
+                outcome => return (end(sol.t, sol.x, outcome, stats), u),
+            }
+        }
+    }
+
+    /// One segment `[t0, t_end]` of a sampled phase, with at most `budget` evaluations.
+    #[inline]
+    fn solve_segment<F, E, A>(
+        &self,
+        rhs: F,
+        t0: f64,
+        x0: Aug,
+        t_end: f64,
+        hooks: Hooks<E, A>,
+        budget: usize,
+    ) -> Result<Solution<7>, IntegrateError>
+    where
+        F: Rhs<7>,
+        E: EventSet<7, 1>,
+        A: AbortCheck<7>,
+    {
+        match &self.solver {
+            Solver::Adaptive(s) => s
+                .with_max_evaluations(budget)
+                .solve(rhs, t0, x0, t_end, hooks),
+            Solver::Fixed(s) => s
+                .with_max_evaluations(budget)
+                .solve(rhs, t0, x0, t_end, hooks),
+        }
+    }
+
     #[inline]
     fn solve<F, E, A, O>(
         &self,
@@ -1144,6 +1310,16 @@ struct SwingRhs<'a, M, C, P> {
     /// The push or rising force of this step ([`NoPush`] in every other).
     push: P,
     _model: PhantomData<M>,
+}
+
+/// The torque a sampled-data controller holds between its ticks.
+struct Held(Vector2<f64>);
+
+impl Controller for Held {
+    #[inline(always)]
+    fn control(&mut self, _t: f64, _x: &State, _step: usize) -> Vector2<f64> {
+        self.0
+    }
 }
 
 /// A horizontal force at the hip that depends on the time within a step.

@@ -9,5 +9,6 @@ mod params_fuzz;
 mod perturbation;
 mod quadratures;
 mod saltation;
+mod sampled;
 mod study;
 mod walk;
