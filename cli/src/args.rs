@@ -1,6 +1,7 @@
 //! Parsing of command-line values shared by the subcommands.
 
 use anyhow::{bail, Context, Result};
+use biped_control::files::{KindError, ParamsKind};
 use biped_dynamics::Model;
 use nalgebra::SVector;
 use std::path::Path;
@@ -66,7 +67,7 @@ pub fn model_from(origin: &str, arg: Option<&str>) -> Result<&'static str> {
 /// Reads a standard-controller parameters file given to `flag` of `command`; a file of the
 /// iLQR controller's kind is named as such, with the commands that read it.
 pub fn standard_params(flag: &str, command: &str, path: &Path) -> Result<biped_sim::WalkParams> {
-    biped_control::files::read_standard(flag, command, path).map_err(|e| kind_error(flag, e))
+    biped_control::files::read_standard(path).map_err(|e| kind_error(flag, command, e))
 }
 
 /// Reads an iLQR controller parameters file given to `flag` of `command`; a file of the
@@ -76,15 +77,36 @@ pub fn ilqr_params(
     command: &str,
     path: &Path,
 ) -> Result<biped_control::walking::IlqrParams> {
-    biped_control::files::read_ilqr(flag, command, path).map_err(|e| kind_error(flag, e))
+    biped_control::files::read_ilqr(path).map_err(|e| kind_error(flag, command, e))
 }
 
-fn kind_error(flag: &str, e: biped_control::files::KindError) -> anyhow::Error {
+fn kind_error(flag: &str, command: &str, e: KindError) -> anyhow::Error {
     match e {
-        biped_control::files::KindError::Params(e) => {
-            anyhow::Error::from(e).context(flag.to_string())
+        KindError::Params(e) => anyhow::Error::from(e).context(flag.to_string()),
+        KindError::OtherKind { path, found } => {
+            anyhow::anyhow!(other_kind(flag, command, &path, found))
         }
-        biped_control::files::KindError::OtherKind(message) => anyhow::anyhow!(message),
+    }
+}
+
+/// The message of a parameters file of the other controller's kind (`found`) given to `flag`
+/// of `command`: what it is, the commands that read it, and what `command` needs.
+pub fn other_kind(flag: &str, command: &str, path: &Path, found: ParamsKind) -> String {
+    match found {
+        ParamsKind::Ilqr => format!(
+            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
+             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
+             standard-controller parameters file ([controller] kind = \"standard\"), as \
+             `biped walk` and `biped tune` write it",
+            path.display()
+        ),
+        ParamsKind::Standard => format!(
+            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
+             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
+             robustness --standard`; `{command}` needs an iLQR controller parameters file \
+             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
+            path.display()
+        ),
     }
 }
 

@@ -3,6 +3,7 @@
 #[macro_use]
 mod out;
 mod args;
+mod choice;
 mod cmd;
 mod files;
 mod output;

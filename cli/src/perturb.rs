@@ -152,8 +152,8 @@ pub(crate) struct EstimatorArgs {
     /// or `ekf` (an extended Kalman filter on the model and the impact map at 1 kHz, with R
     /// from --noise-q/--noise-dq; the plant becomes semi-implicit Euler at 0.1 ms unless
     /// --integrator semi-implicit or euler says otherwise).
-    #[arg(long, value_parser = ["none", "ekf"], default_value = "none")]
-    pub estimator: String,
+    #[arg(long, value_enum, default_value = "none")]
+    pub estimator: crate::choice::Estimator,
 }
 
 pub use biped_control::estimator::FILTERED_PLANT_DT;
@@ -168,7 +168,7 @@ impl EstimatorArgs {
         integrator_given: bool,
         noise: Option<&StateNoise>,
     ) -> Result<Option<EkfSettings>> {
-        if self.estimator != "ekf" {
+        if self.estimator != crate::choice::Estimator::Ekf {
             return Ok(None);
         }
         match (integrator_given, cfg.integrator) {

@@ -17,7 +17,7 @@
 use biped_dynamics::dynamics::swing_foot;
 use biped_dynamics::{DefaultModel, Model, Trig};
 use biped_sim::control::Controller;
-use biped_sim::{Integrator, Outcome, WalkConfig, Walker};
+use biped_sim::{Integrator, Outcome, WalkConfig, WalkError, Walker};
 use box_fddp::action::{RunningData, RunningModel};
 use box_fddp::fddp::{BoxFddp, SolveSummary};
 use box_fddp::problem::ShootingProblem;
@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::estimator::FILTERED_PLANT_DT;
-use crate::mpc::{CyclePlan, ImpactNode, MpcController, MpcNode, ValueTerminal};
+use crate::mpc::{CyclePlan, ImpactNode, MpcController, MpcError, MpcNode, ValueTerminal};
 use crate::ocp::{
     ocp_settings, running_models, BipedOcp, BipedTerminal, Control, DynamicsCache, Gain, OcpError,
     OcpParams, State, NU, NX,
@@ -364,8 +364,8 @@ pub fn search<M: Model>(
     then: FollowUp,
     s: &TransitionSettings,
     done: &(dyn Fn() + Sync),
-) -> Result<Vec<TransitionResult>, OcpError> {
-    let mut ocp = BipedOcp::<M>::new(target.ocp())?;
+) -> Result<Vec<TransitionResult>, SearchError> {
+    let mut ocp = BipedOcp::<M>::new(target.ocp()).map_err(SearchError::Ocp)?;
     ocp.solve();
     let gait = CyclePlan::from_ocp(&ocp);
     let mut cfg = WalkConfig {
@@ -379,12 +379,12 @@ pub fn search<M: Model>(
         };
     }
     let ground = cfg.ground;
-    let walker = Walker::<M>::new(cfg).map_err(|e| OcpError(e.to_string()))?;
+    let walker = Walker::<M>::new(cfg).map_err(SearchError::Walk)?;
     let u_max = target.ocp().u_max;
     candidates(s)
         .par_iter()
         .map(|c| {
-            let p = plan(start, force, &gait, c, s)?;
+            let p = plan(start, force, &gait, c, s).map_err(SearchError::Ocp)?;
             let feet: Vec<Vector2<f64>> = p.xs[..=p.n1]
                 .iter()
                 .map(|x| swing_foot::<M>(&x.fixed_rows::<3>(0).into()))
@@ -402,10 +402,11 @@ pub fn search<M: Model>(
             let plan_walks = z_lowest >= s.z_min - 5e-4
                 && crossing.is_some_and(|k| k >= window && feet[k][0] > 0.0);
             let next: Box<dyn Controller + Send> = match then {
-                FollowUp::Ilqr(policy) => Box::new(IlqrController::<M>::new(target, policy)?),
+                FollowUp::Ilqr(policy) => {
+                    Box::new(IlqrController::<M>::new(target, policy).map_err(SearchError::Ocp)?)
+                }
                 FollowUp::Mpc => Box::new(
-                    MpcController::<M>::new(target, mpc_settings())
-                        .map_err(|e| OcpError(e.to_string()))?,
+                    MpcController::<M>::new(target, mpc_settings()).map_err(SearchError::Mpc)?,
                 ),
             };
             // The gait's controller sees its own x0 at the start (no re-plan from `start`).
@@ -436,46 +437,151 @@ pub fn search<M: Model>(
 /// Most candidates a grid may hold.
 pub const MAX_CANDIDATES: usize = 10_000;
 
-/// The ranges the settings' values must lie in, with the flags that set them:
-/// `(flag, lowest, highest, unit)`.
-pub const RANGES: [(&str, f64, f64, &str); 3] = [
-    ("--alpha", -1.5, 1.5, "rad"),
-    ("--step-length", 0.01, 1.0, "m"),
-    ("--horizon", 0.05, 2.0, "s"),
+/// Why a search could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// The gait's or a candidate's problem.
+    #[error("{0}")]
+    Ocp(OcpError),
+    /// The walk's configuration.
+    #[error("{0}")]
+    Walk(WalkError),
+    /// The gait's tracking MPC.
+    #[error("{0}")]
+    Mpc(MpcError),
+}
+
+/// A setting of the search, as [`TransitionError`] names it (each front end names it its own
+/// way: a flag, a keyword).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TransitionField {
+    /// The first step's torso angles α₁ ([`TransitionSettings::alphas`]).
+    Alpha,
+    /// Its step lengths ([`TransitionSettings::step_lengths`]).
+    StepLength,
+    /// Its horizons T₁ ([`TransitionSettings::horizons`]).
+    Horizon,
+    /// The three lists together: the grid.
+    Grid,
+    /// The clearance height ([`TransitionSettings::z_min`]).
+    Clearance,
+    /// The clearance penalty's weight ([`TransitionSettings::weight`]).
+    ClearanceWeight,
+    /// The constant hip force.
+    HipForce,
+    /// The target gait's name.
+    Gait,
+}
+
+/// The ranges the settings' values must lie in: `(field, lowest, highest, unit)`.
+pub const RANGES: [(TransitionField, f64, f64, &str); 3] = [
+    (TransitionField::Alpha, -1.5, 1.5, "rad"),
+    (TransitionField::StepLength, 0.01, 1.0, "m"),
+    (TransitionField::Horizon, 0.05, 2.0, "s"),
 ];
 
+/// Settings, a force or a gait the search cannot take; [`TransitionError::field`] is the
+/// setting at fault (the text does not name it).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TransitionError {
+    /// An empty list.
+    #[error("needs at least one value")]
+    Empty {
+        /// The list.
+        field: TransitionField,
+    },
+    /// A value of a list outside its range ([`RANGES`]).
+    #[error("{value} is outside [{lo}, {hi}] {unit}")]
+    OutOfRange {
+        /// The list.
+        field: TransitionField,
+        /// The value.
+        value: f64,
+        /// Lowest allowed.
+        lo: f64,
+        /// Highest allowed.
+        hi: f64,
+        /// Unit.
+        unit: &'static str,
+    },
+    /// More than [`MAX_CANDIDATES`] candidates.
+    #[error("{0} candidates, at most {max}", max = MAX_CANDIDATES)]
+    TooManyCandidates(usize),
+    /// A clearance outside [−0.01, 0.1] m.
+    #[error("must be a height in [-0.01, 0.1] m, got {0}")]
+    Clearance(f64),
+    /// A clearance weight that is not a finite number ≥ 0.
+    #[error("must be a finite number >= 0, got {0}")]
+    ClearanceWeight(f64),
+    /// A hip force that is not finite or beyond ±10 kN.
+    #[error("must be a finite force within ±10000 N, got {0}")]
+    HipForce(f64),
+    /// A gait name the library does not hold.
+    #[error("`{name}` is not a gait of the library `{library}` ({gaits})", gaits = gaits.join(", "))]
+    UnknownGait {
+        /// The name given.
+        name: String,
+        /// The library's label.
+        library: String,
+        /// Its gaits' names.
+        gaits: Vec<String>,
+    },
+    /// No gait's band holds the force.
+    #[error("no gait of the library `{library}` has {force} N in its band")]
+    NoBand {
+        /// The library's label.
+        library: String,
+        /// The force (N).
+        force: f64,
+    },
+}
+
+impl TransitionError {
+    /// The setting at fault.
+    pub fn field(&self) -> TransitionField {
+        match self {
+            TransitionError::Empty { field } | TransitionError::OutOfRange { field, .. } => *field,
+            TransitionError::TooManyCandidates(_) => TransitionField::Grid,
+            TransitionError::Clearance(_) => TransitionField::Clearance,
+            TransitionError::ClearanceWeight(_) => TransitionField::ClearanceWeight,
+            TransitionError::HipForce(_) | TransitionError::NoBand { .. } => {
+                TransitionField::HipForce
+            }
+            TransitionError::UnknownGait { .. } => TransitionField::Gait,
+        }
+    }
+}
+
 impl TransitionSettings {
-    /// Checks every value; an error names the flag (`--alpha`, …) and what is wrong.
-    pub fn check(&self) -> Result<(), String> {
+    /// Checks every value; the error names the setting and what is wrong.
+    pub fn check(&self) -> Result<(), TransitionError> {
         let lists = [&self.alphas, &self.step_lengths, &self.horizons];
-        for ((flag, lo, hi, unit), values) in RANGES.iter().zip(lists) {
+        for ((field, lo, hi, unit), values) in RANGES.iter().zip(lists) {
             if values.is_empty() {
-                return Err(format!("{flag}: needs at least one value"));
+                return Err(TransitionError::Empty { field: *field });
             }
             if let Some(v) = values
                 .iter()
                 .find(|v| !(v.is_finite() && (*lo..=*hi).contains(*v)))
             {
-                return Err(format!("{flag}: {v} is outside [{lo}, {hi}] {unit}"));
+                return Err(TransitionError::OutOfRange {
+                    field: *field,
+                    value: *v,
+                    lo: *lo,
+                    hi: *hi,
+                    unit,
+                });
             }
         }
         let n = self.grid_size();
         if n > MAX_CANDIDATES {
-            return Err(format!(
-                "--alpha, --step-length, --horizon: {n} candidates, at most {MAX_CANDIDATES}"
-            ));
+            return Err(TransitionError::TooManyCandidates(n));
         }
         if !(self.z_min.is_finite() && (-0.01..=0.1).contains(&self.z_min)) {
-            return Err(format!(
-                "--clearance: must be a height in [-0.01, 0.1] m, got {}",
-                self.z_min
-            ));
+            return Err(TransitionError::Clearance(self.z_min));
         }
         if !(self.weight.is_finite() && self.weight >= 0.0) {
-            return Err(format!(
-                "--clearance-weight: must be a finite number >= 0, got {}",
-                self.weight
-            ));
+            return Err(TransitionError::ClearanceWeight(self.weight));
         }
         Ok(())
     }
@@ -487,49 +593,38 @@ impl TransitionSettings {
 }
 
 /// The hip force's check: finite and within ±10 kN.
-pub fn check_force(force: f64) -> Result<(), String> {
+pub fn check_force(force: f64) -> Result<(), TransitionError> {
     if !force.is_finite() || force.abs() > 1e4 {
-        return Err(format!(
-            "--hip-force: must be a finite force within ±10000 N, got {force}"
-        ));
+        return Err(TransitionError::HipForce(force));
     }
     Ok(())
 }
 
 /// The target gait of `library`: the one named `name`, else the one whose band holds `force`
-/// (the schedule's gait for it). An error names `--gait` or `--hip-force`.
+/// (the schedule's gait for it).
 pub fn target_gait<'a>(
     library: &'a Library,
     name: Option<&str>,
     force: f64,
-) -> Result<&'a GaitSpec, String> {
+) -> Result<&'a GaitSpec, TransitionError> {
     if let Some(name) = name {
         return library
             .gaits
             .iter()
             .find(|g| g.name == name)
-            .ok_or_else(|| {
-                format!(
-                    "--gait: `{name}` is not a gait of the library `{}` ({})",
-                    library.label,
-                    library
-                        .gaits
-                        .iter()
-                        .map(|g| g.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
+            .ok_or_else(|| TransitionError::UnknownGait {
+                name: name.to_string(),
+                library: library.label.clone(),
+                gaits: library.gaits.iter().map(|g| g.name.clone()).collect(),
             });
     }
     library
         .gaits
         .iter()
         .find(|g| band_holds(g.band, force))
-        .ok_or_else(|| {
-            format!(
-                "--hip-force: no gait of the library `{}` has {force} N in its band; name one with --gait",
-                library.label
-            )
+        .ok_or_else(|| TransitionError::NoBand {
+            library: library.label.clone(),
+            force,
         })
 }
 

@@ -69,16 +69,30 @@ impl ImpactPolicy {
     }
 }
 
+/// A name that is none of an enumeration's: `` `name` is not KIND (EXPECTED) ``.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{name}` is not {kind} ({expected})")]
+pub struct ParseNameError {
+    /// What was expected, with its article (`an impact policy`).
+    pub kind: &'static str,
+    /// The name given.
+    pub name: String,
+    /// The names allowed, comma-separated.
+    pub expected: &'static str,
+}
+
 impl FromStr for ImpactPolicy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ParseNameError;
+    fn from_str(s: &str) -> Result<Self, ParseNameError> {
         match s {
             "hold" => Ok(ImpactPolicy::Hold),
             "replan" => Ok(ImpactPolicy::Replan),
             "periodic" => Ok(ImpactPolicy::Periodic),
-            _ => Err(format!(
-                "`{s}` is not an impact policy (periodic, hold, replan)"
-            )),
+            _ => Err(ParseNameError {
+                kind: "an impact policy",
+                name: s.to_string(),
+                expected: "periodic, hold, replan",
+            }),
         }
     }
 }
@@ -163,15 +177,17 @@ impl PlanInterpolation {
 }
 
 impl FromStr for PlanInterpolation {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ParseNameError;
+    fn from_str(s: &str) -> Result<Self, ParseNameError> {
         match s {
             "zoh" => Ok(PlanInterpolation::Zoh),
             "linear" => Ok(PlanInterpolation::Linear),
             "phase" => Ok(PlanInterpolation::Phase),
-            _ => Err(format!(
-                "`{s}` is not a plan interpolation (linear, zoh, phase)"
-            )),
+            _ => Err(ParseNameError {
+                kind: "a plan interpolation",
+                name: s.to_string(),
+                expected: "linear, zoh, phase",
+            }),
         }
     }
 }

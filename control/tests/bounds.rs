@@ -10,6 +10,7 @@ use biped_control::limits::{
 };
 use biped_control::ocp::OcpParams;
 use biped_control::tune::output::read_jsonl;
+use biped_control::tune::sweep::ShardError;
 use biped_control::tune::{MultistartSettings, Shard, SweepRecord};
 use biped_control::walking::IlqrParams;
 use biped_sim::params::Criterion;
@@ -89,7 +90,8 @@ fn a_sweep_record_carries_bounded_counts() {
 fn shards_are_bounded() {
     assert!(Shard::parse(&format!("1/{MAX_SHARDS}")).is_ok());
     let e = Shard::parse(&format!("1/{}", MAX_SHARDS + 1)).unwrap_err();
-    assert!(e.contains(&MAX_SHARDS.to_string()), "{e}");
+    assert!(matches!(e, ShardError::TooManyShards { .. }), "{e:?}");
+    assert!(e.to_string().contains(&MAX_SHARDS.to_string()), "{e}");
     // The largest shard's block stays in range (no overflow of (K − 1)·n).
     let last = Shard::parse(&format!("{MAX_SHARDS}/{MAX_SHARDS}")).unwrap();
     assert_eq!(last.block(MAX_TARGETS), MAX_TARGETS - 1..MAX_TARGETS);

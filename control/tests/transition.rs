@@ -63,7 +63,7 @@ fn the_clearance_penalty_adds_its_exact_gradient_to_the_running_node() {
 /// One candidate first step from robust-0.8's x0 into the library gait whose band holds
 /// `force`.
 fn one(force: f64, alpha: f64, step: f64, horizon: f64, weight: f64) -> (f64, bool, usize) {
-    let lib = Library::load(FORCED, "--schedule").unwrap();
+    let lib = Library::load(FORCED).unwrap();
     let gait = target_gait(&lib, None, force).unwrap();
     let s = TransitionSettings {
         alphas: vec![alpha],

@@ -265,7 +265,7 @@ pub fn ilqr_walk(
     if let Some(i) = interpolation {
         p.interpolation = Some(
             i.parse()
-                .map_err(|e: String| value_error(format!("--interpolation: {e}")))?,
+                .map_err(|e| value_error(format!("--interpolation: {e}")))?,
         );
     }
     let steps = crate::params::steps(steps, p.steps)?;

@@ -2,6 +2,8 @@
 //! with the same messages: the keyword `steps` is `--steps`, `params` is `--params`, …
 
 use crate::error::{from_error, value_error};
+use biped_control::files::{KindError, ParamsKind};
+use biped_control::schedule::library::LibraryError;
 use biped_sim::limits::{MAX_DT, MAX_STEPS, MIN_DT};
 use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
 use biped_sim::walk::{DEFAULT_ATOL, DEFAULT_DT, DEFAULT_RTOL};
@@ -62,7 +64,7 @@ pub fn whole(flag: &str, v: i64, min: u64) -> PyResult<u64> {
 
 /// A standard-controller parameters file of `flag` of `command` (`args::standard_params`).
 pub fn standard_params(flag: &str, command: &str, path: &Path) -> PyResult<WalkParams> {
-    biped_control::files::read_standard(flag, command, path).map_err(|e| kind_error(flag, e))
+    biped_control::files::read_standard(path).map_err(|e| kind_error(flag, command, e))
 }
 
 /// An iLQR controller parameters file of `flag` of `command` (`args::ilqr_params`).
@@ -71,14 +73,49 @@ pub fn ilqr_params(
     command: &str,
     path: &Path,
 ) -> PyResult<biped_control::walking::IlqrParams> {
-    biped_control::files::read_ilqr(flag, command, path).map_err(|e| kind_error(flag, e))
+    biped_control::files::read_ilqr(path).map_err(|e| kind_error(flag, command, e))
 }
 
-fn kind_error(flag: &str, e: biped_control::files::KindError) -> PyErr {
+fn kind_error(flag: &str, command: &str, e: KindError) -> PyErr {
     match e {
-        biped_control::files::KindError::Params(e) => from_error(Some(flag), &e),
-        biped_control::files::KindError::OtherKind(message) => value_error(message),
+        KindError::Params(e) => from_error(Some(flag), &e),
+        KindError::OtherKind { path, found } => value_error(other_kind(flag, command, &path, found)),
     }
+}
+
+/// A parameters file of the other controller's kind (`found`) given to `flag` of `command`,
+/// in the tool's words (`args::other_kind`).
+pub fn other_kind(flag: &str, command: &str, path: &Path, found: ParamsKind) -> String {
+    match found {
+        ParamsKind::Ilqr => format!(
+            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
+             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
+             standard-controller parameters file ([controller] kind = \"standard\"), as \
+             `biped walk` and `biped tune` write it",
+            path.display()
+        ),
+        ParamsKind::Standard => format!(
+            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
+             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
+             robustness --standard`; `{command}` needs an iLQR controller parameters file \
+             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
+            path.display()
+        ),
+    }
+}
+
+/// A gait library's error as given to `flag` (`cmd::schedule::library_error`).
+pub fn library_error(flag: &str, e: &LibraryError) -> PyErr {
+    value_error(match e {
+        LibraryError::Read { .. } => format!("{flag}: {}", e.chain()),
+        LibraryError::OtherKind { at, path } => other_kind(
+            &format!("{flag} {at}: params"),
+            "biped ilqr-walk --params",
+            path,
+            ParamsKind::Standard,
+        ),
+        _ => format!("{flag} {}", e.chain()),
+    })
 }
 
 /// A Table 1 row by name (`--row`).

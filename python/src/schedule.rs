@@ -7,7 +7,7 @@ use crate::error::{from_error, value_error};
 use crate::params::{choice, to_py, whole_in};
 use crate::walk::{PyWalk, Walked};
 use biped_control::estimator::{EkfSettings, FILTERED_PLANT_DT};
-use biped_control::schedule::library::Library;
+use biped_control::schedule::library::{GaitPlayer, Library};
 use biped_control::schedule::{ForceScheduled, ScheduleSettings, SwitchAt};
 use biped_dynamics::DefaultModel as M;
 use biped_sim::control::{State, U_MAX};
@@ -71,8 +71,12 @@ pub fn schedule_walk(
         )));
     }
     let library =
-        Library::load(schedule, "--schedule").map_err(|e| value_error(e.message("--schedule")))?;
-    let mpc = controller == "mpc";
+        Library::load(schedule).map_err(|e| crate::params::library_error("--schedule", &e))?;
+    let player = if controller == "mpc" {
+        GaitPlayer::Mpc
+    } else {
+        GaitPlayer::Ilqr
+    };
     let steps = crate::params::steps(steps, None)?;
     let mut cfg = WalkConfig {
         steps,
@@ -107,7 +111,7 @@ pub fn schedule_walk(
     };
     let (specs, start) = (&library.gaits, library.start);
     let ocp = specs[start].params.ocp();
-    let gaits = library.build(mpc).map_err(|e| value_error(e.to_string()))?;
+    let gaits = library.build(player).map_err(|e| value_error(e.to_string()))?;
     let mut sched = ForceScheduled::<_, M>::new(gaits, &ocp, settings)
         .map_err(|e| value_error(format!("--schedule {schedule}: {e}")))?;
     let walker = Walker::<M>::new(cfg).map_err(|e| from_error(None, &e))?;
@@ -122,7 +126,7 @@ pub fn schedule_walk(
         };
         (walk, clock.elapsed().as_secs_f64())
     });
-    let schedule_json = library.report(mpc, &sched);
+    let schedule_json = library.report(player, &sched);
     let base = PyWalk::new(walk, cfg, Walked::Schedule(library.gaits.clone()), wall);
     let result = PyScheduleWalk {
         schedule: schedule_json,

@@ -6,11 +6,38 @@ use crate::error::value_error;
 use crate::params::{choice, to_py, whole_in};
 use biped_control::schedule::library::Library;
 use biped_control::transition::{
-    check_force, search, target_gait, FollowUp, TransitionReport, TransitionSettings,
+    check_force, search, target_gait, FollowUp, TransitionError, TransitionField,
+    TransitionReport, TransitionSettings,
 };
 use biped_dynamics::DefaultModel as M;
 use biped_sim::State;
 use pyo3::prelude::*;
+
+/// The option of a setting of the search, as the tool's flags name them (the messages are the
+/// tool's).
+fn flag(field: TransitionField) -> &'static str {
+    match field {
+        TransitionField::Alpha => "--alpha",
+        TransitionField::StepLength => "--step-length",
+        TransitionField::Horizon => "--horizon",
+        TransitionField::Grid => "--alpha, --step-length, --horizon",
+        TransitionField::Clearance => "--clearance",
+        TransitionField::ClearanceWeight => "--clearance-weight",
+        TransitionField::HipForce => "--hip-force",
+        TransitionField::Gait => "--gait",
+    }
+}
+
+/// The error naming its option (a force no band holds points to `--gait`).
+fn flagged(e: TransitionError) -> PyErr {
+    let f = flag(e.field());
+    value_error(match e {
+        TransitionError::NoBand { .. } => {
+            format!("{f}: {e}; name one with {}", flag(TransitionField::Gait))
+        }
+        _ => format!("{f}: {e}"),
+    })
+}
 
 /// `transition(hip_force=-51.0, *, schedule="forced", gait=None, x_start=None, alpha=None,
 /// step_length=None, horizon=None, clearance=-0.008, clearance_weight=1e7, iterations=400,
@@ -43,7 +70,7 @@ pub fn transition(
     let x_start = x_start
         .map(|x| crate::arrays::fixed::<6>(x, "--x-start"))
         .transpose()?;
-    check_force(hip_force).map_err(value_error)?;
+    check_force(hip_force).map_err(flagged)?;
     let d = TransitionSettings::default();
     let settings = TransitionSettings {
         alphas: alpha.unwrap_or(d.alphas.clone()),
@@ -55,10 +82,10 @@ pub fn transition(
         walk_steps: crate::params::steps(steps, None)?,
         ..d
     };
-    settings.check().map_err(value_error)?;
+    settings.check().map_err(flagged)?;
     let library =
-        Library::load(schedule, "--schedule").map_err(|e| value_error(e.message("--schedule")))?;
-    let gait = target_gait(&library, gait, hip_force).map_err(value_error)?;
+        Library::load(schedule).map_err(|e| crate::params::library_error("--schedule", &e))?;
+    let gait = target_gait(&library, gait, hip_force).map_err(flagged)?;
     let start = x_start.map_or_else(
         || library.gaits[library.start].params.x0(),
         |x| State::from_column_slice(&x),

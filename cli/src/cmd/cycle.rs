@@ -37,8 +37,8 @@ pub struct Args {
     /// With --ilqr, the gains played along the kept plan: `periodic` (the orbit-stabilising
     /// ones) or `hold` (the plan's own) [default: the file's policy; periodic for replan,
     /// which is not a fixed controller].
-    #[arg(long, value_parser = ["periodic", "hold"], requires = "ilqr")]
-    impact: Option<String>,
+    #[arg(long, value_enum, requires = "ilqr")]
+    impact: Option<crate::choice::FixedImpact>,
     /// Walk this many steps from x0 first and start Newton's method at the post-impact state.
     #[arg(long, value_name = "N", default_value_t = 0, value_parser = whole_in(0, 1000), allow_hyphen_values = true)]
     warmup: u64,
@@ -257,10 +257,8 @@ pub fn run(a: Args) -> Result<()> {
             label,
             is_file,
         } => {
-            let policy = match (&a.impact, params.impact) {
-                (Some(name), _) => name
-                    .parse()
-                    .map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?,
+            let policy = match (a.impact, params.impact) {
+                (Some(i), _) => i.into(),
                 (None, Some(ImpactPolicy::Hold)) => ImpactPolicy::Hold,
                 _ => ImpactPolicy::Periodic,
             };

@@ -8,9 +8,7 @@ use biped_control::estimator::EkfSettings;
 use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
 use biped_control::limits::MAX_SCHEDULE_STEPS;
 use biped_control::ocp::{OcpReport, REPORT_ROW, ROBUST_ROW_NAME};
-use biped_control::walking::{
-    IlqrController, IlqrParams, IlqrStats, ImpactPolicy, KeptPlan, PlanInterpolation,
-};
+use biped_control::walking::{IlqrController, IlqrParams, IlqrStats, ImpactPolicy, KeptPlan};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::State as SimState;
 use biped_sim::disturbance::StateNoise;
@@ -76,8 +74,8 @@ pub struct Common {
     /// How the plan is read: `phase` (indexed by the stance-leg angle q1, interpolated),
     /// `linear` (by time, interpolated) or `zoh` (by time, held per 1 ms node)
     /// [default: the file's, else phase].
-    #[arg(long, value_parser = PlanInterpolation::NAMES)]
-    interpolation: Option<String>,
+    #[arg(long, value_enum)]
+    interpolation: Option<crate::choice::Interpolation>,
     /// The constant horizontal hip force the plan is made under, N (+ forwards): the
     /// controller's model of the perturbation; the plant's is --hip-force [default: the
     /// file's `hip_force`, else 0].
@@ -97,8 +95,8 @@ pub struct WalkArgs {
     /// (periodic Riccati through the impact), `hold` with the plan's own gains (the report's
     /// controller), `replan` re-solves the problem from the post-impact state [default: the
     /// file's, else periodic].
-    #[arg(long, value_parser = ImpactPolicy::NAMES)]
-    impact: Option<String>,
+    #[arg(long, value_enum)]
+    impact: Option<crate::choice::Impact>,
     /// Start the run at this state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) instead of the
     /// parameters' x0; the plan stays the one solved from x0 (no re-plan at the start, also
     /// with --impact replan).
@@ -199,11 +197,8 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
         }
     };
     let mut params = params;
-    if let Some(i) = &c.interpolation {
-        params.interpolation = Some(
-            i.parse()
-                .map_err(|e: String| anyhow::anyhow!("--interpolation: {e}"))?,
-        );
+    if let Some(i) = c.interpolation {
+        params.interpolation = Some(i.into());
     }
     if let Some(f) = c.plan_force {
         params.hip_force = crate::perturb::finite_force("--plan-force", f)?;
@@ -450,10 +445,8 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
     let ekf = a
         .estimator
         .resolve(&mut r.cfg, a.common.int.chosen(), noise.as_ref())?;
-    let policy = match &a.impact {
-        Some(s) => s
-            .parse()
-            .map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?,
+    let policy = match a.impact {
+        Some(i) => i.into(),
         None => r.params.impact.unwrap_or_default(),
     };
     walk_and_report(

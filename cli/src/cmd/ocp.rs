@@ -2,6 +2,7 @@
 //! from the stated infeasible guess (all x = x0, all u = 0).
 
 use crate::args;
+use crate::choice::{Convention, Reference};
 use anyhow::{bail, Context, Result};
 use biped_control::limits::MAX_OCP_NODES;
 use biped_control::ocp::{
@@ -42,11 +43,11 @@ pub struct Args {
     #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
     dt: f64,
     /// Cost convention: `spec` (w·r², reproduces Crocoddyl's 3.1299) or `half` (½·w·r²).
-    #[arg(long, default_value = "spec", value_parser = ["spec", "half"])]
-    convention: String,
+    #[arg(long, default_value = "spec", value_enum)]
+    convention: Convention,
     /// Swing-foot height reference: `intervals` (z*_t over t/N) or `nodes` (over t/(N−1)).
-    #[arg(long, default_value = "intervals", value_parser = ["intervals", "nodes"])]
-    reference: String,
+    #[arg(long, default_value = "intervals", value_enum)]
+    reference: Reference,
     /// Use Crocoddyl's exact box-QP tolerance (1e-5) instead of 1e-9; on this problem the
     /// solver may then cycle without meeting th_stop (see the solver's `ocp` docs).
     #[arg(long)]
@@ -65,19 +66,19 @@ pub struct Args {
 /// The problem and settings selected by the shared flags.
 pub fn problem(
     row: &str,
-    convention: &str,
-    reference: &str,
+    convention: Convention,
+    reference: Reference,
     crocoddyl_qp: bool,
 ) -> Result<(OcpParams, FddpSettings)> {
     let r = find_report_row(row).map_err(|e| anyhow::anyhow!("--row: {e}"))?;
     let mut p = r.ocp();
     p.convention = match convention {
-        "half" => CostConvention::CrocoddylHalf,
-        _ => CostConvention::Spec,
+        Convention::Half => CostConvention::CrocoddylHalf,
+        Convention::Spec => CostConvention::Spec,
     };
     p.interpolation = match reference {
-        "nodes" => ReferenceInterpolation::OverRunningNodes,
-        _ => ReferenceInterpolation::OverIntervals,
+        Reference::Nodes => ReferenceInterpolation::OverRunningNodes,
+        Reference::Intervals => ReferenceInterpolation::OverIntervals,
     };
     let settings = if crocoddyl_qp {
         FddpSettings::default()
@@ -88,7 +89,7 @@ pub fn problem(
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let (mut p, mut settings) = problem(&a.row, &a.convention, &a.reference, a.crocoddyl_qp)?;
+    let (mut p, mut settings) = problem(&a.row, a.convention, a.reference, a.crocoddyl_qp)?;
     if let Some(q) = &a.q0 {
         p.q0 = args::vector::<3>("--q0", q)?;
     }

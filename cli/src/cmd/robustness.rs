@@ -93,8 +93,8 @@ pub struct Args {
     #[arg(long, value_name = "DIR", requires = "controllers")]
     out: Option<std::path::PathBuf>,
     /// iLQR impact policy.
-    #[arg(long, default_value = "periodic", value_parser = ImpactPolicy::NAMES)]
-    impact: String,
+    #[arg(long, default_value = "periodic", value_enum)]
+    impact: crate::choice::Impact,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -151,10 +151,7 @@ fn pairs(a: &Args) -> Vec<(String, String)> {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let policy: ImpactPolicy = a
-        .impact
-        .parse()
-        .map_err(|e: String| anyhow::anyhow!("--impact: {e}"))?;
+    let policy = ImpactPolicy::from(a.impact);
     if let Some(list) = &a.controllers {
         let bar = crate::progress::bar(
             a.quiet || a.json,

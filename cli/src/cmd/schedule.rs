@@ -2,12 +2,14 @@
 //! switched on the force a filter estimates from the joint sensors (report §3.5.1's
 //! disturbance, which no single gait survives over the whole [−51, 18] N).
 
+use crate::choice::{Player, Switch};
 use crate::cmd::mpc::Progressed;
 use crate::cmd::walk::{self, Described, Output, OutputArgs};
 use crate::perturb::{self, PerturbationArgs, FILTERED_PLANT_DT};
 use anyhow::{Context, Result};
 use biped_control::estimator::EkfSettings;
-use biped_control::schedule::library::Library;
+use biped_control::files::ParamsKind;
+use biped_control::schedule::library::{GaitPlayer, Library, LibraryError};
 use biped_control::schedule::{ForceScheduled, ScheduleSettings, ScheduledGait, SwitchAt};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::{Controller, U_MAX};
@@ -30,12 +32,12 @@ pub struct Args {
     schedule: String,
     /// What plays each gait: `ilqr` (the iLQR controller with the gait's `impact`) or `mpc`
     /// (the tracking MPC read by phase over a 0.1 s horizon, no time budget).
-    #[arg(long, value_parser = ["ilqr", "mpc"], default_value = "ilqr")]
-    controller: String,
+    #[arg(long, value_enum, default_value = "ilqr")]
+    controller: Player,
     /// When another gait may take over: at a `touchdown` (where every gait's plan starts) or
     /// at any `tick` (the plans are read by phase), at most one neighbouring gait per switch.
-    #[arg(long, value_parser = ["touchdown", "tick"], default_value = "tick")]
-    switch: String,
+    #[arg(long, value_enum, default_value = "tick")]
+    switch: Switch,
     /// With --switch tick, the shortest time between two switches, ms.
     #[arg(long, value_name = "MS", default_value_t = 50, value_parser = crate::args::whole_in(1, 10_000), allow_hyphen_values = true)]
     dwell: u64,
@@ -66,15 +68,31 @@ pub struct Args {
 
 /// Reads the library `spec` (`forced` or a file), naming the file and key of what is wrong.
 pub(crate) fn load(spec: &str) -> Result<Library> {
-    Library::load(spec, "--schedule").map_err(|e| anyhow::anyhow!(e.message("--schedule")))
+    Library::load(spec).map_err(|e| anyhow::anyhow!(library_error("--schedule", &e)))
 }
 
-/// The controllers of a library (`mpc`: the tracking MPC, else the iLQR controller).
+/// A library's error as given to `flag`: the flag, then the file (or `: cannot read` it),
+/// then the causes, each once; a gait's parameters file of the standard controller's kind as
+/// [`crate::args::other_kind`] names it.
+pub(crate) fn library_error(flag: &str, e: &LibraryError) -> String {
+    match e {
+        LibraryError::Read { .. } => format!("{flag}: {}", e.chain()),
+        LibraryError::OtherKind { at, path } => crate::args::other_kind(
+            &format!("{flag} {at}: params"),
+            "biped ilqr-walk --params",
+            path,
+            ParamsKind::Standard,
+        ),
+        _ => format!("{flag} {}", e.chain()),
+    }
+}
+
+/// The controllers of a library, played by `player`.
 pub(crate) fn build(
     library: &Library,
-    mpc: bool,
+    player: GaitPlayer,
 ) -> Result<Vec<ScheduledGait<Box<dyn Controller + Send>>>> {
-    library.build(mpc).map_err(|e| anyhow::anyhow!("{e}"))
+    library.build(player).map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The band in words: `[−25, −10) N`, `≥ −10 N`, `< −45.5 N`.
@@ -101,7 +119,8 @@ pub fn run(a: Args) -> Result<()> {
     }
     let library = load(&a.schedule)?;
     let (label, specs, start) = (&library.label, &library.gaits, library.start);
-    let mpc = a.controller == "mpc";
+    let player = GaitPlayer::from(a.controller);
+    let mpc = player == GaitPlayer::Mpc;
     let steps = walk::steps(&a.steps, None)?;
     let mut cfg = WalkConfig {
         steps,
@@ -118,17 +137,16 @@ pub fn run(a: Args) -> Result<()> {
     let noise = a.perturb.apply(&mut cfg)?;
     let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
     let settings = ScheduleSettings {
-        switch_at: if a.switch == "tick" {
-            SwitchAt::Tick
-        } else {
-            SwitchAt::Touchdown
+        switch_at: match a.switch {
+            Switch::Tick => SwitchAt::Tick,
+            Switch::Touchdown => SwitchAt::Touchdown,
         },
         dwell_ticks: a.dwell as usize,
         sigmas: a.band_sigmas,
         ..ScheduleSettings::new(EkfSettings::for_sensors(sq, sdq, U_MAX))
     };
     let ocp = specs[start].params.ocp();
-    let mut sched = ForceScheduled::<_, M>::new(build(&library, mpc)?, &ocp, settings)
+    let mut sched = ForceScheduled::<_, M>::new(build(&library, player)?, &ocp, settings)
         .map_err(|e| anyhow::anyhow!("--schedule {}: {e}", a.schedule))?;
     let x0 = x_start.unwrap_or_else(|| specs[start].params.x0());
     let walker = Walker::<M>::new(cfg)?;
@@ -165,7 +183,7 @@ pub fn run(a: Args) -> Result<()> {
 
     let mut fields = serde_json::Map::new();
     fields.insert("controller".into(), json!("schedule"));
-    fields.insert("schedule".into(), library.report(mpc, &sched));
+    fields.insert("schedule".into(), library.report(player, &sched));
     if let Some(x) = &x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }

@@ -10,6 +10,7 @@ use biped_control::mpc::{
 use biped_control::robustness::{
     suite, SuiteLimits, SuiteSettings, REPORT_FORCE, REPORT_SIGMA_DQ, REPORT_SIGMA_Q,
 };
+use biped_control::schedule::library::GaitPlayer;
 use biped_control::schedule::{ForceScheduled, ScheduleSettings};
 use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
 use biped_dynamics::{with_model, DefaultModel as M};
@@ -64,8 +65,8 @@ enum Kind {
     Ilqr(ImpactPolicy),
     Mpc(MpcCost),
     /// The built-in force schedule (`schedule-walk`), its gaits played by the iLQR
-    /// controller or (`true`) the tracking MPC, behind its own filter of the force.
-    Scheduled(bool),
+    /// controller or the tracking MPC, behind its own filter of the force.
+    Scheduled(GaitPlayer),
 }
 
 impl Kind {
@@ -75,8 +76,8 @@ impl Kind {
             Kind::Ilqr(p) => format!("ilqr-{p}"),
             Kind::Mpc(MpcCost::Task) => "mpc-task".into(),
             Kind::Mpc(MpcCost::Track) => "mpc-track".into(),
-            Kind::Scheduled(false) => "scheduled".into(),
-            Kind::Scheduled(true) => "scheduled-mpc".into(),
+            Kind::Scheduled(GaitPlayer::Ilqr) => "scheduled".into(),
+            Kind::Scheduled(GaitPlayer::Mpc) => "scheduled-mpc".into(),
         }
     }
 }
@@ -107,8 +108,8 @@ fn kinds(list: &str) -> Result<Vec<Kind>> {
             "mpc" => vec![Kind::Mpc(MpcCost::Task), Kind::Mpc(MpcCost::Track)],
             "mpc-task" => vec![Kind::Mpc(MpcCost::Task)],
             "mpc-track" => vec![Kind::Mpc(MpcCost::Track)],
-            "scheduled" => vec![Kind::Scheduled(false)],
-            "scheduled-mpc" => vec![Kind::Scheduled(true)],
+            "scheduled" => vec![Kind::Scheduled(GaitPlayer::Ilqr)],
+            "scheduled-mpc" => vec![Kind::Scheduled(GaitPlayer::Mpc)],
             n => match n.strip_prefix("ilqr-").map(str::parse::<ImpactPolicy>) {
                 Some(Ok(p)) => vec![Kind::Ilqr(p)],
                 _ => bail!(
@@ -239,8 +240,8 @@ fn with_controller<R>(
         Kind::Mpc(_) => {
             MpcController::<M>::new(ilqr, mpc_settings).map_err(|e| anyhow::anyhow!("{e}"))?;
         }
-        Kind::Scheduled(mpc) => {
-            crate::cmd::schedule::build(&crate::cmd::schedule::load("forced")?, mpc)?;
+        Kind::Scheduled(player) => {
+            crate::cmd::schedule::build(&crate::cmd::schedule::load("forced")?, player)?;
         }
     }
     let library = match kind {
@@ -256,9 +257,9 @@ fn with_controller<R>(
                 Box::new(MpcController::<M>::new(ilqr, mpc_settings).expect("built above"))
             }
             // The schedule carries its own filter, of the state and the hip force.
-            Kind::Scheduled(mpc) => {
+            Kind::Scheduled(player) => {
                 let library = library.as_ref().expect("loaded above for this kind");
-                let gaits = library.build(mpc).expect("built above");
+                let gaits = library.build(player).expect("built above");
                 return Box::new(
                     ForceScheduled::<_, M>::new(gaits, &ocp, ScheduleSettings::new(ekf_settings()))
                         .expect("the built-in schedule holds 0 N"),

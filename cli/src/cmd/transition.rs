@@ -3,8 +3,11 @@
 //! step over a two-step hybrid horizon with a swing-foot clearance penalty, then walked on
 //! the hybrid simulator (`biped_control::transition`).
 
+use crate::choice::Player;
 use anyhow::{Context, Result};
-use biped_control::transition::{self, FollowUp, TransitionReport, TransitionSettings};
+use biped_control::transition::{
+    self, FollowUp, TransitionError, TransitionField, TransitionReport, TransitionSettings,
+};
 use biped_dynamics::DefaultModel as M;
 use serde_json::json;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -67,8 +70,8 @@ pub struct Args {
     clearance_weight: f64,
     /// What plays the gait from the first impact on: `ilqr` (its iLQR controller with the
     /// library's impact policy) or `mpc` (the schedule's tracking MPC, on the 0.1 ms plant).
-    #[arg(long, value_parser = ["ilqr", "mpc"], default_value = "ilqr")]
-    then: String,
+    #[arg(long, value_enum, default_value = "ilqr")]
+    then: Player,
     /// Solver iterations per candidate.
     #[arg(long, value_name = "K", default_value_t = 400, value_parser = crate::args::whole_in(1, 10_000), allow_hyphen_values = true)]
     iterations: u64,
@@ -99,8 +102,33 @@ fn list(flag: &str, text: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// The flag of a setting of the search.
+fn flag(field: TransitionField) -> &'static str {
+    match field {
+        TransitionField::Alpha => "--alpha",
+        TransitionField::StepLength => "--step-length",
+        TransitionField::Horizon => "--horizon",
+        TransitionField::Grid => "--alpha, --step-length, --horizon",
+        TransitionField::Clearance => "--clearance",
+        TransitionField::ClearanceWeight => "--clearance-weight",
+        TransitionField::HipForce => "--hip-force",
+        TransitionField::Gait => "--gait",
+    }
+}
+
+/// The error naming its flag (a force no band holds points to `--gait`).
+fn flagged(e: TransitionError) -> anyhow::Error {
+    let f = flag(e.field());
+    match e {
+        TransitionError::NoBand { .. } => {
+            anyhow::anyhow!("{f}: {e}; name one with {}", flag(TransitionField::Gait))
+        }
+        _ => anyhow::anyhow!("{f}: {e}"),
+    }
+}
+
 pub fn run(a: Args) -> Result<()> {
-    transition::check_force(a.hip_force).map_err(anyhow::Error::msg)?;
+    transition::check_force(a.hip_force).map_err(flagged)?;
     let settings = TransitionSettings {
         alphas: list("--alpha", &a.alpha)?,
         step_lengths: list("--step-length", &a.step_length)?,
@@ -111,20 +139,19 @@ pub fn run(a: Args) -> Result<()> {
         walk_steps: walk::steps(&a.steps, None)?,
         ..TransitionSettings::default()
     };
-    settings.check().map_err(anyhow::Error::msg)?;
+    settings.check().map_err(flagged)?;
     let n = settings.grid_size();
     let library = crate::cmd::schedule::load(&a.schedule)?;
-    let gait = transition::target_gait(&library, a.gait.as_deref(), a.hip_force)
-        .map_err(anyhow::Error::msg)?;
+    let gait =
+        transition::target_gait(&library, a.gait.as_deref(), a.hip_force).map_err(flagged)?;
     let start = match &a.x_start {
         Some(s) => walk::x_start("--x-start", s)?,
         None => library.gaits[library.start].params.x0(),
     };
 
-    let then = if a.then == "mpc" {
-        FollowUp::Mpc
-    } else {
-        FollowUp::Ilqr(gait.impact)
+    let then = match a.then {
+        Player::Mpc => FollowUp::Mpc,
+        Player::Ilqr => FollowUp::Ilqr(gait.impact),
     };
     let bar = crate::progress::bar(
         a.quiet || a.json,

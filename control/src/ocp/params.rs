@@ -1,7 +1,5 @@
 //! Parameters of the report's problem (§3.3, eq 44) and the conventions of its cost.
 
-use std::fmt;
-
 use biped_dynamics::dynamics::state;
 use biped_dynamics::{Model, Trig};
 use nalgebra::Vector3;
@@ -129,17 +127,47 @@ impl Default for OcpParams {
     }
 }
 
-/// Invalid [`OcpParams`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct OcpError(pub String);
-
-impl fmt::Display for OcpError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+/// Invalid [`OcpParams`], or a report row that does not exist: the quantity at fault and
+/// its value.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OcpError {
+    /// `q0`, `q̇0`, `α`, the step or the ground is not finite.
+    #[error("q0, q̇0, α, step and ground must be finite")]
+    NotFinite,
+    /// The hip force (N) is not finite.
+    #[error("hip_force = {0} must be finite")]
+    HipForce(f64),
+    /// The time step (s) is not finite and positive.
+    #[error("dt = {0} must be positive")]
+    Dt(f64),
+    /// The horizon (s) is not positive or shorter than one time step.
+    #[error("T = {horizon} must be positive and at least one time step dt = {dt}")]
+    Horizon {
+        /// `T` (s).
+        horizon: f64,
+        /// `dt` (s).
+        dt: f64,
+    },
+    /// More nodes than [`MAX_OCP_NODES`].
+    #[error("T/dt = {0} nodes is too many: at most {max} (about 4 KiB each)", max = MAX_OCP_NODES)]
+    TooManyNodes(usize),
+    /// The torque limit (N·m) is not positive.
+    #[error("u_max = {0} must be positive")]
+    UMax(f64),
+    /// A weight is negative or not finite, or the control weight is not positive.
+    #[error("weights must be finite and non-negative, the control weight positive")]
+    Weights,
+    /// No Table 2 row of this name.
+    #[error("unknown Table 2 row `{0}` (rows: {rows})", rows = super::table2::TABLE2_NAMES.join(", "))]
+    UnknownTable2Row(String),
+    /// No report row (Table 2's or `robust-0.8`) of this name.
+    #[error(
+        "unknown row `{0}` (the report's rows: Table 2's {rows}, and §3.5.1's {robust})",
+        rows = super::table2::TABLE2_NAMES.join(", "),
+        robust = super::table2::ROBUST_ROW_NAME
+    )]
+    UnknownRow(String),
 }
-
-impl std::error::Error for OcpError {}
 
 impl OcpParams {
     /// The report's problem (Table 2 "Vel 0.877"): q0 = (−0.34, 0.39, 0.35),
@@ -192,31 +220,25 @@ impl OcpParams {
                 .iter()
                 .all(|v| v.is_finite());
         if !finite {
-            return Err(OcpError("q0, q̇0, α, step and ground must be finite".into()));
+            return Err(OcpError::NotFinite);
         }
         if !self.hip_force.is_finite() {
-            return Err(OcpError(format!(
-                "hip_force = {} must be finite",
-                self.hip_force
-            )));
+            return Err(OcpError::HipForce(self.hip_force));
         }
         if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(OcpError(format!("dt = {} must be positive", self.dt)));
+            return Err(OcpError::Dt(self.dt));
         }
         if !(self.horizon.is_finite() && self.horizon > 0.0) || self.nodes() == 0 {
-            return Err(OcpError(format!(
-                "T = {} must be positive and at least one time step dt = {}",
-                self.horizon, self.dt
-            )));
+            return Err(OcpError::Horizon {
+                horizon: self.horizon,
+                dt: self.dt,
+            });
         }
         if self.nodes() > MAX_OCP_NODES {
-            return Err(OcpError(format!(
-                "T/dt = {} nodes is too many: at most {MAX_OCP_NODES} (about 4 KiB each)",
-                self.nodes()
-            )));
+            return Err(OcpError::TooManyNodes(self.nodes()));
         }
         if self.u_max.is_nan() || self.u_max <= 0.0 {
-            return Err(OcpError(format!("u_max = {} must be positive", self.u_max)));
+            return Err(OcpError::UMax(self.u_max));
         }
         let w = &self.weights;
         let ws = [
@@ -230,9 +252,7 @@ impl OcpParams {
             || w.control.is_nan()
             || w.control <= 0.0
         {
-            return Err(OcpError(
-                "weights must be finite and non-negative, the control weight positive".into(),
-            ));
+            return Err(OcpError::Weights);
         }
         Ok(())
     }

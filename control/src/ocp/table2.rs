@@ -107,12 +107,7 @@ pub fn table2_row(name: &str) -> Option<&'static IlqrParams> {
 
 /// [`table2_row`], with an error listing the rows.
 pub fn find_table2_row(name: &str) -> Result<&'static IlqrParams, OcpError> {
-    table2_row(name).ok_or_else(|| {
-        OcpError(format!(
-            "unknown Table 2 row `{name}` (rows: {})",
-            TABLE2_NAMES.join(", ")
-        ))
-    })
+    table2_row(name).ok_or_else(|| OcpError::UnknownTable2Row(name.to_string()))
 }
 
 /// The report's parameter set of its perturbation study (§3.5.1), an iLQR gait near
@@ -147,12 +142,7 @@ pub fn report_row(name: &str) -> Option<&'static IlqrParams> {
 
 /// [`report_row`], with an error listing every report row.
 pub fn find_report_row(name: &str) -> Result<&'static IlqrParams, OcpError> {
-    report_row(name).ok_or_else(|| {
-        OcpError(format!(
-            "unknown row `{name}` (the report's rows: Table 2's {}, and §3.5.1's {ROBUST_ROW_NAME})",
-            TABLE2_NAMES.join(", ")
-        ))
-    })
+    report_row(name).ok_or_else(|| OcpError::UnknownRow(name.to_string()))
 }
 
 #[cfg(test)]

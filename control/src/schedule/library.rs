@@ -13,7 +13,7 @@ use serde::Deserialize;
 use super::{start_gait, ForceScheduled, ScheduleError, ScheduledGait};
 use crate::files::{read_ilqr, KindError};
 use crate::mpc::{MpcController, MpcCost, MpcError, MpcSettings, PlanIndex};
-use crate::walking::{IlqrController, IlqrParams, ImpactPolicy};
+use crate::walking::{IlqrController, IlqrParams, ImpactPolicy, ParseNameError};
 
 /// The name of the built-in library.
 pub const FORCED: &str = "forced";
@@ -138,16 +138,21 @@ pub enum LibraryError {
         #[source]
         source: ParamsError,
     },
-    /// A gait's parameters file is a standard controller's (the message names both kinds).
-    #[error("{0}")]
-    OtherKind(String),
+    /// A gait's parameters file is a standard controller's.
+    #[error("{at}: params: {} is a standard-controller parameters file", path.display())]
+    OtherKind {
+        /// `FILE: gait N`.
+        at: String,
+        /// The parameters file.
+        path: PathBuf,
+    },
     /// A gait's `impact` is no impact policy.
-    #[error("{at}: impact: {message}")]
+    #[error("{at}: impact: {error}")]
     Impact {
         /// `FILE: gait N`.
         at: String,
         /// Why.
-        message: String,
+        error: ParseNameError,
     },
     /// The bands (empty, no gait for 0 N).
     #[error("{}: {source}", origin.display())]
@@ -160,9 +165,9 @@ pub enum LibraryError {
 }
 
 impl LibraryError {
-    /// The error as the tool states it for the flag `flag` (`--schedule`): the flag, then the
-    /// file (or `: cannot read` it), then the causes, each once.
-    pub fn message(&self, flag: &str) -> String {
+    /// The error and its causes, `a: b: c`, each cause once (the front ends put the option
+    /// that named the library before it).
+    pub fn chain(&self) -> String {
         let mut text = self.to_string();
         let mut cause = std::error::Error::source(self);
         while let Some(c) = cause {
@@ -173,19 +178,33 @@ impl LibraryError {
             }
             cause = c.source();
         }
+        text
+    }
+}
+
+/// What plays a library's gaits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GaitPlayer {
+    /// The iLQR controller with each gait's impact policy.
+    Ilqr,
+    /// The tracking MPC of [`mpc_settings`].
+    Mpc,
+}
+
+impl GaitPlayer {
+    /// The name (`ilqr`, `mpc`), as the schedule's report states it.
+    pub fn name(self) -> &'static str {
         match self {
-            LibraryError::Read { .. } => format!("{flag}: {text}"),
-            LibraryError::OtherKind(_) => text,
-            _ => format!("{flag} {text}"),
+            GaitPlayer::Ilqr => "ilqr",
+            GaitPlayer::Mpc => "mpc",
         }
     }
 }
 
 impl Library {
     /// Reads the library `spec`: [`FORCED`] or a schedule file, whose `params` are report
-    /// rows or parameters files relative to it. `flag` names the option in the message of a
-    /// parameters file of the other controller's kind.
-    pub fn load(spec: &str, flag: &str) -> Result<Self, LibraryError> {
+    /// rows or parameters files relative to it.
+    pub fn load(spec: &str) -> Result<Self, LibraryError> {
         let (label, origin, text, builtin) = if spec == FORCED {
             let origin = PathBuf::from(FORCED_DIR).join(FORCED_FILES[0].0);
             (
@@ -236,19 +255,21 @@ impl Library {
                 })?
             } else {
                 let path = dir.join(&g.params);
-                let what = format!("{flag} {at}: params");
-                read_ilqr(&what, "biped ilqr-walk --params", &path).map_err(|e| match e {
+                read_ilqr(&path).map_err(|e| match e {
                     KindError::Params(source) => LibraryError::Params {
                         at: at.clone(),
                         source,
                     },
-                    KindError::OtherKind(message) => LibraryError::OtherKind(message),
+                    KindError::OtherKind { path, .. } => LibraryError::OtherKind {
+                        at: at.clone(),
+                        path,
+                    },
                 })?
             };
             let impact = match &g.impact {
-                Some(s) => s.parse().map_err(|message: String| LibraryError::Impact {
+                Some(s) => s.parse().map_err(|error| LibraryError::Impact {
                     at: at.clone(),
-                    message,
+                    error,
                 })?,
                 None => ImpactPolicy::default(),
             };
@@ -277,16 +298,15 @@ impl Library {
         })
     }
 
-    /// The controllers of the library: the tracking MPC of [`mpc_settings`] (`mpc`), else the
-    /// iLQR controller with each gait's impact policy.
+    /// The controllers of the library, played by `player`.
     pub fn build(
         &self,
-        mpc: bool,
+        player: GaitPlayer,
     ) -> Result<Vec<ScheduledGait<Box<dyn Controller + Send>>>, BuildError> {
         self.gaits
             .iter()
             .map(|g| {
-                let controller: Box<dyn Controller + Send> = if mpc {
+                let controller: Box<dyn Controller + Send> = if player == GaitPlayer::Mpc {
                     Box::new(MpcController::<M>::new(&g.params, mpc_settings()).map_err(
                         |e: MpcError| BuildError::Mpc {
                             gait: g.name.clone(),
@@ -313,16 +333,16 @@ impl Library {
 }
 
 impl Library {
-    /// The run of `sched` on this library's gaits (played by the tracking MPC with `mpc`, else
-    /// the iLQR controller), as `biped schedule-walk --json`'s `schedule`: `name`,
+    /// The run of `sched` on this library's gaits (played by `player`), as `biped schedule-walk --json`'s `schedule`: `name`,
     /// `controller`, `gaits` (`name`, `planned_force`, `from`, `to`, `impact`), `settings`,
     /// `start_gait`, `switches`, `final_gait`, `force_estimate`, `force_sigma`,
     /// `force_estimate_last_step_mean`.
     pub fn report<C: Controller, P: Model>(
         &self,
-        mpc: bool,
+        player: GaitPlayer,
         sched: &ForceScheduled<C, P>,
     ) -> serde_json::Value {
+        let mpc = player == GaitPlayer::Mpc;
         let gaits: Vec<_> = self
             .gaits
             .iter()
@@ -334,7 +354,7 @@ impl Library {
             })
             .collect();
         serde_json::json!({
-            "name": self.label, "controller": if mpc { "mpc" } else { "ilqr" }, "gaits": gaits,
+            "name": self.label, "controller": player.name(), "gaits": gaits,
             "settings": sched.settings(), "start_gait": self.start,
             "switches": sched.switches(), "final_gait": sched.active(),
             "force_estimate": sched.filter().force(), "force_sigma": sched.filter().force_sigma(),

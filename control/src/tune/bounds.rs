@@ -24,6 +24,18 @@
 
 use super::objective::{Phi, N_PHI, PHI_NAMES};
 
+/// Bounds of an entry of Φ that are no finite interval.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("bounds of {name}: [{lower}, {upper}] is not a finite interval")]
+pub struct BoundsError {
+    /// The entry ([`PHI_NAMES`]).
+    pub name: &'static str,
+    /// Its lower bound.
+    pub lower: f64,
+    /// Its upper bound.
+    pub upper: f64,
+}
+
 /// Lower and upper bounds of every entry of Φ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
@@ -47,13 +59,11 @@ impl Default for Bounds {
 }
 
 impl Bounds {
-    /// Check `lower ≤ upper`, all finite; `Err(message)` names the parameter.
-    pub fn check(&self) -> Result<(), String> {
-        for ((name, &l), &u) in PHI_NAMES.iter().zip(&self.lower).zip(&self.upper) {
-            if !(l.is_finite() && u.is_finite() && l <= u) {
-                return Err(format!(
-                    "bounds of {name}: [{l}, {u}] is not a finite interval"
-                ));
+    /// Check `lower ≤ upper`, all finite; the error names the parameter.
+    pub fn check(&self) -> Result<(), BoundsError> {
+        for ((&name, &lower), &upper) in PHI_NAMES.iter().zip(&self.lower).zip(&self.upper) {
+            if !(lower.is_finite() && upper.is_finite() && lower <= upper) {
+                return Err(BoundsError { name, lower, upper });
             }
         }
         Ok(())

@@ -43,6 +43,9 @@ pub enum OutputError {
     /// Records that do not belong to one sweep, or a sweep with shards or targets missing.
     #[error("{0}")]
     Merge(String),
+    /// The records' range is no target range.
+    #[error("{0}")]
+    Range(super::sweep::RangeError),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -201,7 +204,7 @@ pub fn merge(files: &[(PathBuf, Vec<SweepRecord>)], partial: bool) -> Result<Mer
         }));
     };
     let (n, shards) = (r0.sweep.targets, r0.sweep.shards);
-    let range = super::sweep::TargetRange::parse(&r0.sweep.range).map_err(OutputError::Merge)?;
+    let range = super::sweep::TargetRange::parse(&r0.sweep.range).map_err(OutputError::Range)?;
     let targets = range.targets();
     let mut missing_shards = Vec::new();
     for k in 1..=shards {

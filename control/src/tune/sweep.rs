@@ -57,25 +57,24 @@ pub struct TargetRange {
 impl TargetRange {
     /// Parse `A:B:STEP` (`A ≤ B`, `STEP > 0`, all finite and at least [`MIN_TARGET`]), or `A`
     /// alone for one target.
-    pub fn parse(text: &str) -> Result<Self, String> {
+    pub fn parse(text: &str) -> Result<Self, RangeError> {
         let parts: Vec<&str> = text.split(':').map(str::trim).collect();
-        let num = |s: &str, what: &str| -> Result<f64, String> {
-            let v: f64 = s.parse().map_err(|_| {
-                format!("{what} `{s}` is not a number (expected A:B:STEP, e.g. 0.2:0.9:0.1)")
+        let num = |s: &str, part: RangePart| -> Result<f64, RangeError> {
+            let v: f64 = s.parse().map_err(|_| RangeError::NotANumber {
+                part,
+                text: s.to_string(),
             })?;
             if !v.is_finite() || v <= 0.0 {
-                return Err(format!("{what} {v} must be a finite number > 0"));
+                return Err(RangeError::NotPositive { part, value: v });
             }
             if v < MIN_TARGET {
-                return Err(format!(
-                    "{what} {v} is below {MIN_TARGET} (targets are kept to 1e-9)"
-                ));
+                return Err(RangeError::BelowMinimum { part, value: v });
             }
             Ok(v)
         };
         let r = match parts.as_slice() {
             [a] => {
-                let a = num(a, "target")?;
+                let a = num(a, RangePart::Target)?;
                 TargetRange {
                     start: a,
                     end: a,
@@ -83,24 +82,26 @@ impl TargetRange {
                 }
             }
             [a, b, s] => TargetRange {
-                start: num(a, "start")?,
-                end: num(b, "end")?,
-                step: num(s, "step")?,
+                start: num(a, RangePart::Start)?,
+                end: num(b, RangePart::End)?,
+                step: num(s, RangePart::Step)?,
             },
-            _ => return Err(format!("`{text}` is not A:B:STEP (e.g. 0.2:0.9:0.1)")),
+            _ => {
+                return Err(RangeError::Form {
+                    text: text.to_string(),
+                })
+            }
         };
         if r.end < r.start {
-            return Err(format!("end {} is below start {}", r.end, r.start));
+            return Err(RangeError::EndBelowStart {
+                end: r.end,
+                start: r.start,
+            });
         }
         let n = r.len();
         if n > MAX_TARGETS {
             let count = ((r.end - r.start) / r.step).floor() + 1.0;
-            let count = if count < 1e15 {
-                count.to_string()
-            } else {
-                format!("{count:e}")
-            };
-            return Err(format!("{count} targets; at most {MAX_TARGETS}"));
+            return Err(RangeError::TooManyTargets { count });
         }
         Ok(r)
     }
@@ -163,28 +164,35 @@ impl Shard {
     pub const ALL: Shard = Shard { index: 1, count: 1 };
 
     /// Parse `K/N` with `1 ≤ K ≤ N`.
-    pub fn parse(text: &str) -> Result<Self, String> {
+    pub fn parse(text: &str) -> Result<Self, ShardError> {
         let Some((k, n)) = text.split_once('/') else {
-            return Err(format!(
-                "`{text}` is not K/N (e.g. 3/8: the third of 8 shards)"
-            ));
+            return Err(ShardError::Form {
+                text: text.to_string(),
+            });
         };
-        let parse = |s: &str, what: &str| -> Result<usize, String> {
-            s.trim()
-                .parse::<usize>()
-                .map_err(|_| format!("{what} `{}` in `{text}` is not a whole number", s.trim()))
+        let parse = |s: &str, part: ShardPart| -> Result<usize, ShardError> {
+            s.trim().parse::<usize>().map_err(|_| ShardError::NotWhole {
+                part,
+                value: s.trim().to_string(),
+                text: text.to_string(),
+            })
         };
-        let (index, count) = (parse(k, "K")?, parse(n, "N")?);
+        let (index, count) = (parse(k, ShardPart::K)?, parse(n, ShardPart::N)?);
         if count == 0 {
-            return Err(format!("`{text}`: N must be at least 1"));
+            return Err(ShardError::NoShards {
+                text: text.to_string(),
+            });
         }
         if count > MAX_SHARDS {
-            return Err(format!("`{text}`: N must be at most {MAX_SHARDS}"));
+            return Err(ShardError::TooManyShards {
+                text: text.to_string(),
+            });
         }
         if index == 0 || index > count {
-            return Err(format!(
-                "`{text}`: K must be between 1 and N = {count} (shards are numbered from 1)"
-            ));
+            return Err(ShardError::Index {
+                text: text.to_string(),
+                count,
+            });
         }
         Ok(Shard { index, count })
     }
@@ -201,6 +209,147 @@ impl Shard {
     pub fn text(&self) -> String {
         format!("{}/{}", self.index, self.count)
     }
+}
+
+/// A number of a target range: `A`, or `A`, `B` or `STEP` of `A:B:STEP`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RangePart {
+    /// The one target `A`.
+    Target,
+    /// The start `A`.
+    Start,
+    /// The end `B`.
+    End,
+    /// The spacing `STEP`.
+    Step,
+}
+
+impl std::fmt::Display for RangePart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            RangePart::Target => "target",
+            RangePart::Start => "start",
+            RangePart::End => "end",
+            RangePart::Step => "step",
+        })
+    }
+}
+
+/// Why a text is no [`TargetRange`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RangeError {
+    /// A part that is not a number.
+    #[error("{part} `{text}` is not a number (expected A:B:STEP, e.g. 0.2:0.9:0.1)")]
+    NotANumber {
+        /// Which.
+        part: RangePart,
+        /// Its text.
+        text: String,
+    },
+    /// A part that is not a finite number > 0.
+    #[error("{part} {value} must be a finite number > 0")]
+    NotPositive {
+        /// Which.
+        part: RangePart,
+        /// Its value.
+        value: f64,
+    },
+    /// A part below [`MIN_TARGET`].
+    #[error("{part} {value} is below {min} (targets are kept to 1e-9)", min = MIN_TARGET)]
+    BelowMinimum {
+        /// Which.
+        part: RangePart,
+        /// Its value.
+        value: f64,
+    },
+    /// Neither `A` nor `A:B:STEP`.
+    #[error("`{text}` is not A:B:STEP (e.g. 0.2:0.9:0.1)")]
+    Form {
+        /// The text.
+        text: String,
+    },
+    /// `B < A`.
+    #[error("end {end} is below start {start}")]
+    EndBelowStart {
+        /// `B`.
+        end: f64,
+        /// `A`.
+        start: f64,
+    },
+    /// More than [`MAX_TARGETS`] targets.
+    #[error("{} targets; at most {max}", count_text(*count), max = MAX_TARGETS)]
+    TooManyTargets {
+        /// How many the range holds (as a float: it may be too many to count).
+        count: f64,
+    },
+}
+
+/// A count in words: whole below 1e15, else in exponent form.
+fn count_text(count: f64) -> String {
+    if count < 1e15 {
+        count.to_string()
+    } else {
+        format!("{count:e}")
+    }
+}
+
+/// A number of a shard `K/N`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShardPart {
+    /// The shard `K`.
+    K,
+    /// The number of shards `N`.
+    N,
+}
+
+impl std::fmt::Display for ShardPart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ShardPart::K => "K",
+            ShardPart::N => "N",
+        })
+    }
+}
+
+/// Why a text is no [`Shard`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    /// No `/`.
+    #[error("`{text}` is not K/N (e.g. 3/8: the third of 8 shards)")]
+    Form {
+        /// The text.
+        text: String,
+    },
+    /// `K` or `N` is not a whole number.
+    #[error("{part} `{value}` in `{text}` is not a whole number")]
+    NotWhole {
+        /// Which.
+        part: ShardPart,
+        /// Its text.
+        value: String,
+        /// The whole text.
+        text: String,
+    },
+    /// `N = 0`.
+    #[error("`{text}`: N must be at least 1")]
+    NoShards {
+        /// The text.
+        text: String,
+    },
+    /// `N` above [`MAX_SHARDS`].
+    #[error("`{text}`: N must be at most {max}", max = MAX_SHARDS)]
+    TooManyShards {
+        /// The text.
+        text: String,
+    },
+    /// `K` outside `1..=N`.
+    #[error("`{text}`: K must be between 1 and N = {count} (shards are numbered from 1)")]
+    Index {
+        /// The text.
+        text: String,
+        /// `N`.
+        count: usize,
+    },
 }
 
 /// How a sweep was run: the same in every record of one sweep, shards apart.

@@ -55,7 +55,12 @@ fn thread_cpu() -> Duration {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let (p, settings) = problem(&a.row, "spec", "intervals", a.crocoddyl_qp)?;
+    let (p, settings) = problem(
+        &a.row,
+        crate::choice::Convention::Spec,
+        crate::choice::Reference::Intervals,
+        a.crocoddyl_qp,
+    )?;
     let n = a.repeats as usize;
     let (mut build, mut solve, mut cpu, mut cd, mut bw, mut fw) = (
         Vec::new(),
