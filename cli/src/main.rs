@@ -1,5 +1,9 @@
 //! `biped`: the command-line tool of the three-link biped.
 
+// The doc comments of the argument structs are clap's help text, written for a terminal
+// (`[default: out/<command>-…]`, `[[gait]]` tables), not rustdoc markup.
+#![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
+
 #[macro_use]
 mod out;
 mod args;

@@ -1,7 +1,7 @@
 //! Standard output that reports a failed write instead of panicking.
 //!
 //! `println!` panics when stdout is a closed pipe (`biped ocp | head -1`) or a full disk
-//! (`> /dev/full`). The [`outln!`] and [`out!`] macros write the same bytes to the locked
+//! (`> /dev/full`). The `outln!` and `out!` macros write the same bytes to the locked
 //! stdout and return a [`StdoutError`], which the commands pass up with `?`: `main` then ends
 //! quietly (exit 0) on a closed pipe and reports every other failure as
 //! `error: writing to stdout: …` with exit 1. They work from any thread (a sweep prints from

@@ -4,13 +4,40 @@
 //! * With the `emit` feature (the default): [`poly`] holds numeric polynomials in the state
 //!   variables, [`cse`] shares their subexpressions and [`emit`] writes allocation-free Rust
 //!   implementing `biped_dynamics::Model`, formatted by rustfmt.
-//! * With the `symbolic` feature: [`derive`] obtains every quantity from the Lagrangian with
-//!   Symbolica and [`poly`] substitutes a model's numbers; [`generate_all`] runs it all and
-//!   [`write`] puts the files in place. The build script of `biped-dynamics` is its user.
+//! * With the `symbolic` feature: `derive` obtains every quantity from the Lagrangian with
+//!   Symbolica and [`poly`] substitutes a model's numbers; `generate_all` runs it all and
+//!   `write` puts the files in place. The build script of `biped-dynamics` is its user.
 //!
 //! Symbolica runs in restricted mode here: one Symbolica thread per user at a time. All
-//! symbolic work of a call to [`generate_all`] runs on the calling thread; never call it
+//! symbolic work of a call to `generate_all` runs on the calling thread; never call it
 //! from two threads or processes at once.
+//!
+//! # How the dynamics are derived
+//!
+//! The build script of `biped-dynamics` runs `generate_all` on every `model/*.toml` whenever
+//! `model/` or `codegen/src/` change and writes the result into Cargo's `OUT_DIR`; it never
+//! writes into the source tree. The equation numbers are those of the report *Exploration of
+//! control strategies for a three-link 2D biped*. The generator
+//!
+//! 1. builds the points of eqs 1–12 symbolically, their velocities (eq 13), T and V
+//!    (eqs 14–15);
+//! 2. derives `M = ∂²T/∂q̇²`, `G = ∂V/∂q` and C in Christoffel form (so `Ṁ − 2C` is
+//!    skew-symmetric), and checks that `M q̈ + C q̇ + G` equals the Euler–Lagrange equations
+//!    (eq 17) exactly;
+//! 3. derives `A₋`, `A₊` from the angular momenta of eqs 22–27, the partials of the inverse
+//!    dynamics `M q̈ + C q̇ + G` with respect to q and q̇ (so `∂q̈/∂x = −M⁻¹ ∂ID/∂x`), the point
+//!    Jacobians and the swing foot's second derivatives;
+//! 4. rewrites sin/cos of each angle as shared variables, reduces with `cos² = 1 − sin²`,
+//!    substitutes the model's numbers as exact rationals, eliminates common subexpressions, and
+//!    emits allocation-free functions over nalgebra fixed-size types;
+//! 5. formats the code with rustfmt, so `cargo fmt` leaves it as it is.
+//!
+//! The same code is committed under `generated/` so that diffs of the dynamics are reviewable;
+//! `biped-dynamics` without its `regenerate` feature compiles that copy without Symbolica, and
+//! its test `tests/generated.rs` fails when the copy differs from what the build derived
+//! (`UPDATE_GENERATED=1 cargo test --release -p biped-dynamics --test generated` refreshes it).
+//! An insta snapshot (`tests/snapshots/generated__expressions.snap`) shows the derived
+//! expressions, before a model's numbers, in readable form.
 
 pub mod model;
 

@@ -20,6 +20,22 @@
 //! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
 //! * [`files`] — reading a controller's parameters file as the kind a command needs;
 //! * [`limits`] — the bounds of the inputs, shared by the library, the files and the flags.
+//!
+//! The report's perturbation gait (§3.5.1), its one-step plan solved by box-FDDP and played
+//! with eq 40 and the orbit-stabilising gains on the hybrid simulator:
+//!
+//! ```
+//! use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
+//! use biped_dynamics::DefaultModel as M;
+//! use biped_sim::{walk, Metrics, WalkConfig};
+//!
+//! let p = IlqrParams::row("robust-0.8").unwrap();
+//! let mut c = IlqrController::<M>::new(&p, ImpactPolicy::Periodic).unwrap();
+//! let w = walk::<M, _>(WalkConfig::default(), &p.x0(), &mut c).unwrap();
+//! assert!(w.outcome.is_completed()); // 30 steps
+//! let v = Metrics::of(&w).steady.velocity;
+//! assert!((v - 0.743).abs() < 1e-3, "{v:.4} m/s");
+//! ```
 
 pub mod estimator;
 pub mod files;

@@ -23,6 +23,44 @@
 //!
 //! Failures (a fall, a backward step, …) are values ([`StepFailure`], [`NewtonStop`]), never
 //! panics.
+//!
+//! # As `biped cycle` uses it
+//!
+//! - **Fixed point** x* = P(x*): Newton's method on g(x) = P(x) − x from the parameters' x0
+//!   (`--warmup N`: from the post-impact state after N steps), the Jacobian of P analytic (next
+//!   item), backtracking (step halved down to 1/1024 until
+//!   ‖g‖ drops). It stops at ‖g‖ ≤ 1e-11 or when no step lowers ‖g‖, and counts as converged
+//!   at ‖g‖ ≤ 1e-9; a fall, a failed step or no convergence is an outcome (`converged: false`,
+//!   `failure`), exit 0. The map is integrated with dopri at rtol 1e-11, atol 1e-13 (`--rtol`,
+//!   `--atol`): differences of 1e-6 see the integration error divided by the step.
+//! - **The Jacobian of P, analytic**: the variational equations Φ̇ = (∂f/∂x + ∂f/∂u ∂u/∂x)Φ
+//!   integrated with the swing phase (42 states, the adaptive integrator's error control on Φ
+//!   too), then the impact: ∂P/∂x = DΔ (I − f⁻∂g/(∂g·f⁻)) Φ, DΔ the generated impact-map
+//!   Jacobian and ∂g the guard's gradient — the saltation matrix Ξ = DΔ + (f⁺ − DΔf⁻)∂g/(∂g·f⁻)
+//!   without its f⁺ term, since the section is the post-impact state, not a time (ΞΦ has the
+//!   trivial multiplier 1 along the flow, this map 0 instead). ∂u/∂x is each controller's: closed
+//!   forms for the standard controller and the iLQR controller (its phase reading's ∂s/∂q1
+//!   included), zero rows where a torque saturates; others default to central differences.
+//! - **Floquet multipliers**: the eigenvalues (Schur) of A = ∂P/∂x at x*; `spectral_radius` is
+//!   the largest modulus of the analytic Jacobian's (`multipliers_analytic`),
+//!   `spectral_radius_fd` of a central-difference Jacobian (step 1e-6·max(1, |xⱼ|)) kept as the
+//!   cross-check; `multipliers`, the gait sensitivity norm and the plot use the latter. The text
+//!   output prints both radii and the largest relative difference of the two Jacobians
+//!   (1e-5–1e-3).
+//! - **Gait sensitivity norm** (Hobbelen & Wisse 2007), as implemented: a disturbance d of the
+//!   post-impact joint state, x⁺₀ = x* + B d with B = diag(σ_q, σ_q̇) the report's levels
+//!   (σ_q = (0.1, 0.15, 0.1) rad, σ_q̇ = (3, 2, 1.2) rad/s); gait indicators e = (step length
+//!   in m, step time in s) of each following step, C = ∂e/∂x⁺ by the same central differences;
+//!   `GSN = sqrt(Σ_{k≥0} ‖C Aᵏ B‖_F²)`, the H2 norm from d to e of the linearised step-to-step
+//!   system, summed until a term is below 1e-14 of the sum (at least 7 terms); none (null,
+//!   "infinite") when ρ ≥ 1.
+//! - **Basin estimate**: along both signs of a unit eigenvector of every real multiplier and 8
+//!   random unit directions (ChaCha8, `--seed`; Euclidean in (q, q̇), rad and rad/s), the
+//!   largest size s in 1e-6 … 1 for which the walk from x* + s·v is within 1e-3 of x* after 30
+//!   steps without a failure (`--basin-steps`), by 12 bisections on log s (`--basin-iterations`,
+//!   0: none). It assumes returning is monotone in s, so it is an estimate, not a bound; for an
+//!   unstable cycle it measures how far off a start stays near the cycle for 30 steps.
+//! - The gait at x*: velocity, step length, step time and frequency of the step from x*.
 
 use biped_dynamics::dynamics::impact_jacobian;
 use biped_dynamics::{Model, Trig};

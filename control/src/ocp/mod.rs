@@ -35,8 +35,8 @@
 //! trigonometry, `M(q)`, the bias and the adjugate of `M` once and caches them in the node's
 //! data so that `calc_diff` at the same point only adds the inverse-dynamics partials.
 
-//! Files: [`params`] (the problem's parameters and cost conventions), [`table2`] (the
-//! report's Table 2), [`numerics`] (the per-node dynamics cache), [`models`] (the running
+//! Files: `params` (the problem's parameters and cost conventions), `table2` (the
+//! report's Table 2), `numerics` (the per-node dynamics cache), `models` (the running
 //! and terminal action models and the shooting problem) and this façade, [`BipedOcp`].
 
 mod models;

@@ -1,7 +1,7 @@
 //! Gait libraries of the force schedule: schedule files (TOML `[[gait]]` tables with `params`,
 //! `impact` and the band `from`, `to` of estimated forces, N) and the built-in library
 //! `forced` (robust-0.8 and the gaits planned under −20 to −51 N, `presets/forced/`), read
-//! into [`GaitSpec`]s and built into the controllers of a [`ForceScheduled`](super::ForceScheduled).
+//! into [`GaitSpec`]s and built into the controllers of a [`ForceScheduled`].
 
 use std::path::{Path, PathBuf};
 

@@ -7,11 +7,11 @@
 //! * [`objective`]: F over a walk of N steps ([`Objective`], [`ObjectiveSpec`]), optionally
 //!   with a first-step limit-cycle residual;
 //! * [`bounds`]: box bounds by the `fminsearchbnd` sine transform ([`Bounds`]);
-//! * [`nelder_mead`]: one bounded, budgeted, interruptible Nelder–Mead run with restarts, on
+//! * [`nelder_mead`](mod@nelder_mead): one bounded, budgeted, interruptible Nelder–Mead run with restarts, on
 //!   argmin's `NelderMead`;
-//! * [`multistart`]: parallel multistart (rayon), reproducible for a seed on any number of
+//! * [`multistart`](mod@multistart): parallel multistart (rayon), reproducible for a seed on any number of
 //!   threads;
-//! * [`sweep`]: one target ([`tune_target`], with a continuation through intermediate
+//! * [`sweep`](mod@sweep): one target ([`tune_target`], with a continuation through intermediate
 //!   targets when the start walks far from it), or a range of them warm-started along a chain
 //!   ([`sweep()`]), split into shards for a cluster;
 //! * [`output`]: a sweep's JSON lines, CSV and SVG, and the merge of shards;

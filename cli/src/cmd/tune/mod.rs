@@ -3,8 +3,8 @@
 //! sharded sweep's JSON lines.
 //!
 //! Files: the arguments and the dispatch (here), [`validate`] (checks of the flags),
-//! [`progress`] (the bar fed by the search monitor), [`single`], [`sweep`] and [`merge`]
-//! (the three modes).
+//! [`progress`] (the bar fed by the search monitor), [`single`], [`sweep`] and
+//! [`merge`](mod@merge) (the three modes).
 
 mod merge;
 mod progress;
