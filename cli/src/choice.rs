@@ -134,3 +134,19 @@ pub enum Reference {
     Intervals,
     Nodes,
 }
+
+impl Estimator {
+    /// The flag's value (`none`, `ekf`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Estimator::None => "none",
+            Estimator::Ekf => "ekf",
+        }
+    }
+}
+
+impl std::fmt::Display for Estimator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}

@@ -151,7 +151,7 @@ pub(crate) struct EstimatorArgs {
     /// State estimator between the sensors and the controller: `none` (the raw measurement)
     /// or `ekf` (an extended Kalman filter on the model and the impact map at 1 kHz, with R
     /// from --noise-q/--noise-dq; the plant becomes semi-implicit Euler at 0.1 ms unless
-    /// --integrator semi-implicit or euler says otherwise).
+    /// --integrator says otherwise; the walker stops at every tick of the filter).
     #[arg(long, value_enum, default_value = "none")]
     pub estimator: crate::choice::Estimator,
 }
@@ -160,8 +160,7 @@ pub use biped_control::estimator::FILTERED_PLANT_DT;
 
 impl EstimatorArgs {
     /// The filter's settings for sensors of `noise` (none without `--estimator ekf`); sets the
-    /// plant to semi-implicit Euler when no integrator was chosen, and refuses one that
-    /// evaluates the controller between the filter's ticks.
+    /// plant to semi-implicit Euler when no integrator was chosen.
     pub fn resolve(
         &self,
         cfg: &mut WalkConfig,
@@ -171,21 +170,15 @@ impl EstimatorArgs {
         if self.estimator != crate::choice::Estimator::Ekf {
             return Ok(None);
         }
-        match (integrator_given, cfg.integrator) {
-            (false, _) => {
-                cfg.integrator = Integrator::SemiImplicit {
-                    dt: FILTERED_PLANT_DT,
-                };
-                // Trajectory samples on the new step's grid.
-                if let Some(p) = cfg.output_period {
-                    cfg.output_period = Some(cfg.snap_output_period(p));
-                }
+        // The filter is a sampled-data stage: the walker stops at its ticks on any plant.
+        if !integrator_given {
+            cfg.integrator = Integrator::SemiImplicit {
+                dt: FILTERED_PLANT_DT,
+            };
+            // Trajectory samples on the new step's grid.
+            if let Some(p) = cfg.output_period {
+                cfg.output_period = Some(cfg.snap_output_period(p));
             }
-            (true, Integrator::SemiImplicit { .. } | Integrator::Euler { .. }) => {}
-            (true, other) => bail!(
-                "--estimator ekf: needs a plant that evaluates the controller once per step (--integrator semi-implicit or euler), not {}",
-                other.name()
-            ),
         }
         let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
         Ok(Some(EkfSettings::for_sensors(sq, sdq, U_MAX)))

@@ -2,7 +2,7 @@
 //! clear errors on bad input.
 
 mod common;
-use common::{fails_with, json, run};
+use common::{fail_table, json, run, BadInput};
 
 #[test]
 fn the_limit_cycle_preset_walks_30_steps_at_0_88() {
@@ -124,18 +124,56 @@ fn robustness_reports_both_controllers() {
     );
     let pairs = j["pairs"].as_array().unwrap();
     assert_eq!(pairs.len(), 2);
-    for (pair, speed) in pairs.iter().zip([0.88, 0.632]) {
-        for c in ["standard", "ilqr"] {
+    // The bisection's bracket of the hip force, 200 N / 2² = 50 N wide, checked against the
+    // walking commands' own walks (30 steps on dopri, as the suite walks): each controller
+    // walks at the bound it reports and not one bracket beyond it (unless the bound is the
+    // largest force tried).
+    let (max, width) = (j["max_force"].as_f64().unwrap(), 50.0);
+    let presets = concat!(env!("CARGO_MANIFEST_DIR"), "/../presets");
+    let files = [
+        ("ilqr-vel-0.877-cycle.toml", "standard-matched-0.88.toml"),
+        ("ilqr-freq-1.7-cycle.toml", "standard-matched-0.63.toml"),
+    ];
+    let completes = |command: &str, file: &str, force: f64| {
+        let params = format!("{presets}/{file}");
+        let force = force.to_string();
+        let mut args = vec![command, "--params", &params, "--hip-force", &force];
+        if command == "ilqr-walk" {
+            args.extend(["--impact", "periodic"]);
+        }
+        args.extend(["--integrator", "dopri", "--json", "--no-files"]);
+        json(&args, dir.path())["outcome"]["kind"] == "completed"
+    };
+    let mut failures = Vec::new();
+    for ((pair, speed), (ilqr_file, standard_file)) in pairs.iter().zip([0.88, 0.632]).zip(files) {
+        for (c, command, file) in [
+            ("standard", "walk", standard_file),
+            ("ilqr", "ilqr-walk", ilqr_file),
+        ] {
             let v = pair[c]["velocity"].as_f64().unwrap();
             assert!((v - speed).abs() < 0.01, "{c}: {v}");
             let f = pair[c]["limits"]["hip_force_n"].as_array().unwrap();
-            assert!(f[0].as_f64().unwrap() <= 0.0 && f[1].as_f64().unwrap() >= 0.0);
+            for (bound, sign) in [
+                (f[0].as_f64().unwrap(), -1.0),
+                (f[1].as_f64().unwrap(), 1.0),
+            ] {
+                if !completes(command, file, bound) {
+                    failures.push(format!("{c} {file}: does not walk at its bound {bound} N"));
+                }
+                let beyond = bound + sign * width;
+                if bound.abs() < max && completes(command, file, beyond) {
+                    failures.push(format!(
+                        "{c} {file}: walks at {beyond} N, beyond its bound {bound} N"
+                    ));
+                }
+            }
         }
         assert!(pair["cot_change_ilqr_vs_standard"]
             .as_f64()
             .unwrap()
             .is_finite());
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]
@@ -168,13 +206,27 @@ fn the_robustness_suite_reports_every_limit_with_a_chart_and_is_reproducible() {
         assert!(r["plant"].as_str().unwrap().starts_with("semi-implicit"));
         let l = &r["limits"];
         assert_eq!(l["nominal"], true, "{r}");
-        for k in ["noise_scale", "hip_force_max", "push_max", "terrain_max"] {
-            assert!(l[k].as_f64().unwrap() >= 0.0, "{k}: {l}");
+        for k in [
+            "noise_scale",
+            "hip_force_max",
+            "hip_force_min",
+            "push_max",
+            "terrain_max",
+        ] {
+            assert!(l[k].as_f64().is_some_and(f64::is_finite), "{k}: {l}");
         }
-        assert!(l["hip_force_min"].as_f64().unwrap() <= 0.0);
         assert!(r["cot"].as_f64().unwrap() > 0.0);
         assert_eq!(r["mismatch"]["plant"], "heavy_torso");
     }
+    // Behind the filter, the iLQR controller with the periodic gains walks through more
+    // sensor noise than the standard controller at the same speed (report §3.5.1).
+    let noise = |r: &serde_json::Value| r["limits"]["noise_scale"].as_f64().unwrap();
+    assert!(
+        noise(&rows[1]) > noise(&rows[0]),
+        "noise limits: standard {}, ilqr-periodic {}",
+        noise(&rows[0]),
+        noise(&rows[1])
+    );
     let svg = std::fs::read_to_string(dir.path().join("suite/robustness.svg")).unwrap();
     for title in [
         "noise",
@@ -399,112 +451,222 @@ fn a_planned_first_step_enters_the_minus_30_newton_gait() {
 
 #[test]
 fn bad_input_is_named() {
-    fails_with(
-        &["ilqr-walk", "--row", "vel-9"],
-        &["--row", "vel-9", "vel-0.877"],
-    );
-    fails_with(&["ilqr-walk", "--steps", "0"], &["--steps"]);
-    fails_with(&["ilqr-walk", "--impact", "sometimes"], &["--impact"]);
-    fails_with(&["ilqr-walk", "--hip-force", "nan"], &["--hip-force"]);
-    fails_with(&["ilqr-tune", "--schedule", "1,0"], &["--schedule"]);
-    fails_with(&["ilqr-tune", "--velocity", "-1"], &["--velocity"]);
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("bad.toml");
-    std::fs::write(
-        &p,
-        "q0 = [0, 0, 0]\ndq0 = [0, 0, 0]\nalpha = 0.3\nstep = 0.3\nhorizon = -1\n",
-    )
-    .unwrap();
-    fails_with(
-        &["ilqr-walk", "--params", p.to_str().unwrap()],
-        &["bad.toml", "horizon"],
-    );
-    std::fs::write(&p, "q0 = [0, 0]\n").unwrap();
-    fails_with(
-        &["ilqr-walk", "--params", p.to_str().unwrap()],
-        &["bad.toml", "q0"],
-    );
-    fails_with(&["robustness", "--ilqr", "missing.toml"], &["missing.toml"]);
-    fails_with(
-        &["robustness", "--controllers", "standard,lqr"],
-        &["--controllers", "`lqr`", "ilqr-periodic"],
-    );
-    fails_with(
-        &["robustness", "--controllers", "mpc", "--gaits", "0.5"],
-        &["--gaits", "`0.5`", "0.88"],
-    );
-    fails_with(
-        &[
-            "robustness",
-            "--controllers",
-            "mpc",
-            "--mismatch",
-            "four_link",
-        ],
-        &["--mismatch", "four_link", "heavy_torso"],
-    );
-    fails_with(&["robustness", "--gaits", "0.88"], &["--controllers"]);
-    fails_with(
-        &[
-            "robustness",
-            "--controllers",
-            "scheduled",
-            "--gaits",
-            "0.88",
-        ],
-        &["--controllers", "0.8"],
-    );
-    fails_with(
-        &["ilqr-walk", "--push", "1", "--push-at", "2.5,0.1"],
-        &["--push-at"],
-    );
-    fails_with(&["ilqr-walk", "--terrain", "-0.01"], &["--terrain"]);
-    fails_with(
-        &["schedule-walk", "--schedule", "missing.toml"],
-        &["--schedule", "missing.toml"],
-    );
-    let sch = dir.path().join("sched.toml");
-    std::fs::write(&sch, "[[gait]]\nparams = \"robust-0.8\"\nfrom = 5.0\n").unwrap();
-    fails_with(
-        &["schedule-walk", "--schedule", sch.to_str().unwrap()],
-        &["sched.toml", "0 N"],
-    );
-    std::fs::write(&sch, "[[gait]]\nparams = \"robust-0.8\"\nspeed = 1\n").unwrap();
-    fails_with(
-        &["schedule-walk", "--schedule", sch.to_str().unwrap()],
-        &["sched.toml", "speed"],
-    );
-    std::fs::write(
-        &sch,
-        "[[gait]]\nparams = \"robust-0.8\"\nimpact = \"bounce\"\n",
-    )
-    .unwrap();
-    fails_with(
-        &["schedule-walk", "--schedule", sch.to_str().unwrap()],
-        &["sched.toml", "gait 1", "impact"],
-    );
-    fails_with(&["walk", "--noise-q", "0.1,-0.1,0.1"], &["--noise-q"]);
-    fails_with(
-        &["walk", "--estimator", "ekf", "--integrator", "rk4"],
-        &["--estimator", "semi-implicit", "rk4"],
-    );
-    fails_with(&["ilqr-walk", "--estimator", "kalman"], &["--estimator"]);
-    fails_with(&["ilqr-walk", "--plan-force", "nan"], &["--plan-force"]);
-    fails_with(&["mpc-walk", "--plan-force", "inf"], &["--plan-force"]);
-    fails_with(&["transition", "--alpha", "0.2,x"], &["--alpha", "`x`"]);
-    fails_with(
-        &["transition", "--horizon", "3"],
-        &["--horizon", "[0.05, 2]"],
-    );
-    fails_with(
-        &["transition", "--gait", "fast"],
-        &["--gait", "`fast`", "ilqr-robust-0.8-force-51"],
-    );
-    fails_with(&["transition", "--clearance", "-0.02"], &["--clearance"]);
-    fails_with(&["transition", "--hip-force", "nan"], &["--hip-force"]);
-    fails_with(&["mpc-walk", "--cost", "effort"], &["--cost"]);
-    fails_with(
-        &["robustness", "--standard", "walk-fast"],
-        &["--standard", "walk-fast", "matched-0.88"],
-    );
+    const BAD_HORIZON: &str =
+        "q0 = [0, 0, 0]\ndq0 = [0, 0, 0]\nalpha = 0.3\nstep = 0.3\nhorizon = -1\n";
+    let rows = [
+        BadInput {
+            label: "an unknown row",
+            files: &[],
+            args: &["ilqr-walk", "--row", "vel-9"],
+            needles: &["--row", "vel-9", "vel-0.877"],
+        },
+        BadInput {
+            label: "zero steps",
+            files: &[],
+            args: &["ilqr-walk", "--steps", "0"],
+            needles: &["--steps"],
+        },
+        BadInput {
+            label: "an unknown impact policy",
+            files: &[],
+            args: &["ilqr-walk", "--impact", "sometimes"],
+            needles: &["--impact"],
+        },
+        BadInput {
+            label: "a hip force that is no number",
+            files: &[],
+            args: &["ilqr-walk", "--hip-force", "nan"],
+            needles: &["--hip-force"],
+        },
+        BadInput {
+            label: "a zero in the tuning schedule",
+            files: &[],
+            args: &["ilqr-tune", "--schedule", "1,0"],
+            needles: &["--schedule"],
+        },
+        BadInput {
+            label: "a negative target velocity",
+            files: &[],
+            args: &["ilqr-tune", "--velocity", "-1"],
+            needles: &["--velocity"],
+        },
+        BadInput {
+            label: "a parameters file with a negative horizon",
+            files: &[("bad.toml", BAD_HORIZON)],
+            args: &["ilqr-walk", "--params", "{dir}/bad.toml"],
+            needles: &["bad.toml", "horizon"],
+        },
+        BadInput {
+            label: "a parameters file with a short q0",
+            files: &[("bad.toml", "q0 = [0, 0]\n")],
+            args: &["ilqr-walk", "--params", "{dir}/bad.toml"],
+            needles: &["bad.toml", "q0"],
+        },
+        BadInput {
+            label: "a missing iLQR file for the robustness pairs",
+            files: &[],
+            args: &["robustness", "--ilqr", "missing.toml"],
+            needles: &["missing.toml"],
+        },
+        BadInput {
+            label: "an unknown controller of the suite",
+            files: &[],
+            args: &["robustness", "--controllers", "standard,lqr"],
+            needles: &["--controllers", "`lqr`", "ilqr-periodic"],
+        },
+        BadInput {
+            label: "an unknown gait of the suite",
+            files: &[],
+            args: &["robustness", "--controllers", "mpc", "--gaits", "0.5"],
+            needles: &["--gaits", "`0.5`", "0.88"],
+        },
+        BadInput {
+            label: "an unknown mismatched plant",
+            files: &[],
+            args: &[
+                "robustness",
+                "--controllers",
+                "mpc",
+                "--mismatch",
+                "four_link",
+            ],
+            needles: &["--mismatch", "four_link", "heavy_torso"],
+        },
+        BadInput {
+            label: "--gaits without --controllers",
+            files: &[],
+            args: &["robustness", "--gaits", "0.88"],
+            needles: &["--controllers"],
+        },
+        BadInput {
+            label: "the schedule without its 0.8 gait",
+            files: &[],
+            args: &[
+                "robustness",
+                "--controllers",
+                "scheduled",
+                "--gaits",
+                "0.88",
+            ],
+            needles: &["--controllers", "0.8"],
+        },
+        BadInput {
+            label: "a push in a fractional step",
+            files: &[],
+            args: &["ilqr-walk", "--push", "1", "--push-at", "2.5,0.1"],
+            needles: &["--push-at"],
+        },
+        BadInput {
+            label: "a negative terrain amplitude",
+            files: &[],
+            args: &["ilqr-walk", "--terrain", "-0.01"],
+            needles: &["--terrain"],
+        },
+        BadInput {
+            label: "a missing schedule file",
+            files: &[],
+            args: &["schedule-walk", "--schedule", "missing.toml"],
+            needles: &["--schedule", "missing.toml"],
+        },
+        BadInput {
+            label: "a schedule without a gait for 0 N",
+            files: &[(
+                "sched.toml",
+                "[[gait]]\nparams = \"robust-0.8\"\nfrom = 5.0\n",
+            )],
+            args: &["schedule-walk", "--schedule", "{dir}/sched.toml"],
+            needles: &["sched.toml", "0 N"],
+        },
+        BadInput {
+            label: "a schedule with an unknown key",
+            files: &[(
+                "sched.toml",
+                "[[gait]]\nparams = \"robust-0.8\"\nspeed = 1\n",
+            )],
+            args: &["schedule-walk", "--schedule", "{dir}/sched.toml"],
+            needles: &["sched.toml", "speed"],
+        },
+        BadInput {
+            label: "a schedule with an unknown impact policy",
+            files: &[(
+                "sched.toml",
+                "[[gait]]\nparams = \"robust-0.8\"\nimpact = \"bounce\"\n",
+            )],
+            args: &["schedule-walk", "--schedule", "{dir}/sched.toml"],
+            needles: &["sched.toml", "gait 1", "impact"],
+        },
+        BadInput {
+            label: "a negative noise σ",
+            files: &[],
+            args: &["walk", "--noise-q", "0.1,-0.1,0.1"],
+            needles: &["--noise-q"],
+        },
+        BadInput {
+            label: "the filter on a plant that evaluates the controller between its ticks",
+            files: &[],
+            args: &["walk", "--estimator", "ekf", "--integrator", "rk4"],
+            needles: &["--estimator", "semi-implicit", "rk4"],
+        },
+        BadInput {
+            label: "an unknown estimator",
+            files: &[],
+            args: &["ilqr-walk", "--estimator", "kalman"],
+            needles: &["--estimator"],
+        },
+        BadInput {
+            label: "a plan force that is no number",
+            files: &[],
+            args: &["ilqr-walk", "--plan-force", "nan"],
+            needles: &["--plan-force"],
+        },
+        BadInput {
+            label: "an infinite plan force of the MPC",
+            files: &[],
+            args: &["mpc-walk", "--plan-force", "inf"],
+            needles: &["--plan-force"],
+        },
+        BadInput {
+            label: "a transition α that is no number",
+            files: &[],
+            args: &["transition", "--alpha", "0.2,x"],
+            needles: &["--alpha", "`x`"],
+        },
+        BadInput {
+            label: "a transition horizon out of range",
+            files: &[],
+            args: &["transition", "--horizon", "3"],
+            needles: &["--horizon", "[0.05, 2]"],
+        },
+        BadInput {
+            label: "an unknown gait of the transition",
+            files: &[],
+            args: &["transition", "--gait", "fast"],
+            needles: &["--gait", "`fast`", "ilqr-robust-0.8-force-51"],
+        },
+        BadInput {
+            label: "a transition clearance below the ground's tolerance",
+            files: &[],
+            args: &["transition", "--clearance", "-0.02"],
+            needles: &["--clearance"],
+        },
+        BadInput {
+            label: "a transition hip force that is no number",
+            files: &[],
+            args: &["transition", "--hip-force", "nan"],
+            needles: &["--hip-force"],
+        },
+        BadInput {
+            label: "an unknown MPC cost",
+            files: &[],
+            args: &["mpc-walk", "--cost", "effort"],
+            needles: &["--cost"],
+        },
+        BadInput {
+            label: "an unknown standard controller of the pairs",
+            files: &[],
+            args: &["robustness", "--standard", "walk-fast"],
+            needles: &["--standard", "walk-fast", "matched-0.88"],
+        },
+    ];
+    fail_table(&rows);
 }

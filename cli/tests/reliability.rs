@@ -91,17 +91,30 @@ fn run_in(dir: &Path, args: &[&str]) -> Run {
 
 /// Runs and expects a bad-input error: exit 1 (not clap's 2, not a panic) naming `needle`.
 fn fails_naming(dir: &Path, args: &[&str], needle: &str) -> String {
+    failure_naming(dir, args, needle).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The stderr of a run that fails with exit 1, no panic and `needle` in its error, else what
+/// went wrong.
+fn failure_naming(dir: &Path, args: &[&str], needle: &str) -> Result<String, String> {
     let r = run_in(dir, args);
     let shown = format!("biped {}", args.join(" "));
-    assert!(!r.timed_out, "{shown}: still running after {LIMIT:?}");
-    assert!(!r.stderr.contains("panicked"), "{shown}: {}", r.stderr);
-    assert_eq!(r.code, Some(1), "{shown}: {}", r.stderr);
-    assert!(
-        r.stderr.contains(needle),
-        "{shown}: the error does not name `{needle}`:\n{}",
-        r.stderr
-    );
-    r.stderr
+    if r.timed_out {
+        return Err(format!("{shown}: still running after {LIMIT:?}"));
+    }
+    if r.stderr.contains("panicked") {
+        return Err(format!("{shown}: {}", r.stderr));
+    }
+    if r.code != Some(1) {
+        return Err(format!("{shown}: exit {:?}: {}", r.code, r.stderr));
+    }
+    if !r.stderr.contains(needle) {
+        return Err(format!(
+            "{shown}: the error does not name `{needle}`:\n{}",
+            r.stderr
+        ));
+    }
+    Ok(r.stderr)
 }
 
 fn succeeds(dir: &Path, args: &[&str]) -> Run {
@@ -475,9 +488,11 @@ fn flags_outside_their_mode_are_usage_errors_with_exit_1() {
         (vec!["fly"], "fly"),
         (vec![], "Usage"),
     ];
-    for (args, needle) in &cases {
-        fails_naming(dir.path(), args, needle);
-    }
+    let failures: Vec<String> = cases
+        .iter()
+        .filter_map(|(args, needle)| failure_naming(dir.path(), args, needle).err())
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
     // Help and version are answers, not errors.
     for args in [
         &["--help"][..],
@@ -515,6 +530,7 @@ fn messages_name_the_right_flag_once() {
     let err = fails_naming(d, &["walk", "--params", "missing.toml"], "missing.toml");
     assert_eq!(err.matches("(os error 2)").count(), 1, "{err}");
     // Negative numbers to whole-number flags: the flag and the rule, not "unexpected argument".
+    let mut failures = Vec::new();
     for (args, flag, rule) in [
         (
             &["robustness", "--steps", "-1"][..],
@@ -557,10 +573,15 @@ fn messages_name_the_right_flag_once() {
             "K",
         ),
     ] {
-        let err = fails_naming(d, args, flag);
-        assert!(err.contains(rule), "{args:?}: {err}");
-        assert!(!err.contains("unexpected argument"), "{args:?}: {err}");
+        match failure_naming(d, args, flag) {
+            Err(e) => failures.push(e),
+            Ok(err) if !err.contains(rule) || err.contains("unexpected argument") => {
+                failures.push(format!("{args:?}: does not state `{rule}`: {err}"))
+            }
+            Ok(_) => {}
+        }
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
     // A parameters file of the other controller's kind.
     let err = fails_naming(d, &["walk", "--params", ILQR_PRESET], "--params");
     assert!(
@@ -674,10 +695,17 @@ fn unwritable_outputs_fail_before_the_work() {
             "is a folder",
         ),
     ];
+    let mut failures = Vec::new();
     for (args, needle) in &cases {
-        let err = fails_naming(d, args, needle);
-        assert!(err.contains("blocker") || needle == &"is a folder", "{err}");
+        match failure_naming(d, args, needle) {
+            Err(e) => failures.push(e),
+            Ok(err) if !(err.contains("blocker") || needle == &"is a folder") => {
+                failures.push(format!("biped {}: names no blocker: {err}", args.join(" ")))
+            }
+            Ok(_) => {}
+        }
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]

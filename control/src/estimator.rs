@@ -9,9 +9,9 @@
 //! (saturated) is the `u_k` of the next prediction. At a touchdown the estimate and its
 //! covariance go through the impact map, `x̂⁺ = Δ(x̂)`, `P⁺ = DΔ P DΔᵀ + Q`.
 //!
-//! As with the MPC, the first call of a tick does the work and later calls in that tick
-//! return what it gave, so the filter sees one measurement per tick when the plant is
-//! integrated by a one-evaluation-per-step method whose steps divide the tick.
+//! As with the MPC, the filter is a sampled-data controller ([`Controller::period`] is its
+//! tick): the walker calls it once per tick with the state there, on any plant integrator;
+//! a later call in a tick already served returns the torque it gave.
 //!
 //! [`Filter`] is the estimator alone, [`Ekf`] puts it in front of a controller. With seven
 //! states ([`ForceFilter`]) it also estimates a constant horizontal hip force `F` (report
@@ -381,5 +381,10 @@ impl<C: Controller, M: Model> Controller for Ekf<C, M> {
     fn on_impact(&mut self, step: usize, x_plus: &SimState) {
         self.filter.impact(step);
         self.inner.on_impact(step, x_plus);
+    }
+
+    /// The filter's tick: it measures once per tick and holds the controller's torque.
+    fn period(&self, _step: usize) -> Option<f64> {
+        Some(self.filter.settings().period)
     }
 }

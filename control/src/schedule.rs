@@ -330,4 +330,9 @@ impl<C: Controller, M: Model> Controller for ForceScheduled<C, M> {
             self.schedule(0.0, &x, step);
         }
     }
+
+    /// The filter's tick (the gaits' controllers run behind it, once per tick).
+    fn period(&self, _step: usize) -> Option<f64> {
+        Some(self.filter.settings().period)
+    }
 }

@@ -314,6 +314,11 @@ impl<C: Controller> Controller for TransitionController<C> {
     fn on_impact(&mut self, step: usize, x_plus: &State) {
         self.next.on_impact(step, x_plus)
     }
+
+    /// The plan's first step is a continuous feedback law; then the gait's controller's.
+    fn period(&self, step: usize) -> Option<f64> {
+        (step > 0).then(|| self.next.period(step)).flatten()
+    }
 }
 
 /// Every candidate of the settings' grid, in the order α, step length, duration.

@@ -663,6 +663,9 @@ impl<C: Controller> Controller for KeptPlan<C> {
     fn on_impact(&mut self, step: usize, x_plus: &SimState) {
         self.inner.on_impact(step, x_plus)
     }
+    fn period(&self, step: usize) -> Option<f64> {
+        self.inner.period(step)
+    }
     fn control_jacobian(&mut self, t: f64, x: &SimState, step: usize) -> Matrix2x6<f64> {
         self.inner.control_jacobian(t, x, step)
     }

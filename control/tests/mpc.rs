@@ -15,7 +15,7 @@ use biped_control::walking::IlqrParams;
 use biped_dynamics::DefaultModel as M;
 use biped_sim::control::Controller;
 use biped_sim::disturbance::{NoisyController, StateNoise};
-use biped_sim::{WalkConfig, Walker};
+use biped_sim::{Integrator, WalkConfig, Walker};
 use box_fddp::{check_running_model, check_terminal_model};
 use test_support::count_allocations;
 
@@ -344,4 +344,49 @@ fn settings_are_checked() {
     })
     .starts_with("time_budget:"));
     assert!(MpcController::<M>::new(&p, MpcSettings { rate: 250.0, ..d }).is_ok());
+}
+
+/// The MPC is a sampled-data controller: the walker stops at its ticks whatever the plant, so
+/// on the adaptive dopri plant it walks the same closed loop as on semi-implicit Euler, to
+/// the latter's first-order accuracy (the difference shrinks with its step).
+#[test]
+fn mpc_on_dopri_equals_mpc_on_the_semi_implicit_plant_to_its_accuracy() {
+    let p = cycle();
+    let s = settings();
+    let walk = |integrator: Integrator| {
+        let mut c = MpcController::<M>::new(&p, s).unwrap();
+        let cfg = WalkConfig {
+            steps: 4,
+            integrator,
+            ..WalkConfig::default()
+        };
+        let w = Walker::<M>::new(cfg).unwrap().run(&p.x0(), &mut c);
+        assert!(w.outcome.is_completed(), "{integrator:?}: {}", w.outcome);
+        // One solve per tick of every step.
+        let ticks: usize = w
+            .steps
+            .iter()
+            .map(|st| (st.duration * s.rate + 1e-6).floor() as usize + 1)
+            .sum();
+        assert_eq!(c.stats().summary().ticks, ticks, "{integrator:?}");
+        w
+    };
+    let dopri = walk(Integrator::Dopri {
+        rtol: 1e-10,
+        atol: 1e-12,
+    });
+    let gap = |dt: f64| {
+        let w = walk(Integrator::SemiImplicit { dt });
+        w.steps
+            .iter()
+            .zip(&dopri.steps)
+            .flat_map(|(a, b)| a.x_plus.iter().zip(&b.x_plus).map(|(x, y)| (x - y).abs()))
+            .fold(0.0, f64::max)
+    };
+    let (coarse, fine) = (gap(s.tick() / 10.0), gap(s.tick() / 100.0));
+    assert!(coarse < 2.5e-3, "0.1 ms plant off dopri's by {coarse:e}");
+    assert!(
+        fine < coarse / 5.0,
+        "first order: 0.01 ms plant off by {fine:e}, 0.1 ms by {coarse:e}"
+    );
 }

@@ -8,9 +8,8 @@ use crate::perturb::{self, PerturbationArgs};
 use anyhow::{bail, Result};
 use biped_control::estimator::{Ekf, EkfSettings};
 use biped_control::mpc::{
-    MpcController, MpcCost, MpcError, MpcSettings, PlanIndex, DEFAULT_HORIZON_MARGIN,
-    DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS,
-    MAX_SUBSTEPS,
+    MpcController, MpcCost, MpcError, MpcSettings, DEFAULT_HORIZON_MARGIN, DEFAULT_ITERATIONS,
+    DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS, MAX_SUBSTEPS,
 };
 use biped_control::walking::{IlqrParams, IlqrStats, ImpactPolicy};
 use biped_dynamics::{DefaultModel as M, Model};
@@ -57,14 +56,14 @@ pub struct Args {
     time_budget: f64,
     /// How a tick finds its place in the plan: `time` (since the step started) or `phase`
     /// (the stance-leg angle q1).
-    #[arg(long, value_parser = PlanIndex::NAMES, default_value = "time")]
-    index: String,
+    #[arg(long, value_enum, default_value = "time")]
+    index: crate::choice::Index,
     /// What every tick's horizon charges: `task` (the report's costs and the one-step
     /// problem's value function) or `track` (the plan tracked with the orbit-stabilising
     /// weights and their periodic value function, as `ilqr-walk --impact periodic` plays
     /// them, but planned around the torque bound).
-    #[arg(long, value_parser = MpcCost::NAMES, default_value = "task")]
-    cost: String,
+    #[arg(long, value_enum, default_value = "task")]
+    cost: crate::choice::Cost,
     /// The constant horizontal hip force the plan and every tick's horizon are made under,
     /// N (+ forwards): the controller's model of the perturbation; the plant's is
     /// --hip-force [default: the file's `hip_force`, else 0].
@@ -81,8 +80,8 @@ pub struct Args {
     /// State estimator between the sensors and the MPC: `none` (the raw measurement) or
     /// `ekf` (an extended Kalman filter on the model and the impact map, with R from
     /// --noise-q/--noise-dq).
-    #[arg(long, value_parser = ["none", "ekf"], default_value = "none")]
-    estimator: String,
+    #[arg(long, value_enum, default_value = "none")]
+    estimator: crate::choice::Estimator,
     #[command(flatten)]
     perturb: PerturbationArgs,
     /// No progress bar.
@@ -146,14 +145,8 @@ pub fn run(a: Args) -> Result<()> {
         rate: a.rate,
         iterations: a.iterations as usize,
         time_budget: a.time_budget * 1e-3,
-        index: a
-            .index
-            .parse()
-            .map_err(|e: String| anyhow::anyhow!("--index: {e}"))?,
-        cost: a
-            .cost
-            .parse()
-            .map_err(|e: String| anyhow::anyhow!("--cost: {e}"))?,
+        index: a.index.into(),
+        cost: a.cost.into(),
     };
     let dt = params.ocp().dt;
     if let Err((key, msg)) = settings.check(dt) {
@@ -200,7 +193,7 @@ pub fn run(a: Args) -> Result<()> {
     let x0 = x_start.unwrap_or_else(|| params.x0());
     let start = Instant::now();
     let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
-    let ekf = (a.estimator == "ekf").then(|| EkfSettings {
+    let ekf = (a.estimator == crate::choice::Estimator::Ekf).then(|| EkfSettings {
         period: settings.tick(),
         ..EkfSettings::for_sensors(sq, sdq, U_MAX)
     });
@@ -246,7 +239,10 @@ pub fn run(a: Args) -> Result<()> {
     fields.insert("ticks".into(), json!(ticks));
     fields.insert("noise".into(), json!(noise));
     perturb::json_fields(&mut fields, &cfg, None);
-    fields.insert("estimator".into(), json!({"kind": a.estimator, "ekf": ekf}));
+    fields.insert(
+        "estimator".into(),
+        json!({"kind": a.estimator.name(), "ekf": ekf}),
+    );
     fields.insert("impact_timing".into(), json!(timing));
     fields.insert("cycle_residuals".into(), json!(residuals));
 

@@ -18,6 +18,10 @@ use biped_sim::{Integrator, Metrics, WalkConfig, Walker};
 use serde_json::json;
 use std::time::Instant;
 
+/// The help heading of the plant's integrator flags.
+const PLANT_HEADING: &str =
+    "Plant [default: semi-implicit Euler at 0.1 ms; the walker stops at every 1 ms tick]";
+
 /// The horizon of the scheduled tracking MPC (s), the suite's.
 pub const MPC_HORIZON: f64 = crate::cmd::suite::TRACK_HORIZON;
 const _: () = assert!(MPC_HORIZON == biped_control::schedule::library::MPC_HORIZON);
@@ -64,6 +68,9 @@ pub struct Args {
     quiet: bool,
     #[command(flatten)]
     output: OutputArgs,
+    // Last: the heading applies to every argument after it.
+    #[command(flatten, next_help_heading = PLANT_HEADING)]
+    int: walk::IntegratorArgs,
 }
 
 /// Reads the library `spec` (`forced` or a file), naming the file and key of what is wrong.
@@ -124,9 +131,12 @@ pub fn run(a: Args) -> Result<()> {
     let steps = walk::steps(&a.steps, None)?;
     let mut cfg = WalkConfig {
         steps,
-        integrator: Integrator::SemiImplicit {
-            dt: FILTERED_PLANT_DT,
-        },
+        integrator: walk::integrator(
+            &a.int,
+            Some(Integrator::SemiImplicit {
+                dt: FILTERED_PLANT_DT,
+            }),
+        )?,
         ..WalkConfig::default()
     };
     let (out_dir, anim) = a.output.resolve(

@@ -177,7 +177,7 @@ impl OutputArgs {
 }
 
 /// `--integrator`, `--dt`, `--rtol`, `--atol`.
-#[derive(clap::Args)]
+#[derive(clap::Args, Default)]
 pub(crate) struct IntegratorArgs {
     /// Integrator [default: the file's, else dopri].
     #[arg(long, value_parser = ["dopri", "rk4", "semi-implicit", "euler"])]

@@ -18,6 +18,60 @@ pub fn run(args: &[&str], dir: &std::path::Path) -> (bool, String, String) {
     )
 }
 
+/// A table of bad inputs, each run in a fresh temporary folder holding its `files` (name,
+/// text; `{dir}` in an argument is that folder): every row must fail naming each of its
+/// needles. All rows run; the failing ones are reported together, one line each with the
+/// row's label.
+pub fn fail_table(rows: &[BadInput]) {
+    let mut failures = Vec::new();
+    for row in rows {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, text) in row.files {
+            std::fs::write(dir.path().join(name), text).unwrap();
+        }
+        let d = dir.path().display().to_string();
+        let args: Vec<String> = row.args.iter().map(|a| a.replace("{dir}", &d)).collect();
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, _, err) = run(&args, dir.path());
+        if ok {
+            failures.push(format!("{}: {args:?} succeeded", row.label));
+            continue;
+        }
+        let missing: Vec<&str> = row
+            .needles
+            .iter()
+            .copied()
+            .filter(|n| !err.contains(n))
+            .collect();
+        if !missing.is_empty() {
+            failures.push(format!(
+                "{}: {args:?}: stderr does not mention {missing:?}: {}",
+                row.label,
+                err.trim()
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} rows:\n{}",
+        failures.len(),
+        rows.len(),
+        failures.join("\n")
+    );
+}
+
+/// A row of [`fail_table`].
+pub struct BadInput {
+    /// What the row tries.
+    pub label: &'static str,
+    /// Files written into the row's folder first.
+    pub files: &'static [(&'static str, &'static str)],
+    /// The command line (`{dir}`: the row's folder).
+    pub args: &'static [&'static str],
+    /// What stderr must mention.
+    pub needles: &'static [&'static str],
+}
+
 /// Run in a fresh temporary folder and expect failure with every needle in stderr.
 pub fn fails_with(args: &[&str], needles: &[&str]) {
     let dir = tempfile::tempdir().unwrap();

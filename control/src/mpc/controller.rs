@@ -4,14 +4,12 @@
 //! control, saturated, and hold it until the next tick (zero-order hold).
 //!
 //! **Ticks.** Tick `k` of a step starts at `k/rate` seconds after the step's start (a
-//! touchdown starts a new step and its tick 0). The first call of [`Controller::control`]
-//! in a tick solves from the state it is given and stores the control; every later call in
-//! that tick returns the stored control. This is a zero-order hold of the state at the
-//! tick when the plant is integrated by a one-evaluation-per-step method whose steps divide
-//! the tick ([`MpcSettings::plant_integrator`]: semi-implicit Euler, which evaluates the
-//! controller once per step at the step's start state, the measured state); the stored
-//! controls make every later re-evaluation of the walker (event location, the torques of the
-//! trajectory samples) return what was applied.
+//! touchdown starts a new step and its tick 0). The controller is a sampled-data one
+//! ([`Controller::period`] is the tick): the walker stops at every tick, calls
+//! [`Controller::control`] once with the state there, which solves and stores the control,
+//! and holds it until the next tick, on any plant integrator. A later call in a tick that
+//! was already solved returns the stored control. [`MpcSettings::plant_integrator`] is the
+//! default plant of `mpc-walk` (semi-implicit Euler with a whole number of steps per tick).
 //!
 //! **Horizon.** `H` nodes along the plan's positions ([`CyclePlan`]): the current step's
 //! running nodes up to the planned touchdown, the impact node, then the next step's running
@@ -261,8 +259,8 @@ impl MpcSettings {
         1.0 / self.rate
     }
 
-    /// The plant integrator that makes the controller a zero-order hold of the state at each
-    /// tick: semi-implicit Euler with `substeps` steps per tick (see the module docs).
+    /// The default plant integrator under the controller: semi-implicit Euler with
+    /// `substeps` steps per tick (see the module docs).
     pub fn plant_integrator(&self, substeps: usize) -> Integrator {
         Integrator::SemiImplicit {
             dt: self.tick() / substeps as f64,
@@ -581,6 +579,11 @@ impl<M: Model> Controller for MpcController<M> {
     /// A touchdown starts the next step's ticks (its first tick re-aligns the horizon).
     fn on_impact(&mut self, step: usize, _x_plus: &SimState) {
         self.start_step(step);
+    }
+
+    /// The tick `1/rate`: the walker measures the state there and holds the control.
+    fn period(&self, _step: usize) -> Option<f64> {
+        Some(self.settings.tick())
     }
 }
 
