@@ -158,3 +158,73 @@ fn bad_input_is_named() {
     fails_with(&["bench", "mpc", "--rounds", "0"], &["--rounds"]);
     fails_with(&["bench", "mpc", "--horizon", "0"], &["--horizon"]);
 }
+
+/// The walker stops at every tick on any plant: `--integrator` changes the plant, not the
+/// controller, and the MPC walks the same gait on dopri as on the default semi-implicit plant.
+#[test]
+fn mpc_walks_on_every_plant_integrator() {
+    let dir = tempfile::tempdir().unwrap();
+    let walk = |plant: &[&str]| {
+        let mut args = vec!["mpc-walk", "--steps", "4", "--iterations", "2", "--json"];
+        args.extend_from_slice(&["--no-files", "--quiet"]);
+        args.extend_from_slice(plant);
+        let j = json(&args, dir.path());
+        assert_eq!(
+            j["outcome"]["kind"], "completed",
+            "{plant:?}: {}",
+            j["outcome"]
+        );
+        j
+    };
+    let default = walk(&[]);
+    assert_eq!(default["mpc"]["substeps"], 10);
+    let v0 = default["steady"]["velocity"].as_f64().unwrap();
+    for plant in [
+        &["--integrator", "dopri"][..],
+        &["--integrator", "rk4", "--dt", "0.0005"],
+    ] {
+        let j = walk(plant);
+        assert_eq!(
+            j["integrator"]["kind"], plant[1],
+            "{plant:?}: {}",
+            j["integrator"]
+        );
+        assert!(j["mpc"]["substeps"].is_null(), "{plant:?}");
+        let v = j["steady"]["velocity"].as_f64().unwrap();
+        assert!((v - v0).abs() < 1e-3, "{plant:?}: {v} m/s against {v0}");
+    }
+    common::fail_table(&[
+        common::BadInput {
+            label: "substeps on dopri",
+            files: &[],
+            args: &[
+                "mpc-walk",
+                "--integrator",
+                "dopri",
+                "--substeps",
+                "5",
+                "--no-files",
+            ],
+            needles: &["--substeps", "dopri"],
+        },
+        common::BadInput {
+            label: "rtol on the semi-implicit plant",
+            files: &[],
+            args: &["mpc-walk", "--rtol", "1e-6", "--no-files"],
+            needles: &["--rtol", "dopri"],
+        },
+        common::BadInput {
+            label: "substeps and dt",
+            files: &[],
+            args: &[
+                "mpc-walk",
+                "--substeps",
+                "5",
+                "--dt",
+                "0.0001",
+                "--no-files",
+            ],
+            needles: &["--substeps", "--dt"],
+        },
+    ]);
+}

@@ -23,6 +23,10 @@ use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// The help heading of the plant's integrator flags.
+const PLANT_HEADING: &str =
+    "Plant [default: semi-implicit Euler, --substeps steps per tick; the walker stops at every tick]";
+
 #[derive(clap::Args)]
 pub struct Args {
     /// A row of the report's Table 2 (vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117,
@@ -69,10 +73,11 @@ pub struct Args {
     /// --hip-force [default: the file's `hip_force`, else 0].
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     plan_force: Option<f64>,
-    /// Plant integrator steps per tick (semi-implicit Euler, so that the controller measures
-    /// the state at each tick's start).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_SUBSTEPS as u64, value_parser = crate::args::whole_in(1, MAX_SUBSTEPS as u64), allow_hyphen_values = true)]
-    substeps: u64,
+    /// Steps per tick of the default plant, semi-implicit Euler [default: 10]. The walker
+    /// stops at every tick whatever the plant, so that the controller measures the state at
+    /// the tick's start and holds its control until the next.
+    #[arg(long, value_name = "N", value_parser = crate::args::whole_in(1, MAX_SUBSTEPS as u64), allow_hyphen_values = true, conflicts_with = "dt")]
+    substeps: Option<u64>,
     /// Start the run at this state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) instead of the
     /// parameters' x0 (the plan stays the one solved from x0).
     #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3,D1,D2,D3")]
@@ -89,6 +94,9 @@ pub struct Args {
     quiet: bool,
     #[command(flatten)]
     output: OutputArgs,
+    // Last: the heading applies to every argument after it.
+    #[command(flatten, next_help_heading = PLANT_HEADING)]
+    int: walk::IntegratorArgs,
 }
 
 /// The controller behind a progress bar that advances at every impact.
@@ -108,6 +116,9 @@ impl<C: Controller> Controller for Progressed<'_, C> {
     fn on_impact(&mut self, step: usize, x_plus: &SimState) {
         self.bar.set_position(step as u64);
         self.inner.on_impact(step, x_plus)
+    }
+    fn period(&self, step: usize) -> Option<f64> {
+        self.inner.period(step)
     }
 }
 
@@ -156,12 +167,22 @@ pub fn run(a: Args) -> Result<()> {
         };
         bail!("--{flag}: {msg}");
     }
-    let plant = settings.plant_integrator(a.substeps as usize);
-    if plant.dt().unwrap_or(0.0) < MIN_DT {
+    let substeps = a.substeps.unwrap_or(DEFAULT_SUBSTEPS as u64);
+    let default_plant = settings.plant_integrator(substeps as usize);
+    if default_plant.dt().unwrap_or(0.0) < MIN_DT {
         bail!(
             "--substeps: {} steps per {} ms tick give a plant step below {MIN_DT:e} s",
-            a.substeps,
+            substeps,
             settings.tick() * 1e3
+        );
+    }
+    let plant = walk::integrator(&a.int, Some(default_plant))?;
+    // `--substeps` sets the semi-implicit plant's step; the plant of the default's steps.
+    let substep_plant = plant == default_plant;
+    if a.substeps.is_some() && !substep_plant {
+        bail!(
+            "--substeps: applies to the semi-implicit plant, not --integrator {}",
+            plant.name()
         );
     }
     let steps = walk::steps(&a.steps, params.steps)?;
@@ -232,7 +253,7 @@ pub fn run(a: Args) -> Result<()> {
         "mpc".into(),
         json!({
             "settings": settings, "horizon_nodes": ctrl.horizon_nodes(),
-            "substeps": a.substeps, "plant_dt": plant.dt(),
+            "substeps": substep_plant.then_some(substeps), "plant_dt": plant.dt(),
             "failed_ticks": ctrl.failures(),
         }),
     );
@@ -291,11 +312,19 @@ pub fn run(a: Args) -> Result<()> {
             )
         }))
         .chain(perturb::lines(&cfg, None))
-        .chain([format!(
-            "{}; plant: semi-implicit Euler, {} steps per tick",
-            ilqr::plan_line(&plan),
-            a.substeps
-        )])
+        .chain([if substep_plant {
+            format!(
+                "{}; plant: semi-implicit Euler, {} steps per tick",
+                ilqr::plan_line(&plan),
+                substeps
+            )
+        } else {
+            format!(
+                "{}; plant: {}, held control between ticks",
+                ilqr::plan_line(&plan),
+                plant.describe()
+            )
+        }])
         .collect(),
         fields,
         footer,
