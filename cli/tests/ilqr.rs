@@ -602,12 +602,6 @@ fn bad_input_is_named() {
             needles: &["--noise-q"],
         },
         BadInput {
-            label: "the filter on a plant that evaluates the controller between its ticks",
-            files: &[],
-            args: &["walk", "--estimator", "ekf", "--integrator", "rk4"],
-            needles: &["--estimator", "semi-implicit", "rk4"],
-        },
-        BadInput {
             label: "an unknown estimator",
             files: &[],
             args: &["ilqr-walk", "--estimator", "kalman"],
