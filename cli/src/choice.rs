@@ -135,6 +135,15 @@ pub enum Reference {
     Nodes,
 }
 
+impl From<Estimator> for biped_app::Estimator {
+    fn from(e: Estimator) -> Self {
+        match e {
+            Estimator::None => biped_app::Estimator::None,
+            Estimator::Ekf => biped_app::Estimator::Ekf,
+        }
+    }
+}
+
 impl Estimator {
     /// The flag's value (`none`, `ekf`).
     pub fn name(self) -> &'static str {

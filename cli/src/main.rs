@@ -135,3 +135,53 @@ fn message(e: &anyhow::Error) -> String {
     }
     text
 }
+
+#[cfg(test)]
+mod parity {
+    //! Every option of a command that the application layer serves is a field of its
+    //! request, and every field of the request is an option: the CLI and the request cannot
+    //! drift apart (the Python bindings' test checks their keywords against the same lists).
+
+    use super::Cli;
+    use biped_app::Field;
+    use clap::CommandFactory;
+
+    /// Options that only shape the output, which requests do not carry.
+    const OUTPUT_ONLY: &[&str] = &[
+        "--out",
+        "--no-files",
+        "--realtime-factor",
+        "--skip",
+        "--json",
+        "--quiet",
+    ];
+
+    fn options(command: &str) -> Vec<String> {
+        let cli = Cli::command();
+        let sub = cli
+            .find_subcommand(command)
+            .unwrap_or_else(|| panic!("no subcommand {command}"));
+        sub.get_arguments()
+            .filter_map(|a| a.get_long().map(|l| format!("--{l}")))
+            .filter(|l| l != "--help" && !OUTPUT_ONLY.contains(&l.as_str()))
+            .collect()
+    }
+
+    fn same_options(command: &str, fields: &[Field]) {
+        let mut cli = options(command);
+        cli.sort();
+        let mut req: Vec<String> = fields.iter().map(|f| f.flag().to_string()).collect();
+        req.sort();
+        let only_cli: Vec<_> = cli.iter().filter(|o| !req.contains(o)).collect();
+        let only_req: Vec<_> = req.iter().filter(|o| !cli.contains(o)).collect();
+        assert!(
+            only_cli.is_empty() && only_req.is_empty(),
+            "{command}: options without a request field {only_cli:?}, request fields without an option {only_req:?}"
+        );
+    }
+
+    #[test]
+    fn walk_options_are_the_walk_requests_fields() {
+        same_options("walk", biped_app::walk::WalkRequest::FIELDS);
+    }
+}

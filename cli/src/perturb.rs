@@ -4,6 +4,7 @@
 //! (see [`crate::cmd::walk::OutputArgs`]).
 
 use anyhow::{bail, Result};
+use biped_app::Perturbations;
 use biped_control::estimator::{Ekf, EkfSettings};
 use biped_control::ocp::OcpParams;
 use biped_dynamics::Model;
@@ -49,6 +50,31 @@ pub(crate) struct PerturbationArgs {
 }
 
 impl PerturbationArgs {
+    /// The request's perturbations: these flags, parsed, and the hip force of
+    /// `--hip-force` (`--hip-force-ramp`).
+    pub fn request(&self, hip_force: f64, hip_force_ramp: f64) -> Result<Perturbations> {
+        let listed = |flag: &str, text: &Option<String>| -> Result<Option<[f64; 3]>> {
+            text.as_deref()
+                .map(|t| crate::args::vector::<3>(flag, t).map(|v| [v[0], v[1], v[2]]))
+                .transpose()
+        };
+        Ok(Perturbations {
+            hip_force,
+            hip_force_ramp,
+            noise_q: listed("--noise-q", &self.noise_q)?,
+            noise_dq: listed("--noise-dq", &self.noise_dq)?,
+            noise_seed: self.noise_seed,
+            push: self.push,
+            push_at: self
+                .push_at
+                .as_deref()
+                .map(|t| crate::args::vector::<2>("--push-at", t).map(|v| [v[0], v[1]]))
+                .transpose()?,
+            terrain: self.terrain,
+            terrain_seed: self.terrain_seed,
+        })
+    }
+
     /// The noise of `--noise-q`, `--noise-dq`, `--noise-seed` (none without the first two).
     pub fn noise(&self) -> Result<Option<StateNoise>> {
         let sigma = |flag: &str, text: &Option<String>| -> Result<[f64; 3]> {

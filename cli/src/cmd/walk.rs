@@ -5,18 +5,17 @@
 use crate::args;
 use crate::perturb::{self, EstimatorArgs, PerturbationArgs};
 use anyhow::{bail, Context, Result};
-use biped_control::estimator::EkfSettings;
+use biped_app::plant::{IntegratorKind, PlantRequest};
+use biped_app::walk::{PreparedWalk, Source, WalkRequest};
 use biped_dynamics::{with_model, Model};
 use biped_sim::control::State;
-use biped_sim::disturbance::StateNoise;
-use biped_sim::limits::{gib, MAX_DT, MAX_SAMPLE_BYTES, MAX_STEPS, MIN_DT};
+use biped_sim::limits::{gib, MAX_SAMPLE_BYTES};
 use biped_sim::output::{csv, write_all, AnimationOptions};
-use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
-use biped_sim::walk::{DEFAULT_ATOL, DEFAULT_DT, DEFAULT_OUTPUT_PERIOD, DEFAULT_RTOL};
-use biped_sim::{Integrator, Metrics, Walk, WalkConfig, WalkParams, Walker};
+use biped_sim::params::DEFAULT_ROW;
+use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
+use biped_sim::{Integrator, Metrics, Walk, WalkConfig};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -39,6 +38,10 @@ pub struct Args {
     /// Override the initial velocities q̇0, rad/s.
     #[arg(long, allow_hyphen_values = true, value_name = "D1,D2,D3")]
     dq0: Option<String>,
+    /// Override the standard controller's gains and α: k1P, k2P, k1D, k2D, alpha (Table 1's
+    /// tuple).
+    #[arg(long, allow_hyphen_values = true, value_name = "K1P,K2P,K1D,K2D,ALPHA")]
+    gains: Option<String>,
     /// Start the run at this state (q1, q2, q3 in rad, q̇1, q̇2, q̇3 in rad/s) instead of the
     /// row's or file's x0; the parameters (and params.toml) stay as they are.
     #[arg(
@@ -115,6 +118,32 @@ pub(crate) struct OutputArgs {
 }
 
 impl OutputArgs {
+    /// Checks the output flags alone (`--sample-dt`, `--realtime-factor`, `--skip`); returns
+    /// the output folder (`default_dir` unless `--out`; none with `--no-files`; the caller
+    /// probes it once the request is checked) and the animation options (titled `title`).
+    pub fn files(
+        &self,
+        default_dir: String,
+        title: String,
+    ) -> Result<(Option<PathBuf>, AnimationOptions)> {
+        positive("--sample-dt", self.sample_dt)?;
+        positive("--realtime-factor", self.realtime_factor)?;
+        if self.skip < 1 {
+            bail!("--skip: must be at least 1, got {}", self.skip);
+        }
+        let out_dir = (!self.no_files).then(|| {
+            self.out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(default_dir))
+        });
+        let anim = AnimationOptions {
+            title,
+            realtime_factor: self.realtime_factor,
+            skip: self.skip as usize,
+        };
+        Ok((out_dir, anim))
+    }
+
     /// Checks the flags; sets the walk's output period and hip force; returns the output
     /// folder (`default_dir` unless `--out`; none with `--no-files`) and the animation options.
     pub fn resolve(
@@ -198,40 +227,19 @@ impl IntegratorArgs {
     pub(crate) fn chosen(&self) -> bool {
         self.integrator.is_some()
     }
-}
 
-/// Where the parameters came from.
-struct Source {
-    params: WalkParams,
-    row: Option<&'static Row>,
-    label: String,
-}
-
-fn source(a: &Args) -> Result<Source> {
-    if let Some(path) = &a.params {
-        let params = args::standard_params("--params", "biped walk --params", path)?;
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "params".into());
-        return Ok(Source {
-            params,
-            row: None,
-            label: stem,
-        });
+    /// The plant's request.
+    pub(crate) fn request(&self) -> PlantRequest {
+        PlantRequest {
+            integrator: self
+                .integrator
+                .as_deref()
+                .and_then(|n| IntegratorKind::parse(n).ok()),
+            dt: self.dt,
+            rtol: self.rtol,
+            atol: self.atol,
+        }
     }
-    let name = a.row.as_deref().unwrap_or(DEFAULT_ROW);
-    let Some(r) = row(name) else {
-        bail!(
-            "--row: unknown row `{name}`; the rows of Table 1 are {}",
-            row_names().join(", ")
-        );
-    };
-    Ok(Source {
-        params: r.params(),
-        row: Some(r),
-        label: r.name.to_string(),
-    })
 }
 
 /// The start state of `--x-start`: six finite numbers `Q1,Q2,Q3,D1,D2,D3`.
@@ -257,175 +265,91 @@ pub(crate) fn positive(flag: &str, v: f64) -> Result<f64> {
 
 /// The integrator of `--integrator`, `--dt`, `--rtol`, `--atol` over the parameters file's.
 pub(crate) fn integrator(a: &IntegratorArgs, from_file: Option<Integrator>) -> Result<Integrator> {
-    let name = match (&a.integrator, from_file) {
-        (Some(n), _) => n.clone(),
-        (None, Some(i)) => i.name().to_string(),
-        (None, None) => "dopri".to_string(),
-    };
-    let fixed = name != "dopri";
-    if let Some(dt) = a.dt {
-        positive("--dt", dt)?;
-        if dt < MIN_DT {
-            bail!(
-                "--dt: must be at least {MIN_DT:e} s, got {dt:e} (a swing phase of up to 2 s would \
-                 take more than 200000 steps)"
-            );
-        }
-        if dt > MAX_DT {
-            bail!("--dt: must be at most {MAX_DT} s, got {dt}");
-        }
-        if !fixed {
-            bail!("--dt: applies to the fixed-step integrators (--integrator rk4, semi-implicit or euler), not dopri");
-        }
-    }
-    for (flag, v) in [("--rtol", a.rtol), ("--atol", a.atol)] {
-        if let Some(v) = v {
-            if fixed {
-                bail!("{flag}: applies to --integrator dopri only, not {name}");
-            }
-            if flag == "--atol" {
-                if !(v.is_finite() && v >= 0.0) {
-                    bail!("--atol: must be a finite number >= 0, got {v}");
-                }
-            } else {
-                positive(flag, v)?;
-            }
-        }
-    }
-    // Defaults from the file when it names the same method.
-    let (mut dt, mut rtol, mut atol) = (DEFAULT_DT, DEFAULT_RTOL, DEFAULT_ATOL);
-    if let Some(i) = from_file.filter(|i| i.name() == name) {
-        match i {
-            Integrator::Dopri { rtol: r, atol: t } => (rtol, atol) = (r, t),
-            _ => dt = i.dt().unwrap_or(dt),
-        }
-    }
-    let i = Integrator::from_name(
-        &name,
-        a.dt.unwrap_or(dt),
-        a.rtol.unwrap_or(rtol),
-        a.atol.unwrap_or(atol),
-    )
-    .expect("clap checked the name");
-    i.validate()?;
-    Ok(i)
+    Ok(a.request().resolve(from_file)?)
+}
+
+/// `--steps` as a number (its range is the request's rule).
+pub(crate) fn steps_flag(flag: &Option<String>) -> Result<Option<i64>> {
+    flag.as_ref()
+        .map(|s| {
+            s.trim()
+                .parse()
+                .with_context(|| format!("--steps: `{s}` is not a whole number"))
+        })
+        .transpose()
 }
 
 /// `--steps` over the parameters file's `steps`, else 30.
 pub(crate) fn steps(flag: &Option<String>, from_file: Option<usize>) -> Result<usize> {
-    match flag {
-        Some(s) => {
-            let n: i64 = s
-                .trim()
-                .parse()
-                .with_context(|| format!("--steps: `{s}` is not a whole number"))?;
-            if n < 1 {
-                bail!("--steps: must be at least 1, got {n}");
-            }
-            if n > MAX_STEPS as i64 {
-                bail!("--steps: at most {MAX_STEPS}, got {n}");
-            }
-            Ok(n as usize)
-        }
-        None => Ok(from_file.unwrap_or(30)),
-    }
+    Ok(biped_app::walk::steps(steps_flag(flag)?, from_file)?)
+}
+
+/// A `--flag a,b,c` vector of N numbers, parsed.
+fn listed<const N: usize>(flag: &str, text: &Option<String>) -> Result<Option<[f64; N]>> {
+    text.as_deref()
+        .map(|t| args::vector::<N>(flag, t).map(|v| std::array::from_fn(|i| v[i])))
+        .transpose()
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let x_start = a
-        .x_start
-        .as_deref()
-        .map(|s| x_start("--x-start", s))
-        .transpose()?;
-    let Source {
-        mut params,
-        row,
-        label,
-    } = source(&a)?;
-    if let Some(s) = &a.q0 {
-        let q = args::vector::<3>("--q0", s)?;
-        params.q0 = [q[0], q[1], q[2]];
-    }
-    if let Some(s) = &a.dq0 {
-        let d = args::vector::<3>("--dq0", s)?;
-        params.dq0 = [d[0], d[1], d[2]];
-    }
-    let model = match (&a.model, &params.model, &a.params) {
-        (None, Some(name), Some(file)) => {
-            match biped_dynamics::MODELS.iter().find(|m| *m == name) {
-                Some(m) => *m,
-                None => bail!(
-                    "parameters file {}: key `model`: `{name}` is not a generated model ({})",
-                    file.display(),
-                    biped_dynamics::MODELS.join(", ")
-                ),
-            }
-        }
-        _ => args::model(a.model.as_deref())?,
+    let x_start = listed::<6>("--x-start", &a.x_start)?;
+    let source = match (&a.params, &a.row) {
+        (Some(path), _) => Source::File(path.clone()),
+        (None, Some(name)) => Source::Row(name.clone()),
+        (None, None) => Source::Row(DEFAULT_ROW.to_string()),
     };
-    let steps = steps(&a.steps, params.steps)?;
-    let integrator = integrator(&a.int, params.integrator)?;
-    let mut cfg = WalkConfig {
-        steps,
-        integrator,
-        ..WalkConfig::default()
+    let label = match &source {
+        Source::File(path) => path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "params".into()),
+        Source::Row(name) => name.clone(),
+        Source::Given(_, label) => label.clone(),
     };
-    let (out_dir, anim) = a.output.resolve(
-        format!("out/walk-{label}"),
-        format!("{label} ({model})"),
-        &mut cfg,
-    )?;
-    let noise = a.perturb.apply(&mut cfg)?;
-    let ekf = a
-        .estimator
-        .resolve(&mut cfg, a.int.chosen(), noise.as_ref())?;
-    params.integrator = Some(cfg.integrator);
-    params.steps = Some(steps);
-    params.model = Some(model.to_string());
-    let opts = Run {
-        params: &params,
-        row,
-        label: &label,
-        cfg,
-        out_dir: out_dir.as_deref(),
-        anim,
-        json: a.output.json,
+    let (out_dir, anim) = a.output.files(format!("out/walk-{label}"), String::new())?;
+    let request = WalkRequest {
+        source: Some(source),
+        steps: steps_flag(&a.steps)?,
+        plant: a.int.request(),
+        q0: listed::<3>("--q0", &a.q0)?,
+        dq0: listed::<3>("--dq0", &a.dq0)?,
+        gains: listed::<5>("--gains", &a.gains)?,
         x_start,
-        noise,
-        ekf,
+        model: a.model.clone(),
+        perturbations: a
+            .perturb
+            .request(a.output.hip_force, a.output.hip_force_ramp)?,
+        estimator: a.estimator.estimator.into(),
+        sample_dt: out_dir.is_some().then_some(a.output.sample_dt),
     };
-    with_model!(model, M => run_model::<M>(&opts)).expect("resolved model")
+    let prepared = request.prepare()?;
+    if let Some(dir) = &out_dir {
+        // Before the walk: an unwritable folder would lose it.
+        crate::files::probe_dir("--out", dir)?;
+    }
+    let anim = AnimationOptions {
+        title: format!("{} ({})", prepared.label, prepared.model),
+        ..anim
+    };
+    let json = a.output.json;
+    with_model!(prepared.model, M => run_model::<M>(prepared, out_dir.as_deref(), anim, json))
+        .expect("resolved model")
 }
 
-struct Run<'a> {
-    params: &'a WalkParams,
-    row: Option<&'static Row>,
-    label: &'a str,
-    cfg: WalkConfig,
-    out_dir: Option<&'a Path>,
+fn run_model<M: Model>(
+    prepared: PreparedWalk,
+    out_dir: Option<&Path>,
     anim: AnimationOptions,
     json: bool,
-    x_start: Option<State>,
-    noise: Option<StateNoise>,
-    ekf: Option<EkfSettings>,
-}
-
-fn run_model<M: Model>(r: &Run) -> Result<()> {
-    let walker = Walker::<M>::new(r.cfg)?;
-    let mut controller = r.params.controller.build();
-    let start = Instant::now();
-    let x0 = r.x_start.unwrap_or_else(|| r.params.x0());
-    let walk = match (r.noise, r.ekf) {
-        (None, None) => walker.run(&x0, &mut controller),
-        (noise, ekf) => walker.run(&x0, &mut perturb::sensed::<M, _>(controller, ekf, noise)),
-    };
-    let wall = start.elapsed().as_secs_f64();
-    let metrics = Metrics::of(&walk);
+) -> Result<()> {
+    let run = prepared.run_on::<M>()?;
+    let r = &run.prepared;
+    let (walk, metrics, wall) = (&run.walk, &run.metrics, run.wall);
     let mut fields = serde_json::Map::new();
     fields.insert("row".into(), json!(r.row.map(|row| row.name)));
     fields.insert(
         "params_file".into(),
-        json!(r.row.is_none().then_some(r.label)),
+        json!(r.row.is_none().then_some(&r.label)),
     );
     fields.insert("params".into(), json!(r.params));
     if let Some(x) = &r.x_start {
@@ -436,23 +360,19 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
         fields.insert("estimator".into(), json!({"kind": "ekf", "ekf": e}));
     }
     let mut footer = Vec::new();
-    let label = r.row.map(|row| {
-        let got = row.criterion.measure(&metrics);
+    let check = run.label_check();
+    if let (Some(row), Some(c)) = (r.row, &check) {
         footer.push(format!(
             "Table 1 label: {} {} {} -> steady {:.4} {} ({:+.1} %)",
             row.criterion,
             row.target,
             row.criterion.unit(),
-            got,
+            c.steady,
             row.criterion.unit(),
-            100.0 * (got - row.target) / row.target
+            100.0 * c.relative_error
         ));
-        json!({
-            "criterion": row.criterion.name(), "target": row.target, "steady": got,
-            "error": got - row.target, "relative_error": (got - row.target) / row.target,
-        })
-    });
-    fields.insert("table_1_label".into(), json!(label));
+    }
+    fields.insert("table_1_label".into(), json!(check));
     let what = match r.row {
         Some(row) => format!("Table 1 row {} (standard controller)", row.name),
         None => format!("parameters file {}", r.label),
@@ -476,11 +396,11 @@ fn run_model<M: Model>(r: &Run) -> Result<()> {
     };
     let out = Output {
         cfg: &r.cfg,
-        out_dir: r.out_dir,
-        anim: &r.anim,
-        json: r.json,
+        out_dir,
+        anim: &anim,
+        json,
     };
-    report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
+    report::<M>(walk, metrics, wall, &described, &out, |dir| {
         let p = dir.join("params.toml");
         r.params.write(&p)?;
         Ok(p)

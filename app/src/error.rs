@@ -1,0 +1,169 @@
+//! Errors of the requests: a rule a field broke ([`RequestError`]), rendered by each front
+//! end with its own names for the fields, and everything else a run can refuse
+//! ([`AppError`]).
+
+use crate::field::Field;
+use biped_control::files::{KindError, ParamsKind};
+use std::fmt;
+use std::path::Path;
+
+/// A field of a request that broke a rule. The message may name other fields as
+/// placeholders, `{keyword}` (e.g. `{integrator}`), which [`RequestError::render`] replaces
+/// with the front end's name of the field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RequestError {
+    /// The field that broke the rule.
+    pub field: Field,
+    /// A second field the rule is about (`noise_q/noise_dq: …`), if any.
+    pub also: Option<Field>,
+    /// What was wrong, with `{keyword}` placeholders for other fields.
+    pub message: String,
+}
+
+impl RequestError {
+    /// The error of `field`.
+    pub fn new(field: Field, message: impl Into<String>) -> Self {
+        Self {
+            field,
+            also: None,
+            message: message.into(),
+        }
+    }
+
+    /// The error of a rule about `field` and `also` together.
+    pub fn pair(field: Field, also: Field, message: impl Into<String>) -> Self {
+        Self {
+            also: Some(also),
+            ..Self::new(field, message)
+        }
+    }
+
+    /// `name(field): message`, with every placeholder of a field replaced by `name(field)`.
+    pub fn render(&self, name: impl Fn(Field) -> &'static str) -> String {
+        let mut m = self.message.clone();
+        if m.contains('{') {
+            for f in Field::ALL {
+                m = m.replace(&format!("{{{}}}", f.keyword()), name(f));
+            }
+        }
+        match self.also {
+            Some(also) => format!("{}/{}: {m}", name(self.field), name(also)),
+            None => format!("{}: {m}", name(self.field)),
+        }
+    }
+}
+
+/// Rendered with the CLI's flags.
+impl fmt::Display for RequestError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render(Field::flag))
+    }
+}
+
+impl std::error::Error for RequestError {}
+
+/// What a request's run can refuse.
+#[derive(Debug)]
+pub enum AppError {
+    /// A field broke a rule.
+    Request(RequestError),
+    /// A parameters file that cannot be read, or is of the other controller's kind.
+    ParamsFile {
+        /// The field that named the file.
+        field: Field,
+        /// The command that read it, as the message names it (`biped walk --params`).
+        command: &'static str,
+        /// What was wrong with the file.
+        error: KindError,
+    },
+    /// A model file that cannot be read.
+    ModelFile {
+        /// The field that named the model.
+        field: Field,
+        /// The model file's error.
+        error: biped_codegen::ModelError,
+    },
+    /// The walk's configuration (never a simulation failure: those are outcomes).
+    Walk(biped_sim::WalkError),
+}
+
+impl From<RequestError> for AppError {
+    fn from(e: RequestError) -> Self {
+        AppError::Request(e)
+    }
+}
+
+impl From<biped_sim::WalkError> for AppError {
+    fn from(e: biped_sim::WalkError) -> Self {
+        AppError::Walk(e)
+    }
+}
+
+/// The message of a parameters file of the other controller's kind (`found`) given to
+/// `flag` of `command`: what it is, the commands that read it, and what `command` needs.
+pub fn other_kind(flag: &str, command: &str, path: &Path, found: ParamsKind) -> String {
+    match found {
+        ParamsKind::Ilqr => format!(
+            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
+             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
+             standard-controller parameters file ([controller] kind = \"standard\"), as \
+             `biped walk` and `biped tune` write it",
+            path.display()
+        ),
+        ParamsKind::Standard => format!(
+            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
+             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
+             robustness --standard`; `{command}` needs an iLQR controller parameters file \
+             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
+            path.display()
+        ),
+    }
+}
+
+impl AppError {
+    /// The message with the front end's names of the fields (`name`: [`Field::flag`] or
+    /// [`Field::keyword`]), causes included.
+    pub fn render(&self, name: impl Fn(Field) -> &'static str) -> String {
+        match self {
+            AppError::Request(e) => e.render(name),
+            AppError::ParamsFile {
+                field,
+                command,
+                error,
+            } => match error {
+                KindError::Params(e) => format!("{}: {}", name(*field), chain(e)),
+                KindError::OtherKind { path, found } => {
+                    other_kind(name(*field), command, path, *found)
+                }
+            },
+            AppError::ModelFile { field, error } => format!("{}: {}", name(*field), chain(error)),
+            AppError::Walk(e) => chain(e),
+        }
+    }
+}
+
+/// `e: cause: cause…`, each cause once (a message that already ends with its cause's text
+/// does not repeat it).
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut last = s.clone();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let t = c.to_string();
+        if !last.ends_with(&t) {
+            s = format!("{s}: {t}");
+        }
+        last = t;
+        cause = c.source();
+    }
+    s
+}
+
+/// Rendered with the CLI's flags.
+impl fmt::Display for AppError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render(Field::flag))
+    }
+}
+
+impl std::error::Error for AppError {}

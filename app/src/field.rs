@@ -1,0 +1,156 @@
+//! The fields of the requests, and their names in each front end.
+
+/// A field of a request: what a validation error names. The CLI renders it as its flag
+/// ([`Field::flag`], `--noise-q`), Python as its keyword ([`Field::keyword`], `noise_q`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Field {
+    /// A row of the report's tables.
+    Row,
+    /// A parameters file (or, in Python, a parameters object).
+    Params,
+    /// Steps to walk.
+    Steps,
+    /// The plant's integrator.
+    Integrator,
+    /// The fixed-step integrators' step.
+    Dt,
+    /// dopri's relative tolerance.
+    Rtol,
+    /// dopri's absolute tolerance.
+    Atol,
+    /// Initial angles.
+    Q0,
+    /// Initial velocities.
+    Dq0,
+    /// The standard controller's gains and α.
+    Gains,
+    /// A start state other than the parameters' x0.
+    XStart,
+    /// The generated model.
+    Model,
+    /// A constant horizontal hip force.
+    HipForce,
+    /// The hip force's rise time.
+    HipForceRamp,
+    /// Joint-angle measurement noise.
+    NoiseQ,
+    /// Joint-velocity measurement noise.
+    NoiseDq,
+    /// The measurement noise's seed.
+    NoiseSeed,
+    /// An impulsive push at the hip.
+    Push,
+    /// Where the push acts.
+    PushAt,
+    /// Uneven ground.
+    Terrain,
+    /// The terrain's seed.
+    TerrainSeed,
+    /// The state estimator.
+    Estimator,
+    /// The trajectory's output period.
+    SampleDt,
+}
+
+impl Field {
+    /// Every field.
+    pub const ALL: [Field; 23] = [
+        Field::Row,
+        Field::Params,
+        Field::Steps,
+        Field::Integrator,
+        Field::Dt,
+        Field::Rtol,
+        Field::Atol,
+        Field::Q0,
+        Field::Dq0,
+        Field::Gains,
+        Field::XStart,
+        Field::Model,
+        Field::HipForce,
+        Field::HipForceRamp,
+        Field::NoiseQ,
+        Field::NoiseDq,
+        Field::NoiseSeed,
+        Field::Push,
+        Field::PushAt,
+        Field::Terrain,
+        Field::TerrainSeed,
+        Field::Estimator,
+        Field::SampleDt,
+    ];
+
+    /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Field::Row => "row",
+            Field::Params => "params",
+            Field::Steps => "steps",
+            Field::Integrator => "integrator",
+            Field::Dt => "dt",
+            Field::Rtol => "rtol",
+            Field::Atol => "atol",
+            Field::Q0 => "q0",
+            Field::Dq0 => "dq0",
+            Field::Gains => "gains",
+            Field::XStart => "x_start",
+            Field::Model => "model",
+            Field::HipForce => "hip_force",
+            Field::HipForceRamp => "hip_force_ramp",
+            Field::NoiseQ => "noise_q",
+            Field::NoiseDq => "noise_dq",
+            Field::NoiseSeed => "noise_seed",
+            Field::Push => "push",
+            Field::PushAt => "push_at",
+            Field::Terrain => "terrain",
+            Field::TerrainSeed => "terrain_seed",
+            Field::Estimator => "estimator",
+            Field::SampleDt => "sample_dt",
+        }
+    }
+
+    /// The CLI flag (`--noise-q`).
+    pub fn flag(self) -> &'static str {
+        match self {
+            Field::Row => "--row",
+            Field::Params => "--params",
+            Field::Steps => "--steps",
+            Field::Integrator => "--integrator",
+            Field::Dt => "--dt",
+            Field::Rtol => "--rtol",
+            Field::Atol => "--atol",
+            Field::Q0 => "--q0",
+            Field::Dq0 => "--dq0",
+            Field::Gains => "--gains",
+            Field::XStart => "--x-start",
+            Field::Model => "--model",
+            Field::HipForce => "--hip-force",
+            Field::HipForceRamp => "--hip-force-ramp",
+            Field::NoiseQ => "--noise-q",
+            Field::NoiseDq => "--noise-dq",
+            Field::NoiseSeed => "--noise-seed",
+            Field::Push => "--push",
+            Field::PushAt => "--push-at",
+            Field::Terrain => "--terrain",
+            Field::TerrainSeed => "--terrain-seed",
+            Field::Estimator => "--estimator",
+            Field::SampleDt => "--sample-dt",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_are_the_keywords_in_kebab_case() {
+        for f in Field::ALL {
+            assert_eq!(f.flag(), format!("--{}", f.keyword().replace('_', "-")));
+        }
+        let mut k: Vec<_> = Field::ALL.iter().map(|f| f.keyword()).collect();
+        k.sort();
+        k.dedup();
+        assert_eq!(k.len(), Field::ALL.len(), "a keyword twice");
+    }
+}

@@ -1,0 +1,27 @@
+//! The application layer under every front end of the biped tool, as `cargo`'s `ops` module
+//! is under its command line: the `biped` CLI and the Python bindings only parse their input
+//! into a request, call [`run`](walk::WalkRequest::run) and render what it returns.
+//!
+//! * [`field`]: the name of every request field, and how each front end spells it
+//!   ([`Field::flag`] for the CLI, [`Field::keyword`] for Python);
+//! * [`error`]: [`RequestError`], a rule a field broke, rendered by the front end with its
+//!   own names, and [`AppError`];
+//! * [`plant`]: the plant's integrator ([`PlantRequest`]);
+//! * [`perturbations`]: what acts on the plant and its sensors ([`Perturbations`]), the
+//!   state estimator between the sensors and the controller ([`Estimator`]), and the
+//!   stages that put them in front of a controller ([`perturbations::sensed`]);
+//! * [`walk`]: `biped walk`, hybrid walking with the standard controller (report §2.4–2.6).
+//!
+//! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
+//! checks its options against that list, so that no option exists in one and not the other.
+
+pub mod error;
+pub mod field;
+pub mod perturbations;
+pub mod plant;
+pub mod walk;
+
+pub use error::{AppError, RequestError};
+pub use field::Field;
+pub use perturbations::{Estimator, Perturbations};
+pub use plant::PlantRequest;

@@ -1,0 +1,385 @@
+//! `biped walk`: hybrid walking with the standard controller (report §2.4–2.6) from a
+//! Table 1 row or a parameters file, under the request's plant, perturbations, sensors and
+//! estimator.
+
+use crate::error::{AppError, RequestError};
+use crate::field::Field;
+use crate::perturbations::{sensed, Estimator, Perturbations};
+use crate::plant::PlantRequest;
+use biped_control::estimator::EkfSettings;
+use biped_dynamics::{with_model, Model};
+use biped_sim::control::State;
+use biped_sim::disturbance::StateNoise;
+use biped_sim::limits::{gib, MAX_SAMPLE_BYTES, MAX_STEPS};
+use biped_sim::params::{row, row_names, ControllerParams, Row, DEFAULT_ROW};
+use biped_sim::{Metrics, Walk, WalkConfig, WalkParams, Walker};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Where a walk's parameters come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Source {
+    /// A row of Table 1 by name.
+    Row(String),
+    /// A standard-controller parameters file.
+    File(PathBuf),
+    /// Parameters already in hand (a tune's result), with the label the outputs give them.
+    Given(Box<WalkParams>, String),
+}
+
+/// A walk with the standard controller.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WalkRequest {
+    /// The parameters [default: Table 1's `velocity-0.9`].
+    pub source: Option<Source>,
+    /// Steps (impacts) to walk [default: the file's `steps`, else 30].
+    pub steps: Option<i64>,
+    /// The plant's integrator [default: the file's, else dopri].
+    pub plant: PlantRequest,
+    /// Initial angles instead of the parameters' (rad).
+    pub q0: Option<[f64; 3]>,
+    /// Initial velocities instead of the parameters' (rad/s).
+    pub dq0: Option<[f64; 3]>,
+    /// The standard controller's `(k1P, k2P, k1D, k2D, α)` instead of the parameters'.
+    pub gains: Option<[f64; 5]>,
+    /// Start the run here instead of at x0; the parameters stay as they are.
+    pub x_start: Option<[f64; 6]>,
+    /// A generated model's name or a model file [default: the file's `model`, else
+    /// `three_link`].
+    pub model: Option<String>,
+    /// Hip force, sensor noise, push and terrain.
+    pub perturbations: Perturbations,
+    /// The state estimator between the sensors and the controller.
+    pub estimator: Estimator,
+    /// The trajectory's output period, s (snapped to the fixed step); `None`: no trajectory.
+    pub sample_dt: Option<f64>,
+}
+
+/// A walk's request, resolved and checked: what [`WalkRequest::run`] walks.
+#[derive(Debug, Clone)]
+pub struct PreparedWalk {
+    /// The parameters that walk, with `steps`, `integrator` and `model` filled in (as
+    /// `params.toml` records them).
+    pub params: WalkParams,
+    /// The Table 1 row, when the parameters are one.
+    pub row: Option<&'static Row>,
+    /// The row's name or the file's stem.
+    pub label: String,
+    /// The generated model.
+    pub model: &'static str,
+    /// The walk's configuration.
+    pub cfg: WalkConfig,
+    /// The sensors' noise.
+    pub noise: Option<StateNoise>,
+    /// The filter's settings.
+    pub ekf: Option<EkfSettings>,
+    /// The start state, when it is not the parameters' x0.
+    pub x_start: Option<State>,
+}
+
+/// A walk that ran.
+#[derive(Debug, Clone)]
+pub struct WalkRun {
+    /// What walked.
+    pub prepared: PreparedWalk,
+    /// The run's data.
+    pub walk: Walk,
+    /// Its metrics.
+    pub metrics: Metrics,
+    /// Wall time of the walk (s).
+    pub wall: f64,
+}
+
+/// How the steady walk compares with its Table 1 row's label (`table_1_label`).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct LabelCheck {
+    /// The row's criterion.
+    pub criterion: &'static str,
+    /// The row's target.
+    pub target: f64,
+    /// The steady value of the criterion.
+    pub steady: f64,
+    /// `steady − target`.
+    pub error: f64,
+    /// `(steady − target) / target`.
+    pub relative_error: f64,
+}
+
+/// The finite vector `v` of `field`.
+pub fn finite<const N: usize>(field: Field, v: [f64; N]) -> Result<[f64; N], RequestError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(RequestError::new(
+            field,
+            format!("value {} is not finite (`{}`)", i + 1, v[i]),
+        )),
+        None => Ok(v),
+    }
+}
+
+/// Steps to walk: `steps`, else `from_file`, else 30.
+pub fn steps(steps: Option<i64>, from_file: Option<usize>) -> Result<usize, RequestError> {
+    match steps {
+        Some(n) if n < 1 => Err(RequestError::new(
+            Field::Steps,
+            format!("must be at least 1, got {n}"),
+        )),
+        Some(n) if n > MAX_STEPS as i64 => Err(RequestError::new(
+            Field::Steps,
+            format!("at most {MAX_STEPS}, got {n}"),
+        )),
+        Some(n) => Ok(n as usize),
+        None => Ok(from_file.unwrap_or(30)),
+    }
+}
+
+/// Resolves a model: a generated model's name, or a model file whose parameters equal
+/// those of a generated model (`field` names it in errors). Returns the model's name.
+pub fn model(field: Field, arg: Option<&str>) -> Result<&'static str, AppError> {
+    let Some(arg) = arg else {
+        return Ok(<biped_dynamics::DefaultModel as Model>::NAME);
+    };
+    if let Some(name) = biped_dynamics::MODELS.iter().find(|m| **m == arg) {
+        return Ok(name);
+    }
+    let path = Path::new(arg);
+    if !path.exists() {
+        return Err(RequestError::new(
+            field,
+            format!(
+                "`{arg}` is neither a generated model ({}) nor an existing model file",
+                biped_dynamics::MODELS.join(", ")
+            ),
+        )
+        .into());
+    }
+    let params = biped_codegen::ModelParams::from_file(path)
+        .map_err(|error| AppError::ModelFile { field, error })?;
+    for name in biped_dynamics::MODELS {
+        let p = with_model!(*name, M => M::PARAMS).expect("listed model");
+        if p.masses == params.m && p.lengths == params.l && p.gravity == params.g {
+            return Ok(name);
+        }
+    }
+    Err(RequestError::new(
+        field,
+        format!(
+            "{arg}: its parameters match no generated model ({}); put the file under model/ \
+             and rebuild so that `cargo build` generates its dynamics",
+            biped_dynamics::MODELS.join(", ")
+        ),
+    )
+    .into())
+}
+
+/// Sets the trajectory's output period `sample_dt` (snapped to the fixed step) in `cfg`,
+/// refusing one whose samples could need more than the memory limit.
+pub fn sample_period(cfg: &mut WalkConfig, sample_dt: Option<f64>) -> Result<(), RequestError> {
+    let Some(s) = sample_dt else {
+        return Ok(());
+    };
+    if !(s.is_finite() && s > 0.0) {
+        return Err(RequestError::new(
+            Field::SampleDt,
+            format!("must be a finite number > 0, got {s}"),
+        ));
+    }
+    cfg.output_period = Some(cfg.snap_output_period(s));
+    let bytes = cfg.sample_bytes_bound();
+    if bytes > MAX_SAMPLE_BYTES as f64 {
+        return Err(RequestError::new(
+            Field::SampleDt,
+            format!(
+                "{s} s over {} steps (each up to the {} s step timeout) may need {} of \
+                 trajectory samples, more than the {} limit; raise {{sample_dt}}, walk fewer \
+                 {{steps}} or use --no-files",
+                cfg.steps,
+                cfg.step_timeout,
+                gib(bytes),
+                gib(MAX_SAMPLE_BYTES as f64)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl WalkRequest {
+    /// The request's fields, every one a front end must offer (the parity tests' list).
+    pub const FIELDS: &'static [Field] = &[
+        Field::Row,
+        Field::Params,
+        Field::Steps,
+        Field::Integrator,
+        Field::Dt,
+        Field::Rtol,
+        Field::Atol,
+        Field::Q0,
+        Field::Dq0,
+        Field::Gains,
+        Field::XStart,
+        Field::Model,
+        Field::HipForce,
+        Field::HipForceRamp,
+        Field::NoiseQ,
+        Field::NoiseDq,
+        Field::NoiseSeed,
+        Field::Push,
+        Field::PushAt,
+        Field::Terrain,
+        Field::TerrainSeed,
+        Field::Estimator,
+        Field::SampleDt,
+    ];
+
+    /// Resolves the parameters and checks every field, in the order the tool always has.
+    pub fn prepare(&self) -> Result<PreparedWalk, AppError> {
+        let x_start = self
+            .x_start
+            .map(|x| finite(Field::XStart, x))
+            .transpose()?
+            .map(|x| State::from_column_slice(&x));
+        let (mut params, row, label, file) = match &self.source {
+            Some(Source::File(path)) => {
+                let params = biped_control::files::read_standard(path).map_err(|error| {
+                    AppError::ParamsFile {
+                        field: Field::Params,
+                        command: "biped walk --params",
+                        error,
+                    }
+                })?;
+                let stem = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "params".into());
+                (params, None, stem, Some(path.clone()))
+            }
+            Some(Source::Given(p, label)) => ((**p).clone(), None, label.clone(), None),
+            Some(Source::Row(name)) => {
+                let r = table_1_row(name)?;
+                (r.params(), Some(r), r.name.to_string(), None)
+            }
+            None => {
+                let r = table_1_row(DEFAULT_ROW)?;
+                (r.params(), Some(r), r.name.to_string(), None)
+            }
+        };
+        if let Some(q) = self.q0 {
+            params.q0 = finite(Field::Q0, q)?;
+        }
+        if let Some(d) = self.dq0 {
+            params.dq0 = finite(Field::Dq0, d)?;
+        }
+        if let Some(g) = self.gains {
+            params.controller = ControllerParams::standard(finite(Field::Gains, g)?);
+        }
+        let model = match (&self.model, &params.model, &file) {
+            (None, Some(name), Some(file)) => {
+                match biped_dynamics::MODELS.iter().find(|m| *m == name) {
+                    Some(m) => *m,
+                    None => {
+                        return Err(RequestError::new(
+                            Field::Params,
+                            format!(
+                                "parameters file {}: key `model`: `{name}` is not a generated \
+                                 model ({})",
+                                file.display(),
+                                biped_dynamics::MODELS.join(", ")
+                            ),
+                        )
+                        .into())
+                    }
+                }
+            }
+            _ => crate::walk::model(Field::Model, self.model.as_deref())?,
+        };
+        let steps = steps(self.steps, params.steps)?;
+        let integrator = self.plant.resolve(params.integrator)?;
+        let mut cfg = WalkConfig {
+            steps,
+            integrator,
+            ..WalkConfig::default()
+        };
+        self.perturbations.apply_force(&mut cfg)?;
+        sample_period(&mut cfg, self.sample_dt)?;
+        let noise = self.perturbations.apply(&mut cfg)?;
+        let ekf = self
+            .estimator
+            .resolve(&mut cfg, self.plant.chosen(), noise.as_ref());
+        params.integrator = Some(cfg.integrator);
+        params.steps = Some(steps);
+        params.model = Some(model.to_string());
+        // The configuration's own rules, before any work.
+        cfg.validate()?;
+        Ok(PreparedWalk {
+            params,
+            row,
+            label,
+            model,
+            cfg,
+            noise,
+            ekf,
+            x_start,
+        })
+    }
+
+    /// Prepares and walks.
+    pub fn run(&self) -> Result<WalkRun, AppError> {
+        self.prepare()?.run()
+    }
+}
+
+/// The Table 1 row `name`, else an error naming the rows.
+pub fn table_1_row(name: &str) -> Result<&'static Row, RequestError> {
+    row(name).ok_or_else(|| {
+        RequestError::new(
+            Field::Row,
+            format!(
+                "unknown row `{name}`; the rows of Table 1 are {}",
+                row_names().join(", ")
+            ),
+        )
+    })
+}
+
+impl PreparedWalk {
+    /// Walks on the prepared model.
+    pub fn run(self) -> Result<WalkRun, AppError> {
+        with_model!(self.model, M => self.run_on::<M>()).expect("resolved model")
+    }
+
+    /// Walks on model `M`.
+    pub fn run_on<M: Model>(self) -> Result<WalkRun, AppError> {
+        let walker = Walker::<M>::new(self.cfg)?;
+        let mut controller = self.params.controller.build();
+        let start = Instant::now();
+        let x0 = self.x_start.unwrap_or_else(|| self.params.x0());
+        let walk = match (self.noise, self.ekf) {
+            (None, None) => walker.run(&x0, &mut controller),
+            (noise, ekf) => walker.run(&x0, &mut sensed::<M, _>(controller, ekf, noise)),
+        };
+        let wall = start.elapsed().as_secs_f64();
+        let metrics = Metrics::of(&walk);
+        Ok(WalkRun {
+            prepared: self,
+            walk,
+            metrics,
+            wall,
+        })
+    }
+}
+
+impl WalkRun {
+    /// The steady walk against its Table 1 row's label (none for a file's parameters).
+    pub fn label_check(&self) -> Option<LabelCheck> {
+        self.prepared.row.map(|row| {
+            let got = row.criterion.measure(&self.metrics);
+            LabelCheck {
+                criterion: row.criterion.name(),
+                target: row.target,
+                steady: got,
+                error: got - row.target,
+                relative_error: (got - row.target) / row.target,
+            }
+        })
+    }
+}
