@@ -154,17 +154,41 @@ def walk(
     model: Optional[str] = None,
     hip_force: float = 0.0,
     hip_force_ramp: float = 0.0,
+    noise_q: Optional[ArrayLike] = None,
+    noise_dq: Optional[ArrayLike] = None,
+    noise_seed: Optional[int] = None,
+    push: Optional[float] = None,
+    push_at: Optional[ArrayLike] = None,
+    terrain: Optional[float] = None,
+    terrain_seed: Optional[int] = None,
+    estimator: str = "none",
     sample_dt: Optional[float] = 0.002,
 ) -> Walk:
-    """Walks with the standard controller (report §2.4–2.6) as ``biped walk`` does.
+    """Walks with the standard controller (report §2.4–2.6) as ``biped walk`` does: the
+    keywords are the fields of its request (:func:`request_fields`).
 
     ``row``: a Table 1 row (default ``velocity-0.9``), or ``params``: a parameters file (or a
     :class:`Tuned` result). ``steps`` (default: the file's, else 30), ``integrator``
     (``dopri``, ``rk4``, ``semi-implicit``, ``euler``; ``dt`` for the fixed-step ones,
     ``rtol``/``atol`` for dopri), ``q0``, ``dq0`` and ``gains`` = (k1P, k2P, k1D, k2D, α)
     override the parameters; ``x_start`` starts at that state instead; ``hip_force`` pushes
-    the hip (N), rising linearly from 0 over the first ``hip_force_ramp`` s; ``sample_dt`` (s) is the trajectory's period (None: no trajectory).
+    the hip (N), rising linearly from 0 over the first ``hip_force_ramp`` s; ``sample_dt`` (s)
+    is the trajectory's period (None: no trajectory).
+
+    Perturbations: ``noise_q`` (rad) and ``noise_dq`` (rad/s), the σ of the measurement noise
+    per joint (clipped at ±3σ, sampled at 1 kHz; the report's: 0.1, 0.15, 0.1 and 3, 2, 1.2),
+    seeded by ``noise_seed`` (default 0); ``push`` (N·s), an impulse at the hip as a 10 ms
+    pulse, at ``push_at`` = (step, seconds into it) (default (5, 0.1)); ``terrain`` (m), every
+    footfall at a height uniform in ±terrain, seeded by ``terrain_seed`` (default 0).
+    ``estimator``: ``"none"`` (the controller sees the measurement) or ``"ekf"`` (an extended
+    Kalman filter at 1 kHz between the sensors and the controller; the plant becomes
+    semi-implicit Euler at 0.1 ms unless ``integrator`` is given). A fall is an outcome
+    (``completed`` False), not an error; bad input raises ValueError naming the keyword.
     """
+
+def request_fields(function: str) -> List[str]:
+    """The keywords of ``function`` (``"walk"``): the fields of its request in the
+    application layer, every one of which it takes."""
 
 class Tuned:
     """The result of :func:`tune`."""

@@ -190,8 +190,9 @@ pub fn to_array<'py>(
     Ok(flat.reshape(dims)?.into_any())
 }
 
-/// A list or array of `N` finite numbers (`name` in errors).
-pub fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+/// A list or array of `N` numbers (`name` in errors), finite or not: the request that takes
+/// them checks their values.
+pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
     let r = Rows::new(obj, name, N)?;
     if r.batch.is_some() {
         return Err(value_error(format!(
@@ -200,14 +201,18 @@ pub fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f6
         )));
     }
     let mut v = [0.0; N];
-    for (i, x) in r.data().iter().enumerate() {
-        if !x.is_finite() {
-            return Err(value_error(format!(
-                "{name}: value {} is not finite",
-                i + 1
-            )));
-        }
-        v[i] = *x;
+    v.copy_from_slice(r.data());
+    Ok(v)
+}
+
+/// A list or array of `N` finite numbers (`name` in errors).
+pub fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    let v = vector::<N>(obj, name)?;
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(value_error(format!(
+            "{name}: value {} is not finite",
+            i + 1
+        )));
     }
     Ok(v)
 }

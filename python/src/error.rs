@@ -1,4 +1,5 @@
-//! Errors as Python exceptions, with the `biped` tool's messages.
+//! Errors as Python exceptions: the `biped` tool's messages, and the application layer's with
+//! the keywords for its fields.
 
 use pyo3::exceptions::PyValueError;
 use pyo3::PyErr;
@@ -32,4 +33,10 @@ pub fn message(context: Option<&str>, e: &(dyn Error + 'static)) -> String {
 /// A `ValueError` of `e` and its causes after `context` (a flag's or keyword's name).
 pub fn from_error(context: Option<&str>, e: &(dyn Error + 'static)) -> PyErr {
     value_error(message(context, e))
+}
+
+/// A `ValueError` of the application layer's error, naming the fields by their keywords
+/// (`noise_q: …`).
+pub fn app_error(e: impl Into<biped_app::AppError>) -> PyErr {
+    value_error(e.into().render(biped_app::Field::keyword))
 }

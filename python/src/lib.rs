@@ -22,6 +22,26 @@ mod walk;
 
 use pyo3::prelude::*;
 
+/// The application layer's requests that a function here builds, by the function's name.
+const REQUESTS: &[(&str, &[biped_app::Field])] = &[("walk", biped_app::walk::WalkRequest::FIELDS)];
+
+/// The keywords of a function served by the application layer: the fields of its request
+/// (`request_fields("walk")`), every one of which the function takes.
+#[pyfunction]
+fn request_fields(function: &str) -> PyResult<Vec<&'static str>> {
+    match REQUESTS.iter().find(|(name, _)| *name == function) {
+        Some((_, fields)) => Ok(fields.iter().map(|f| f.keyword()).collect()),
+        None => Err(error::value_error(format!(
+            "function: `{function}` has no request; the functions with one are {}",
+            REQUESTS
+                .iter()
+                .map(|(name, _)| *name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))),
+    }
+}
+
 /// The three-link planar biped: dynamics, walking, tuning and optimal control.
 #[pymodule]
 fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -42,6 +62,7 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<mpc::PyMpcWalk>()?;
     m.add_class::<schedule::PyScheduleWalk>()?;
     m.add_function(wrap_pyfunction!(walk::walk, m)?)?;
+    m.add_function(wrap_pyfunction!(request_fields, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(ocp::ocp, m)?)?;
     m.add_function(wrap_pyfunction!(cycle::cycle, m)?)?;

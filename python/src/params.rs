@@ -1,11 +1,11 @@
-//! The arguments of `walk`, `tune` and `ocp` checked as the `biped` tool checks its flags,
-//! with the same messages: the keyword `steps` is `--steps`, `params` is `--params`, …
+//! The arguments of the commands not yet served by the application layer (`tune`, `ocp`, the
+//! iLQR, MPC and schedule walks) checked as the `biped` tool checks its flags, with the same
+//! messages: the keyword `steps` is `--steps`, `params` is `--params`, …
 
 use crate::error::{from_error, value_error};
 use biped_control::files::{KindError, ParamsKind};
 use biped_control::schedule::library::LibraryError;
 use biped_sim::limits::{MAX_DT, MAX_STEPS, MIN_DT};
-use biped_sim::params::{row, row_names, Row, DEFAULT_ROW};
 use biped_sim::walk::{DEFAULT_ATOL, DEFAULT_DT, DEFAULT_RTOL};
 use biped_sim::{Integrator, WalkParams};
 use pyo3::prelude::*;
@@ -79,7 +79,9 @@ pub fn ilqr_params(
 fn kind_error(flag: &str, command: &str, e: KindError) -> PyErr {
     match e {
         KindError::Params(e) => from_error(Some(flag), &e),
-        KindError::OtherKind { path, found } => value_error(other_kind(flag, command, &path, found)),
+        KindError::OtherKind { path, found } => {
+            value_error(other_kind(flag, command, &path, found))
+        }
     }
 }
 
@@ -115,17 +117,6 @@ pub fn library_error(flag: &str, e: &LibraryError) -> PyErr {
             ParamsKind::Standard,
         ),
         _ => format!("{flag} {}", e.chain()),
-    })
-}
-
-/// A Table 1 row by name (`--row`).
-pub fn table1_row(name: Option<&str>) -> PyResult<&'static Row> {
-    let name = name.unwrap_or(DEFAULT_ROW);
-    row(name).ok_or_else(|| {
-        value_error(format!(
-            "--row: unknown row `{name}`; the rows of Table 1 are {}",
-            row_names().join(", ")
-        ))
     })
 }
 

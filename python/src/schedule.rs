@@ -111,7 +111,9 @@ pub fn schedule_walk(
     };
     let (specs, start) = (&library.gaits, library.start);
     let ocp = specs[start].params.ocp();
-    let gaits = library.build(player).map_err(|e| value_error(e.to_string()))?;
+    let gaits = library
+        .build(player)
+        .map_err(|e| value_error(e.to_string()))?;
     let mut sched = ForceScheduled::<_, M>::new(gaits, &ocp, settings)
         .map_err(|e| value_error(format!("--schedule {schedule}: {e}")))?;
     let walker = Walker::<M>::new(cfg).map_err(|e| from_error(None, &e))?;

@@ -6,8 +6,8 @@ use crate::error::value_error;
 use crate::params::{choice, to_py, whole_in};
 use biped_control::schedule::library::Library;
 use biped_control::transition::{
-    check_force, search, target_gait, FollowUp, TransitionError, TransitionField,
-    TransitionReport, TransitionSettings,
+    check_force, search, target_gait, FollowUp, TransitionError, TransitionField, TransitionReport,
+    TransitionSettings,
 };
 use biped_dynamics::DefaultModel as M;
 use biped_sim::State;

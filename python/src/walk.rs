@@ -1,21 +1,22 @@
-//! `biped.walk`: hybrid walking with the standard controller (report §2.4–2.6), as
-//! `biped walk` runs it, returning the per-step table, the trajectory and the metrics.
+//! `biped.walk`: hybrid walking with the standard controller (report §2.4–2.6): its keywords
+//! are the fields of the application layer's [`WalkRequest`], which `biped walk` runs too;
+//! it returns the per-step table, the trajectory and the metrics.
 
 use crate::arrays::to_array;
-use crate::error::{from_error, value_error};
-use crate::params::{path, positive, standard_params, table1_row, to_py};
+use crate::error::{app_error, value_error};
+use crate::params::{path, positive, to_py};
+use biped_app::plant::{IntegratorKind, PlantRequest};
+use biped_app::walk::{Source, WalkRequest, WalkRun};
+use biped_app::{Estimator, Field, Perturbations, RequestError};
 use biped_control::schedule::library::GaitSpec;
 use biped_control::walking::IlqrParams;
-use biped_dynamics::{with_model, Model};
-use biped_sim::control::State;
 use biped_sim::limits::{gib, MAX_SAMPLE_BYTES};
-use biped_sim::params::{ControllerParams, Row};
+use biped_sim::params::Row;
 use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
-use biped_sim::{Metrics, Walk, WalkConfig, WalkParams, Walker};
+use biped_sim::{Metrics, Walk, WalkConfig, WalkParams};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::time::Instant;
 
 /// The result of `biped.walk`: how the run ended, its steps, trajectory and metrics (the
 /// base of the iLQR and MPC walks' results).
@@ -98,42 +99,61 @@ pub fn output(
     Ok(())
 }
 
-/// Where the parameters of a walk came from: a row, a file, or a `Tuned` result.
+/// `obj` as `N` numbers of the keyword of `field` (their values are the request's to check).
+fn vector<const N: usize>(
+    obj: Option<&Bound<'_, PyAny>>,
+    field: Field,
+) -> PyResult<Option<[f64; N]>> {
+    obj.map(|o| crate::arrays::vector::<N>(o, field.keyword()))
+        .transpose()
+}
+
+/// A seed: a whole number >= 0 (`field` names it in errors).
+fn seed(obj: &Bound<'_, PyAny>, field: Field) -> PyResult<u64> {
+    let bad = || {
+        app_error(RequestError::new(
+            field,
+            format!("must be a whole number >= 0, got {obj}"),
+        ))
+    };
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad());
+    }
+    obj.extract::<u64>().map_err(|_| bad())
+}
+
+/// Where the parameters of a walk come from: a row, a file, or a `Tuned` result; and the
+/// model they name (a `Tuned` result's), which walks unless the `model` keyword says.
 fn source(
     row: Option<&str>,
     params: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(WalkParams, Option<&'static Row>, Option<String>)> {
+) -> PyResult<(Option<Source>, Option<String>)> {
     match (row, params) {
-        (Some(_), Some(_)) => Err(value_error(
-            "the argument '--row <NAME>' cannot be used with '--params <FILE>'",
-        )),
+        (Some(_), Some(_)) => Err(app_error(RequestError::pair(
+            Field::Row,
+            Field::Params,
+            "give one of them: a row of Table 1 or a parameters file (or a Tuned result)",
+        ))),
         (_, Some(p)) => {
             if let Ok(t) = p.downcast::<crate::tune::PyTuned>() {
-                return Ok((
-                    t.get().walk_params().clone(),
-                    None,
-                    Some("of the tune".into()),
-                ));
+                let params = t.get().walk_params().clone();
+                let model = params.model.clone();
+                return Ok((Some(Source::Given(Box::new(params), "tuned".into())), model));
             }
-            let path = path(p)?;
-            Ok((
-                standard_params("--params", "biped walk --params", &path)?,
-                None,
-                Some(path.display().to_string()),
-            ))
+            Ok((Some(Source::File(path(p)?)), None))
         }
-        (r, None) => {
-            let r = table1_row(r)?;
-            Ok((r.params(), Some(r), None))
-        }
+        (r, None) => Ok((r.map(|r| Source::Row(r.to_string())), None)),
     }
 }
 
-/// Runs a walk as `biped walk` does (see the stub for the arguments).
+/// Runs a walk as `biped walk` does (see the stub for the arguments): the keywords are the
+/// fields of [`WalkRequest`], which checks and runs them.
 #[pyfunction]
 #[pyo3(signature = (row = None, *, params = None, steps = None, integrator = None, dt = None,
     rtol = None, atol = None, q0 = None, dq0 = None, gains = None, x_start = None, model = None,
-    hip_force = 0.0, hip_force_ramp = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
+    hip_force = 0.0, hip_force_ramp = 0.0, noise_q = None, noise_dq = None, noise_seed = None,
+    push = None, push_at = None, terrain = None, terrain_seed = None, estimator = "none",
+    sample_dt = Some(DEFAULT_OUTPUT_PERIOD)))]
 pub fn walk(
     py: Python<'_>,
     row: Option<&str>,
@@ -150,78 +170,82 @@ pub fn walk(
     model: Option<&str>,
     hip_force: f64,
     hip_force_ramp: f64,
+    noise_q: Option<&Bound<'_, PyAny>>,
+    noise_dq: Option<&Bound<'_, PyAny>>,
+    noise_seed: Option<&Bound<'_, PyAny>>,
+    push: Option<f64>,
+    push_at: Option<&Bound<'_, PyAny>>,
+    terrain: Option<f64>,
+    terrain_seed: Option<&Bound<'_, PyAny>>,
+    estimator: &str,
     sample_dt: Option<f64>,
 ) -> PyResult<PyWalk> {
-    let x_start = x_start
-        .map(|x| crate::arrays::fixed::<6>(x, "--x-start"))
-        .transpose()?;
     if x_start.is_some() && (q0.is_some() || dq0.is_some()) {
-        return Err(value_error(
-            "the argument '--x-start <Q1,Q2,Q3,D1,D2,D3>' cannot be used with '--q0 <Q1,Q2,Q3>' \
-             or '--dq0 <D1,D2,D3>'",
-        ));
+        return Err(app_error(RequestError::new(
+            Field::XStart,
+            "is the whole start state: give it or {q0}/{dq0}, not both",
+        )));
     }
-    let (mut p, row, from_file) = source(row, params)?;
-    if let Some(q) = q0 {
-        p.q0 = crate::arrays::fixed::<3>(q, "--q0")?;
+    if terrain_seed.is_some() && terrain.is_none() {
+        return Err(app_error(RequestError::new(
+            Field::TerrainSeed,
+            "needs {terrain}: there is no terrain to seed",
+        )));
     }
-    if let Some(d) = dq0 {
-        p.dq0 = crate::arrays::fixed::<3>(d, "--dq0")?;
-    }
-    if let Some(g) = gains {
-        p.controller = ControllerParams::standard(crate::arrays::fixed::<5>(g, "gains")?);
-    }
-    let model = match (model, &p.model, from_file) {
-        (None, Some(name), Some(file)) => {
-            match biped_dynamics::MODELS.iter().find(|m| *m == name) {
-                Some(m) => *m,
-                None => {
-                    return Err(value_error(format!(
-                        "parameters file {}: key `model`: `{name}` is not a generated model ({})",
-                        file,
-                        biped_dynamics::MODELS.join(", ")
-                    )))
-                }
-            }
-        }
-        _ => crate::model::resolve("--model", model)?,
-    };
-    let steps = crate::params::steps(steps, p.steps)?;
-    let integrator = crate::params::integrator(integrator, dt, rtol, atol, p.integrator)?;
-    let mut cfg = WalkConfig {
+    let (source, given_model) = source(row, params)?;
+    let request = WalkRequest {
+        source,
         steps,
-        integrator,
-        ..WalkConfig::default()
+        plant: PlantRequest {
+            integrator: integrator
+                .map(IntegratorKind::parse)
+                .transpose()
+                .map_err(app_error)?,
+            dt,
+            rtol,
+            atol,
+        },
+        q0: vector::<3>(q0, Field::Q0)?,
+        dq0: vector::<3>(dq0, Field::Dq0)?,
+        gains: vector::<5>(gains, Field::Gains)?,
+        x_start: vector::<6>(x_start, Field::XStart)?,
+        model: model.map(str::to_string).or(given_model),
+        perturbations: Perturbations {
+            hip_force,
+            hip_force_ramp,
+            noise_q: vector::<3>(noise_q, Field::NoiseQ)?,
+            noise_dq: vector::<3>(noise_dq, Field::NoiseDq)?,
+            noise_seed: noise_seed
+                .map(|s| seed(s, Field::NoiseSeed))
+                .transpose()?
+                .unwrap_or(0),
+            push,
+            push_at: vector::<2>(push_at, Field::PushAt)?,
+            terrain,
+            terrain_seed: terrain_seed
+                .map(|s| seed(s, Field::TerrainSeed))
+                .transpose()?
+                .unwrap_or(0),
+        },
+        estimator: Estimator::parse(estimator).map_err(app_error)?,
+        sample_dt,
     };
-    output(&mut cfg, hip_force, hip_force_ramp, sample_dt)?;
-    p.steps = Some(steps);
-    p.integrator = Some(integrator);
-    p.model = Some(model.to_string());
-    let x0 = x_start
-        .map(|x| State::from_column_slice(&x))
-        .unwrap_or_else(|| p.x0());
-    let controller = p.controller;
-    let (walk, wall) =
-        with_model!(model, M => run::<M>(py, cfg, &x0, &controller)).expect("resolved model")?;
+    let prepared = request.prepare().map_err(app_error)?;
+    let run = py.allow_threads(|| prepared.run()).map_err(app_error)?;
+    let WalkRun {
+        prepared,
+        walk,
+        metrics,
+        wall,
+    } = run;
     Ok(PyWalk {
-        row,
-        ..PyWalk::new(walk, cfg, Walked::Standard(p), wall)
+        walk,
+        metrics,
+        cfg: prepared.cfg,
+        params: Walked::Standard(prepared.params),
+        row: prepared.row,
+        wall,
     })
-}
-
-fn run<M: Model>(
-    py: Python<'_>,
-    cfg: WalkConfig,
-    x0: &State,
-    controller: &ControllerParams,
-) -> PyResult<(Walk, f64)> {
-    let walker = Walker::<M>::new(cfg).map_err(|e| from_error(None, &e))?;
-    let mut c = controller.build();
-    Ok(py.allow_threads(|| {
-        let start = Instant::now();
-        let w = walker.run(x0, &mut c);
-        (w, start.elapsed().as_secs_f64())
-    }))
 }
 
 fn column<'py>(py: Python<'py>, v: Vec<f64>, width: Option<usize>) -> PyResult<Bound<'py, PyAny>> {
