@@ -50,11 +50,27 @@ pub enum Field {
     Estimator,
     /// The trajectory's output period.
     SampleDt,
+    /// Horizon of every tick's problem (s).
+    Horizon,
+    /// Control ticks per second.
+    Rate,
+    /// Solver iterations per tick.
+    Iterations,
+    /// Time budget of a tick's solve (ms).
+    TimeBudget,
+    /// How a tick finds its place in the plan.
+    Index,
+    /// What every tick's horizon charges.
+    Cost,
+    /// The hip force the plan is made under.
+    PlanForce,
+    /// Steps per tick of the default plant.
+    Substeps,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 23] = [
+    pub const ALL: [Field; 31] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -78,6 +94,14 @@ impl Field {
         Field::TerrainSeed,
         Field::Estimator,
         Field::SampleDt,
+        Field::Horizon,
+        Field::Rate,
+        Field::Iterations,
+        Field::TimeBudget,
+        Field::Index,
+        Field::Cost,
+        Field::PlanForce,
+        Field::Substeps,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -106,6 +130,14 @@ impl Field {
             Field::TerrainSeed => "terrain_seed",
             Field::Estimator => "estimator",
             Field::SampleDt => "sample_dt",
+            Field::Horizon => "horizon",
+            Field::Rate => "rate",
+            Field::Iterations => "iterations",
+            Field::TimeBudget => "time_budget",
+            Field::Index => "index",
+            Field::Cost => "cost",
+            Field::PlanForce => "plan_force",
+            Field::Substeps => "substeps",
         }
     }
 
@@ -135,6 +167,14 @@ impl Field {
             Field::TerrainSeed => "--terrain-seed",
             Field::Estimator => "--estimator",
             Field::SampleDt => "--sample-dt",
+            Field::Horizon => "--horizon",
+            Field::Rate => "--rate",
+            Field::Iterations => "--iterations",
+            Field::TimeBudget => "--time-budget",
+            Field::Index => "--index",
+            Field::Cost => "--cost",
+            Field::PlanForce => "--plan-force",
+            Field::Substeps => "--substeps",
         }
     }
 }

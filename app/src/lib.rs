@@ -10,15 +10,22 @@
 //! * [`perturbations`]: what acts on the plant and its sensors ([`Perturbations`]), the
 //!   state estimator between the sensors and the controller ([`Estimator`]), and the
 //!   stages that put them in front of a controller ([`perturbations::sensed`]);
-//! * [`walk`]: `biped walk`, hybrid walking with the standard controller (report §2.4–2.6).
+//! * [`catalogue`]: the named iLQR parameter sets (report rows and the limit-cycle presets
+//!   of `presets/`) and how a request names one ([`catalogue::IlqrSource`]);
+//! * [`tracking`]: how a walk follows its plan (impact timing, limit-cycle residuals);
+//! * [`walk`]: `biped walk`, hybrid walking with the standard controller (report §2.4–2.6);
+//! * [`mpc_walk`]: `biped mpc-walk`, the MPC controller on the hybrid simulator.
 //!
 //! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
 //! checks its options against that list, so that no option exists in one and not the other.
 
+pub mod catalogue;
 pub mod error;
 pub mod field;
+pub mod mpc_walk;
 pub mod perturbations;
 pub mod plant;
+pub mod tracking;
 pub mod walk;
 
 pub use error::{AppError, RequestError};

@@ -184,4 +184,9 @@ mod parity {
     fn walk_options_are_the_walk_requests_fields() {
         same_options("walk", biped_app::walk::WalkRequest::FIELDS);
     }
+
+    #[test]
+    fn mpc_walk_options_are_the_mpc_walk_requests_fields() {
+        same_options("mpc-walk", biped_app::mpc_walk::MpcWalkRequest::FIELDS);
+    }
 }

@@ -30,7 +30,9 @@
 //!   (`--warmup N`: from the post-impact state after N steps), the Jacobian of P analytic (next
 //!   item), backtracking (step halved down to 1/1024 until
 //!   ‖g‖ drops). It stops at ‖g‖ ≤ 1e-11 or when no step lowers ‖g‖, and counts as converged
-//!   at ‖g‖ ≤ 1e-9; a fall, a failed step or no convergence is an outcome (`converged: false`,
+//!   at ‖g‖ ≤ 1e-8 (the iLQR controller reads its plan piecewise linearly on 1 ms nodes, so
+//!   its step map is only piecewise smooth: where Newton stalls, between 1e-10 and 1e-9,
+//!   depends on the last bits of the machine's arithmetic); a fall, a failed step or no convergence is an outcome (`converged: false`,
 //!   `failure`), exit 0. The map is integrated with dopri at rtol 1e-11, atol 1e-13 (`--rtol`,
 //!   `--atol`): differences of 1e-6 see the integration error divided by the step.
 //! - **The Jacobian of P, analytic**: the variational equations Φ̇ = (∂f/∂x + ∂f/∂u ∂u/∂x)Φ
@@ -452,7 +454,7 @@ impl Default for NewtonSettings {
         NewtonSettings {
             max_iterations: 30,
             tolerance: 1e-11,
-            accept: 1e-9,
+            accept: 1e-8,
             rel_step: REL_STEP,
             min_fraction: 1.0 / 1024.0,
         }

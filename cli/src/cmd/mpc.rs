@@ -2,26 +2,22 @@
 //! re-solved at every tick over a receding horizon that crosses the impact) on the hybrid
 //! simulator, with the outputs of `ilqr-walk` plus the per-tick solve times and iterations.
 
-use crate::cmd::ilqr::{self, CYCLE_ROW};
+use crate::cmd::ilqr;
 use crate::cmd::walk::{self, Described, Output, OutputArgs};
 use crate::perturb::{self, PerturbationArgs};
-use anyhow::{bail, Result};
-use biped_control::estimator::{Ekf, EkfSettings};
+use anyhow::Result;
+use biped_app::catalogue::{IlqrSource, CYCLE_ROW};
+use biped_app::mpc_walk::MpcWalkRequest;
 use biped_control::mpc::{
-    MpcController, MpcCost, MpcError, MpcSettings, DEFAULT_HORIZON_MARGIN, DEFAULT_ITERATIONS,
-    DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS, MAX_SUBSTEPS,
+    MpcCost, DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_TIME_BUDGET, MAX_ITERATIONS, MAX_SUBSTEPS,
 };
-use biped_control::walking::{IlqrParams, IlqrStats, ImpactPolicy};
+use biped_control::walking::{IlqrStats, ImpactPolicy};
 use biped_dynamics::{DefaultModel as M, Model};
-use biped_sim::control::{Controller, State as SimState, U_MAX};
-use biped_sim::disturbance::NoisyController;
-use biped_sim::limits::MIN_DT;
-use biped_sim::{Metrics, WalkConfig, Walker};
+use biped_sim::control::{Controller, State as SimState};
 use indicatif::ProgressBar;
 use nalgebra::Vector2;
 use serde_json::json;
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// The help heading of the plant's integrator flags.
 const PLANT_HEADING: &str =
@@ -126,152 +122,94 @@ pub fn run(a: Args) -> Result<()> {
     let x_start = a
         .x_start
         .as_deref()
-        .map(|s| walk::x_start("--x-start", s))
+        .map(|s| walk::x_start("--x-start", s).map(|x| std::array::from_fn(|i| x[i])))
         .transpose()?;
-    let (mut params, label, is_row): (IlqrParams, String, bool) = match &a.params {
-        Some(path) => {
-            let p = crate::args::ilqr_params("--params", "biped mpc-walk --params", path)?;
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "params".into());
-            (p, stem, false)
-        }
-        None => {
-            let name = a.row.as_deref().unwrap_or(CYCLE_ROW);
-            (ilqr::row_params("--row", name)?, name.to_string(), true)
-        }
+    let source = match (&a.params, &a.row) {
+        (Some(path), _) => IlqrSource::File(path.clone()),
+        (None, Some(name)) => IlqrSource::Row(name.clone()),
+        (None, None) => IlqrSource::Row(CYCLE_ROW.to_string()),
     };
-    if let Some(f) = a.plan_force {
-        params.hip_force = crate::perturb::finite_force("--plan-force", f)?;
-    }
-    if !(a.time_budget.is_finite() && a.time_budget > 0.0) {
-        bail!(
-            "--time-budget: must be a finite number of ms > 0, got {}",
-            a.time_budget
-        );
-    }
-    let settings = MpcSettings {
-        horizon: a.horizon.unwrap_or(params.horizon + DEFAULT_HORIZON_MARGIN),
-        rate: a.rate,
-        iterations: a.iterations as usize,
-        time_budget: a.time_budget * 1e-3,
-        index: a.index.into(),
-        cost: a.cost.into(),
+    let label = match &source {
+        IlqrSource::File(path) => path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "params".into()),
+        IlqrSource::Row(name) => name.clone(),
+        IlqrSource::Given(_, label) => label.clone(),
     };
-    let dt = params.ocp().dt;
-    if let Err((key, msg)) = settings.check(dt) {
-        let flag = match key {
-            "time_budget" => "time-budget",
-            k => k,
-        };
-        bail!("--{flag}: {msg}");
-    }
-    let substeps = a.substeps.unwrap_or(DEFAULT_SUBSTEPS as u64);
-    let default_plant = settings.plant_integrator(substeps as usize);
-    if default_plant.dt().unwrap_or(0.0) < MIN_DT {
-        bail!(
-            "--substeps: {} steps per {} ms tick give a plant step below {MIN_DT:e} s",
-            substeps,
-            settings.tick() * 1e3
-        );
-    }
-    let plant = walk::integrator(&a.int, Some(default_plant))?;
-    // `--substeps` sets the semi-implicit plant's step; the plant of the default's steps.
-    let substep_plant = plant == default_plant;
-    if a.substeps.is_some() && !substep_plant {
-        bail!(
-            "--substeps: applies to the semi-implicit plant, not --integrator {}",
-            plant.name()
-        );
-    }
-    let steps = walk::steps(&a.steps, params.steps)?;
-    let mut cfg = WalkConfig {
-        steps,
-        integrator: plant,
-        ..WalkConfig::default()
-    };
-    let (out_dir, anim) = a.output.resolve(
+    let (out_dir, anim) = a.output.files(
         format!("out/mpc-walk-{label}"),
         format!("{label} (MPC, {})", M::NAME),
-        &mut cfg,
     )?;
-    let noise = a.perturb.apply(&mut cfg)?;
-
-    let mut ctrl = MpcController::<M>::new(&params, settings).map_err(|e| match e {
-        MpcError::Ocp(e) => anyhow::anyhow!("iLQR parameters: {e}"),
-        MpcError::Setting("cost", m) => anyhow::anyhow!("--cost: {m}"),
-        e => anyhow::anyhow!("{e}"),
-    })?;
-    let plan = *ctrl.plan_report();
-    let walker = Walker::<M>::new(cfg)?;
+    let request = MpcWalkRequest {
+        source: Some(source),
+        steps: walk::steps_flag(&a.steps)?,
+        horizon: a.horizon,
+        rate: a.rate,
+        iterations: a.iterations,
+        time_budget_ms: a.time_budget,
+        index: a.index.into(),
+        cost: a.cost.into(),
+        plan_force: a.plan_force,
+        substeps: a.substeps,
+        plant: a.int.request(),
+        x_start,
+        estimator: a.estimator.into(),
+        perturbations: a
+            .perturb
+            .request(a.output.hip_force, a.output.hip_force_ramp)?,
+        sample_dt: out_dir.is_some().then_some(a.output.sample_dt),
+    };
+    let prepared = request.prepare()?;
+    if let Some(dir) = &out_dir {
+        // Before the walk: an unwritable folder would lose it.
+        crate::files::probe_dir("--out", dir)?;
+    }
     let bar = crate::progress::bar(
         a.quiet || a.output.json,
         "{spinner} [{elapsed_precise}] step {pos}/{len} {msg}",
     );
-    bar.set_length(steps as u64);
+    bar.set_length(prepared.cfg.steps as u64);
     bar.set_message("(MPC)");
-    let x0 = x_start.unwrap_or_else(|| params.x0());
-    let start = Instant::now();
-    let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
-    let ekf = (a.estimator == crate::choice::Estimator::Ekf).then(|| EkfSettings {
-        period: settings.tick(),
-        ..EkfSettings::for_sensors(sq, sdq, U_MAX)
-    });
-    let ocp = params.ocp();
-    let walk = {
-        let estimated: Box<dyn Controller + '_> = match ekf {
-            Some(e) => Box::new(Ekf::<_, M>::new(&mut ctrl, &ocp, e)),
-            None => Box::new(&mut ctrl),
-        };
-        let inner: Box<dyn Controller + '_> = match noise {
-            Some(n) => Box::new(NoisyController::new(estimated, n)),
-            None => estimated,
-        };
-        let mut c = Progressed { inner, bar: &bar };
-        walker.run(&x0, &mut c)
-    };
-    let wall = start.elapsed().as_secs_f64();
+    let run = prepared.run(&mut |step| bar.set_position(step as u64))?;
     bar.finish_and_clear();
-    let metrics = Metrics::of(&walk);
-    let ticks = ctrl.stats().summary();
-    let timing = ilqr::impact_timing(&walk, params.horizon);
-    let residuals = ilqr::residuals(&params, &walk);
+    let (walk, metrics, wall) = (&run.walk, &run.metrics, run.wall);
+    let r = &run.prepared;
+    let (params, is_row, settings) = (&r.source.params, r.source.is_row, &r.settings);
+    let (cfg, noise, ekf, plan, ticks) = (&r.cfg, r.noise, r.ekf, &run.plan, &run.ticks);
+    let timing = json!(run.timing);
+    let residuals = &run.residuals;
+    let saved = &run.saved;
 
     let mut fields = serde_json::Map::new();
     fields.insert("controller".into(), json!("mpc"));
     fields.insert("row".into(), json!(is_row.then_some(&label)));
     fields.insert("params_file".into(), json!((!is_row).then_some(&label)));
-    let mut saved = params.clone();
-    saved.steps = Some(steps);
     fields.insert("params".into(), json!(saved));
-    if let Some(x) = &x_start {
+    if let Some(x) = &r.x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
-    fields.insert("plan".into(), ilqr::plan_json(&plan, params.horizon));
-    fields.insert(
-        "mpc".into(),
-        json!({
-            "settings": settings, "horizon_nodes": ctrl.horizon_nodes(),
-            "substeps": substep_plant.then_some(substeps), "plant_dt": plant.dt(),
-            "failed_ticks": ctrl.failures(),
-        }),
-    );
+    fields.insert("plan".into(), json!(run.plan_summary()));
+    fields.insert("mpc".into(), json!(run.mpc));
     fields.insert("ticks".into(), json!(ticks));
     fields.insert("noise".into(), json!(noise));
-    perturb::json_fields(&mut fields, &cfg, None);
+    perturb::json_fields(&mut fields, cfg, None);
     fields.insert(
         "estimator".into(),
         json!({"kind": a.estimator.name(), "ekf": ekf}),
     );
-    fields.insert("impact_timing".into(), json!(timing));
+    fields.insert("impact_timing".into(), timing.clone());
     fields.insert("cycle_residuals".into(), json!(residuals));
+    let ctrl_failures = run.mpc.failed_ticks;
+    let horizon_nodes = run.mpc.horizon_nodes;
+    let substeps = r.substeps;
+    let x_start = r.x_start;
 
     let kind = ilqr::params_kind(&label, is_row);
-    let p = &params;
+    let p = params;
     let mut footer = ilqr::footer(
         &timing,
-        &residuals,
+        residuals,
         &IlqrStats::default(),
         ImpactPolicy::Hold,
     );
@@ -284,14 +222,14 @@ pub fn run(a: Args) -> Result<()> {
         ticks.iterations_mean,
         ticks.over_budget,
         a.time_budget,
-        ctrl.failures()
+        ctrl_failures
     ));
     let described = Described {
         heading: format!(
             "{kind} {label} (MPC controller, {} Hz, horizon {:.3} s = {} nodes, at most {} iteration(s) per tick, plan read by {}{})",
             settings.rate,
             settings.horizon,
-            ctrl.horizon_nodes(),
+            horizon_nodes,
             settings.iterations,
             settings.index,
             match settings.cost {
@@ -311,31 +249,30 @@ pub fn run(a: Args) -> Result<()> {
                 n.sigma_q, n.sigma_dq, n.seed, a.estimator
             )
         }))
-        .chain(perturb::lines(&cfg, None))
-        .chain([if substep_plant {
-            format!(
+        .chain(perturb::lines(cfg, None))
+        .chain([match substeps {
+            Some(n) => format!(
                 "{}; plant: semi-implicit Euler, {} steps per tick",
-                ilqr::plan_line(&plan),
-                substeps
-            )
-        } else {
-            format!(
+                ilqr::plan_line(plan),
+                n
+            ),
+            None => format!(
                 "{}; plant: {}, held control between ticks",
-                ilqr::plan_line(&plan),
-                plant.describe()
-            )
+                ilqr::plan_line(plan),
+                cfg.integrator.describe()
+            ),
         }])
         .collect(),
         fields,
         footer,
     };
     let out = Output {
-        cfg: &cfg,
+        cfg,
         out_dir: out_dir.as_deref(),
         anim: &anim,
         json: a.output.json,
     };
-    walk::report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
+    walk::report::<M>(walk, metrics, wall, &described, &out, |dir| {
         let path = dir.join("ilqr_params.toml");
         saved.write(&path)?;
         Ok(path)

@@ -91,7 +91,7 @@ pub(crate) struct OutputArgs {
     no_files: bool,
     /// Trajectory output period, s (rounded to a multiple of dt for fixed-step integrators).
     #[arg(long, value_name = "S", default_value_t = DEFAULT_OUTPUT_PERIOD, allow_hyphen_values = true, conflicts_with = "no_files")]
-    sample_dt: f64,
+    pub sample_dt: f64,
     /// Animation speed: simulated seconds per second shown (1 = real time, 0.25 = 4× slower).
     #[arg(
         long,

@@ -1,0 +1,114 @@
+//! Named parameter sets beyond the libraries' tables: the limit cycles `ilqr-tune` found,
+//! embedded from the top-level `presets/` folder, and how a request names an iLQR
+//! controller's parameters (a report row, a preset, a file).
+
+use crate::error::{AppError, RequestError};
+use crate::field::Field;
+use biped_control::walking::IlqrParams;
+use std::path::{Path, PathBuf};
+
+/// Limit cycles found by `biped ilqr-tune` (name, file under `presets/`, text): from
+/// Table 2's vel-0.877 row with a velocity target (0.880 m/s, step-map spectral radius 1.07:
+/// walks from its own state, not robust), and from freq-1.7 with the stability term
+/// (0.632 m/s, spectral radius 0.09).
+pub const CYCLE_PRESETS: [(&str, &str, &str); 2] = [
+    (
+        "vel-0.877-cycle",
+        "presets/ilqr-vel-0.877-cycle.toml",
+        include_str!("../../presets/ilqr-vel-0.877-cycle.toml"),
+    ),
+    (
+        "freq-1.7-cycle",
+        "presets/ilqr-freq-1.7-cycle.toml",
+        include_str!("../../presets/ilqr-freq-1.7-cycle.toml"),
+    ),
+];
+
+/// The default of the iLQR and MPC walks.
+pub const CYCLE_ROW: &str = "vel-0.877-cycle";
+
+/// A report row (Table 2's or §3.5.1's `robust-0.8`), or a limit-cycle preset, named by
+/// `field`.
+pub fn ilqr_row(field: Field, name: &str) -> Result<IlqrParams, AppError> {
+    if let Some((_, file, text)) = CYCLE_PRESETS.iter().find(|p| p.0 == name) {
+        return IlqrParams::from_toml(text, Path::new(file))
+            .map_err(|e| RequestError::new(field, format!("preset {name}: {e}")).into());
+    }
+    IlqrParams::row(name).map_err(|e| {
+        RequestError::new(
+            field,
+            format!(
+                "{e}, or a limit-cycle preset: {}",
+                CYCLE_PRESETS.map(|p| p.0).join(", ")
+            ),
+        )
+        .into()
+    })
+}
+
+/// Where an iLQR controller's parameters come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum IlqrSource {
+    /// A report row or a limit-cycle preset by name.
+    Row(String),
+    /// An iLQR parameters file.
+    File(PathBuf),
+    /// Parameters in hand, with the label the outputs give them.
+    Given(Box<IlqrParams>, String),
+}
+
+/// Resolved iLQR parameters: the parameters, their label and whether they are a named row.
+#[derive(Debug, Clone)]
+pub struct IlqrResolved {
+    /// The parameters.
+    pub params: IlqrParams,
+    /// The row's name or the file's stem.
+    pub label: String,
+    /// Whether the parameters are a row or preset (not a file).
+    pub is_row: bool,
+}
+
+impl IlqrSource {
+    /// The parameters (`None`: the default row), a file read by `command` (the message names
+    /// it: `biped mpc-walk --params`).
+    pub fn resolve(
+        source: Option<&IlqrSource>,
+        command: &'static str,
+    ) -> Result<IlqrResolved, AppError> {
+        Ok(match source {
+            Some(IlqrSource::File(path)) => {
+                let params = biped_control::files::read_ilqr(path).map_err(|error| {
+                    AppError::ParamsFile {
+                        field: Field::Params,
+                        command,
+                        error,
+                    }
+                })?;
+                let label = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "params".into());
+                IlqrResolved {
+                    params,
+                    label,
+                    is_row: false,
+                }
+            }
+            Some(IlqrSource::Given(p, label)) => IlqrResolved {
+                params: (**p).clone(),
+                label: label.clone(),
+                is_row: false,
+            },
+            Some(IlqrSource::Row(name)) => IlqrResolved {
+                params: ilqr_row(Field::Row, name)?,
+                label: name.clone(),
+                is_row: true,
+            },
+            None => IlqrResolved {
+                params: ilqr_row(Field::Row, CYCLE_ROW)?,
+                label: CYCLE_ROW.to_string(),
+                is_row: true,
+            },
+        })
+    }
+}
