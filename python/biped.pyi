@@ -187,8 +187,8 @@ def walk(
     """
 
 def request_fields(function: str) -> List[str]:
-    """The keywords of ``function`` (``"walk"``): the fields of its request in the
-    application layer, every one of which it takes."""
+    """The keywords of ``function`` (``"walk"``, ``"mpc_walk"``): the fields of its request in
+    the application layer, every one of which it takes."""
 
 class Tuned:
     """The result of :func:`tune`."""
@@ -555,31 +555,47 @@ def mpc_walk(
     steps: Optional[int] = None,
     horizon: Optional[float] = None,
     rate: float = 1000.0,
-    iterations: int = 1,
+    iterations: Optional[int] = None,
     time_budget: float = 0.5,
     index: str = "time",
-    substeps: int = 10,
+    cost: str = "task",
+    plan_force: Optional[float] = None,
+    substeps: Optional[int] = None,
+    integrator: Optional[str] = None,
+    dt: Optional[float] = None,
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
     x_start: Optional[ArrayLike] = None,
-    noise_q: Optional[ArrayLike] = None,
-    noise_dq: Optional[ArrayLike] = None,
     estimator: str = "none",
-    noise_seed: int = 0,
     hip_force: float = 0.0,
     hip_force_ramp: float = 0.0,
+    noise_q: Optional[ArrayLike] = None,
+    noise_dq: Optional[ArrayLike] = None,
+    noise_seed: Optional[int] = None,
+    push: Optional[float] = None,
+    push_at: Optional[ArrayLike] = None,
+    terrain: Optional[float] = None,
+    terrain_seed: Optional[int] = None,
     sample_dt: Optional[float] = 0.002,
 ) -> MpcWalk:
     """Walks with the model-predictive controller as ``biped mpc-walk`` does: the report's
     problem re-solved by box-FDDP at every tick from the measured state over a horizon that
-    crosses the impact, following the plan of ``row`` or ``params`` (as for
-    :func:`ilqr_walk`).
+    crosses the impact, following the plan of ``row`` (a report row or a limit-cycle preset,
+    default ``vel-0.877-cycle``) or ``params`` (an iLQR parameters file). The keywords are the
+    fields of its request (:func:`request_fields`).
 
     ``horizon`` (s, default the plan's T + 0.03), ``rate`` (ticks per second, a whole number
-    of 1 ms nodes per tick), ``iterations`` per tick (at most; cut to the ``time_budget`` in
-    ms), ``index`` (``time`` or ``phase``: how a tick finds its place in the plan),
-    ``substeps`` (semi-implicit Euler plant steps per tick); ``noise_q`` and ``noise_dq``
-    (σ per joint, rad and rad/s, clipped at ±3σ, seeded by ``noise_seed``) measure the state
-    through noise, ``estimator="ekf"`` filters it. More than one iteration per tick depends
-    on the wall time through the budget."""
+    of 1 ms nodes per tick), ``iterations`` per tick (at most, default 1; cut to the
+    ``time_budget`` in ms), ``index`` (``time`` or ``phase``: how a tick finds its place in
+    the plan), ``cost`` (``task``: the report's costs; ``track``: tracking of the plan with
+    the periodic value function), ``plan_force`` (N: the hip force the plan and every horizon
+    are made under). The plant: semi-implicit Euler with ``substeps`` steps per tick (default
+    10), or ``integrator`` (``dt``, ``rtol``, ``atol`` as for :func:`walk`), the control held
+    between ticks. ``estimator="ekf"`` filters the measurement; the perturbations
+    (``hip_force``, ``hip_force_ramp``, ``noise_q``, ``noise_dq``, ``noise_seed``, ``push``,
+    ``push_at``, ``terrain``, ``terrain_seed``) are those of :func:`walk`. More than one
+    iteration per tick depends on the wall time through the budget. A fall is an outcome;
+    bad input raises ValueError naming the keyword."""
 
 class ScheduleWalk(Walk):
     """The result of :func:`schedule_walk`: a :class:`Walk` (whose ``params`` are the library's

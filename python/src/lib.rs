@@ -15,6 +15,7 @@ mod model;
 mod mpc;
 mod ocp;
 mod params;
+mod request;
 mod schedule;
 mod transition;
 mod tune;
@@ -23,7 +24,10 @@ mod walk;
 use pyo3::prelude::*;
 
 /// The application layer's requests that a function here builds, by the function's name.
-const REQUESTS: &[(&str, &[biped_app::Field])] = &[("walk", biped_app::walk::WalkRequest::FIELDS)];
+const REQUESTS: &[(&str, &[biped_app::Field])] = &[
+    ("walk", biped_app::walk::WalkRequest::FIELDS),
+    ("mpc_walk", biped_app::mpc_walk::MpcWalkRequest::FIELDS),
+];
 
 /// The keywords of a function served by the application layer: the fields of its request
 /// (`request_fields("walk")`), every one of which the function takes.

@@ -28,6 +28,21 @@ pub struct PyScheduleWalk {
     x_start: Option<[f64; 6]>,
 }
 
+/// The σ of `--noise-q` or `--noise-dq` (zero without it).
+fn sigma(flag: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<[f64; 3]> {
+    let Some(v) = v else {
+        return Ok([0.0; 3]);
+    };
+    let s = crate::arrays::fixed::<3>(v, flag)?;
+    if s.iter().any(|x| *x < 0.0) {
+        return Err(value_error(format!(
+            "{flag}: standard deviations must be >= 0, got {}",
+            s.map(|x| x.to_string()).join(",")
+        )));
+    }
+    Ok(s)
+}
+
 /// Walks with a force schedule as `biped schedule-walk` does: the gaits of the library
 /// `schedule` (`forced` or a schedule file) behind a filter of the state and the hip force,
 /// the gait whose band holds the estimate driving.
@@ -90,8 +105,8 @@ pub fn schedule_walk(
         None
     } else {
         let n = StateNoise::new(
-            crate::mpc::sigma("--noise-q", noise_q)?,
-            crate::mpc::sigma("--noise-dq", noise_dq)?,
+            sigma("--noise-q", noise_q)?,
+            sigma("--noise-dq", noise_dq)?,
             noise_seed,
         );
         n.check()

@@ -5,9 +5,9 @@
 use crate::arrays::to_array;
 use crate::error::{app_error, value_error};
 use crate::params::{path, positive, to_py};
-use biped_app::plant::{IntegratorKind, PlantRequest};
+use crate::request::{choice, plant, row_and_params, vector, PerturbationKeywords};
 use biped_app::walk::{Source, WalkRequest, WalkRun};
-use biped_app::{Estimator, Field, Perturbations, RequestError};
+use biped_app::{Estimator, Field, RequestError};
 use biped_control::schedule::library::GaitSpec;
 use biped_control::walking::IlqrParams;
 use biped_sim::limits::{gib, MAX_SAMPLE_BYTES};
@@ -44,6 +44,17 @@ impl PyWalk {
     /// The result of a walk of `params` in `wall` seconds, with the metrics of `walk`.
     pub fn new(walk: Walk, cfg: WalkConfig, params: Walked, wall: f64) -> Self {
         let metrics = Metrics::of(&walk);
+        Self::from_run(walk, metrics, cfg, params, wall)
+    }
+
+    /// The result of a walk of the application layer, whose `metrics` are in hand.
+    pub fn from_run(
+        walk: Walk,
+        metrics: Metrics,
+        cfg: WalkConfig,
+        params: Walked,
+        wall: f64,
+    ) -> Self {
         PyWalk {
             walk,
             metrics,
@@ -99,29 +110,6 @@ pub fn output(
     Ok(())
 }
 
-/// `obj` as `N` numbers of the keyword of `field` (their values are the request's to check).
-fn vector<const N: usize>(
-    obj: Option<&Bound<'_, PyAny>>,
-    field: Field,
-) -> PyResult<Option<[f64; N]>> {
-    obj.map(|o| crate::arrays::vector::<N>(o, field.keyword()))
-        .transpose()
-}
-
-/// A seed: a whole number >= 0 (`field` names it in errors).
-fn seed(obj: &Bound<'_, PyAny>, field: Field) -> PyResult<u64> {
-    let bad = || {
-        app_error(RequestError::new(
-            field,
-            format!("must be a whole number >= 0, got {obj}"),
-        ))
-    };
-    if obj.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(bad());
-    }
-    obj.extract::<u64>().map_err(|_| bad())
-}
-
 /// Where the parameters of a walk come from: a row, a file, or a `Tuned` result; and the
 /// model they name (a `Tuned` result's), which walks unless the `model` keyword says.
 fn source(
@@ -129,11 +117,7 @@ fn source(
     params: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Option<Source>, Option<String>)> {
     match (row, params) {
-        (Some(_), Some(_)) => Err(app_error(RequestError::pair(
-            Field::Row,
-            Field::Params,
-            "give one of them: a row of Table 1 or a parameters file (or a Tuned result)",
-        ))),
+        (Some(_), Some(_)) => Err(row_and_params()),
         (_, Some(p)) => {
             if let Ok(t) = p.downcast::<crate::tune::PyTuned>() {
                 let params = t.get().walk_params().clone();
@@ -186,48 +170,29 @@ pub fn walk(
             "is the whole start state: give it or {q0}/{dq0}, not both",
         )));
     }
-    if terrain_seed.is_some() && terrain.is_none() {
-        return Err(app_error(RequestError::new(
-            Field::TerrainSeed,
-            "needs {terrain}: there is no terrain to seed",
-        )));
-    }
     let (source, given_model) = source(row, params)?;
     let request = WalkRequest {
         source,
         steps,
-        plant: PlantRequest {
-            integrator: integrator
-                .map(IntegratorKind::parse)
-                .transpose()
-                .map_err(app_error)?,
-            dt,
-            rtol,
-            atol,
-        },
+        plant: plant(integrator, dt, rtol, atol)?,
         q0: vector::<3>(q0, Field::Q0)?,
         dq0: vector::<3>(dq0, Field::Dq0)?,
         gains: vector::<5>(gains, Field::Gains)?,
         x_start: vector::<6>(x_start, Field::XStart)?,
         model: model.map(str::to_string).or(given_model),
-        perturbations: Perturbations {
+        perturbations: PerturbationKeywords {
             hip_force,
             hip_force_ramp,
-            noise_q: vector::<3>(noise_q, Field::NoiseQ)?,
-            noise_dq: vector::<3>(noise_dq, Field::NoiseDq)?,
-            noise_seed: noise_seed
-                .map(|s| seed(s, Field::NoiseSeed))
-                .transpose()?
-                .unwrap_or(0),
+            noise_q,
+            noise_dq,
+            noise_seed,
             push,
-            push_at: vector::<2>(push_at, Field::PushAt)?,
+            push_at,
             terrain,
-            terrain_seed: terrain_seed
-                .map(|s| seed(s, Field::TerrainSeed))
-                .transpose()?
-                .unwrap_or(0),
-        },
-        estimator: Estimator::parse(estimator).map_err(app_error)?,
+            terrain_seed,
+        }
+        .request()?,
+        estimator: choice(estimator, Estimator::parse)?,
         sample_dt,
     };
     let prepared = request.prepare().map_err(app_error)?;
@@ -239,12 +204,14 @@ pub fn walk(
         wall,
     } = run;
     Ok(PyWalk {
-        walk,
-        metrics,
-        cfg: prepared.cfg,
-        params: Walked::Standard(prepared.params),
         row: prepared.row,
-        wall,
+        ..PyWalk::from_run(
+            walk,
+            metrics,
+            prepared.cfg,
+            Walked::Standard(prepared.params),
+            wall,
+        )
     })
 }
 

@@ -1,12 +1,16 @@
-"""biped.mpc_walk: equal to `biped mpc-walk --json` to the last bit (one iteration per tick,
-so the time budget cannot cut one); the torque held over each tick; bad input raises the
-tool's message."""
+"""biped.mpc_walk: its keywords are the fields of the application layer's MPC walk request (the
+parity test); equal to `biped mpc-walk --json` to the last bit for the same fields (one
+iteration per tick, so the time budget cannot cut one); the torque held over each tick; the
+tracking MPC behind its filter walks the report's noise; the plant converges with its step; bad
+input raises a ValueError naming the keyword and the rule."""
+
+import inspect
 
 import numpy as np
 import pytest
 
 import biped
-from conftest import message
+from conftest import ROOT, message
 from test_walk import assert_same_walk
 
 
@@ -77,34 +81,114 @@ def test_torque_is_held_over_each_tick():
     assert np.all(np.abs(tr["u"]) <= 30.0)
 
 
-@pytest.mark.parametrize(
-    "args, kwargs",
-    [
-        (["--steps", "0"], dict(steps=0)),
-        (["--row", "vel-9"], dict(row="vel-9")),
-        (["--rate", "300"], dict(rate=300.0)),
-        (["--horizon", "-1"], dict(horizon=-1.0)),
-        (["--horizon", "100"], dict(horizon=100.0)),
-        (["--time-budget", "0"], dict(time_budget=0.0)),
-        (["--iterations", "0"], dict(iterations=0)),
-        (["--iterations", "101"], dict(iterations=101)),
-        (["--substeps", "0"], dict(substeps=0)),
-        (["--noise-seed", "-1"], dict(noise_seed=-1)),
-        (["--noise-q", "-0.1,0.1,0.1"], dict(noise_q=[-0.1, 0.1, 0.1])),
-        (["--params", "/no/such/file.toml"], dict(params="/no/such/file.toml")),
-    ],
-)
-def test_bad_input_raises_the_cli_message(cli, args, kwargs):
-    with pytest.raises(ValueError) as e:
-        biped.mpc_walk(**kwargs)
-    assert message(e) == cli.error("mpc-walk", "--no-files", "--quiet", *args)
+def test_keywords_are_the_requests_fields():
+    fields = biped.request_fields("mpc_walk")
+    assert len(fields) == len(set(fields))
+    assert set(inspect.signature(biped.mpc_walk).parameters) == set(fields)
 
 
-@pytest.mark.parametrize(
-    "args, kwargs",
-    [(["--estimator", "kalman"], dict(estimator="kalman")), (["--index", "q1"], dict(index="q1"))],
-)
-def test_bad_choice_raises_the_cli_message(cli, args, kwargs):
+REPORT_NOISE = dict(noise_q=[0.1, 0.15, 0.1], noise_dq=[3, 2, 1.2])
+TRACKING = dict(row="robust-0.8", cost="track", index="phase", horizon=0.1)
+
+
+def test_the_tracking_mpc_behind_its_filter_walks_the_reports_noise():
+    """The issue's acceptance walk: robust-0.8 with the tracking cost, read by phase over a
+    0.1 s horizon, behind the EKF, through the report's full sensor noise, walks 30 steps at
+    about its gait's 0.8 m/s."""
+    w = biped.mpc_walk(estimator="ekf", steps=30, sample_dt=None, **TRACKING, **REPORT_NOISE)
+    assert w.completed and len(w.steps["step"]) == 30, w.outcome
+    assert w.noise["sigma_dq"] == [3.0, 2.0, 1.2] and w.estimator["kind"] == "ekf"
+    assert w.mpc["settings"]["cost"] == "track" and w.mpc["horizon_nodes"] == 100
+    assert w.metrics["steady"]["velocity"] == pytest.approx(0.8, rel=0.1)
+    assert w.mpc["failed_ticks"] == 0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_without_the_filter_the_noise_fells_it(seed):
+    """The same controller on the raw measurement falls within a few steps: the filter is what
+    carries it through the noise."""
+    w = biped.mpc_walk(noise_seed=seed, steps=30, sample_dt=None, **TRACKING, **REPORT_NOISE)
+    assert not w.completed and w.failed_step is not None and w.failed_step < 10, w.outcome
+
+
+def test_the_plant_converges_with_its_step():
+    """The MPC on dopri against the semi-implicit plant at 0.1 ms (the default: 10 steps per
+    tick) and at 0.01 ms: the step times differ by first order in the plant's step."""
+    ref = biped.mpc_walk(steps=3, integrator="dopri", sample_dt=None)
+    assert ref.completed and ref.mpc["substeps"] is None and ref.mpc["plant_dt"] is None
+    assert ref.integrator.startswith("dopri")
+    coarse = biped.mpc_walk(steps=3, sample_dt=None)
+    fine = biped.mpc_walk(steps=3, integrator="semi-implicit", dt=1e-5, sample_dt=None)
+    assert coarse.mpc["substeps"] == 10 and coarse.mpc["plant_dt"] == pytest.approx(1e-4)
+    e_coarse = np.max(np.abs(coarse.steps["duration"] - ref.steps["duration"]))
+    e_fine = np.max(np.abs(fine.steps["duration"] - ref.steps["duration"]))
+    assert 0 < e_fine < e_coarse < 1e-3
+    assert e_coarse / e_fine == pytest.approx(10, rel=0.3)
+
+
+def test_a_push_in_step_2_leaves_step_1():
+    clean = biped.mpc_walk(steps=3, sample_dt=None)
+    w = biped.mpc_walk(steps=3, push=2.0, push_at=[2, 0.1], sample_dt=None)
+    assert w.step_records[0] == clean.step_records[0]
+    assert np.array_equal(w.steps["x_start"][1], clean.steps["x_start"][1])
+    assert not np.array_equal(w.steps["x_minus"][1], clean.steps["x_minus"][1])
+
+
+def test_the_plan_force_is_the_plans():
+    """`plan_force` puts the hip force in the planner's model: the parameters carry it and the
+    plan is another one (a plan for a backward force costs more)."""
+    clean = biped.mpc_walk(row="robust-0.8", steps=1, sample_dt=None)
+    forced = biped.mpc_walk(row="robust-0.8", steps=1, plan_force=-10.0, sample_dt=None)
+    assert forced.params["hip_force"] == -10.0 and clean.params.get("hip_force", 0.0) == 0.0
+    assert forced.plan["converged"] and clean.plan["converged"]
+    assert forced.plan["cost"] > clean.plan["cost"]
+
+
+# Keywords, the keyword the message names, and the words of the rule.
+BAD = [
+    (dict(steps=0), "steps", "must be at least 1, got 0"),
+    (dict(row="vel-9"), "row", "unknown row `vel-9`"),
+    (dict(row="robust-0.8", params="p.toml"), "row/params", "give one of them"),
+    (dict(rate=300.0), "rate", "300 Hz: the tick 1/rate must be a whole number"),
+    (dict(horizon=-1.0), "horizon", "-1 s must be finite and > 0"),
+    (dict(horizon=100.0), "horizon", "100 s is longer than 5 s"),
+    (dict(time_budget=0.0), "time_budget", "must be a finite number of ms > 0, got 0"),
+    (dict(iterations=0), "iterations", "must be a whole number from 1 to 100, got 0"),
+    (dict(iterations=101), "iterations", "must be a whole number from 1 to 100, got 101"),
+    (dict(iterations=-1), "iterations", "must be a whole number >= 0, got -1"),
+    (dict(substeps=0), "substeps", "must be a whole number from 1 to 1000, got 0"),
+    (dict(substeps=4, integrator="rk4"), "substeps", "applies to the semi-implicit plant, not integrator rk4"),
+    (dict(integrator="dopri", dt=1e-4), "dt", "applies to the fixed-step integrators"),
+    (dict(integrator="foo"), "integrator", "unknown integrator `foo`"),
+    (dict(index="q1"), "index", "`q1` is not a plan index (time, phase)"),
+    (dict(cost="x"), "cost", "`x` is not an MPC cost (task, track)"),
+    (dict(estimator="kalman"), "estimator", "unknown estimator `kalman`"),
+    (dict(plan_force=np.nan), "plan_force", "must be a finite force in N, got NaN"),
+    (dict(x_start=[0.0] * 5), "x_start", "expected shape (6,)"),
+    (dict(noise_seed=-1), "noise_seed", "must be a whole number >= 0, got -1"),
+    (dict(noise_q=[-0.1, 0.1, 0.1]), "noise_q", "standard deviations must be >= 0, got -0.1,0.1,0.1"),
+    (dict(push_at=[1, 0.0]), "push_at", "needs push"),
+    (dict(steps=2, push=1.0), "push_at", "step 5 is beyond the walk's 2 steps"),
+    (dict(terrain=-1.0), "terrain", "must be a finite height >= 0 in m"),
+    (dict(terrain_seed=1), "terrain_seed", "needs terrain"),
+    (dict(hip_force_ramp=-1.0), "hip_force_ramp", "must be a finite number of seconds >= 0"),
+    (dict(sample_dt=-1.0), "sample_dt", "must be a finite number > 0, got -1"),
+    (dict(params="/no/such/file.toml"), "params", "cannot read parameters file /no/such/file.toml"),
+]
+
+
+@pytest.mark.parametrize("kwargs, keyword, rule", BAD, ids=[f"{k}-{i}" for i, (_, k, _) in enumerate(BAD)])
+def test_bad_input_names_the_keyword(kwargs, keyword, rule):
     with pytest.raises(ValueError) as e:
         biped.mpc_walk(**kwargs)
-    assert message(e).startswith(cli.error("mpc-walk", "--no-files", *args))
+    m = message(e)
+    assert m.startswith(f"{keyword}: "), m
+    assert rule in m, m
+    assert "--" not in m, m
+
+
+def test_a_standard_file_is_the_other_kind():
+    with pytest.raises(ValueError) as e:
+        biped.mpc_walk(params=ROOT / "presets/standard-matched-0.8.toml")
+    m = message(e)
+    assert m.startswith("params: ") and "is a standard-controller parameters file" in m, m
