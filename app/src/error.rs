@@ -39,16 +39,16 @@ impl RequestError {
     }
 
     /// `name(field): message`, with every placeholder of a field replaced by `name(field)`.
-    pub fn render(&self, name: impl Fn(Field) -> &'static str) -> String {
+    pub fn render<S: AsRef<str>>(&self, name: impl Fn(Field) -> S) -> String {
         let mut m = self.message.clone();
         if m.contains('{') {
             for f in Field::ALL {
-                m = m.replace(&format!("{{{}}}", f.keyword()), name(f));
+                m = m.replace(&format!("{{{}}}", f.keyword()), name(f).as_ref());
             }
         }
         match self.also {
-            Some(also) => format!("{}/{}: {m}", name(self.field), name(also)),
-            None => format!("{}: {m}", name(self.field)),
+            Some(also) => format!("{}/{}: {m}", name(self.field).as_ref(), name(also).as_ref()),
+            None => format!("{}: {m}", name(self.field).as_ref()),
         }
     }
 }
@@ -123,7 +123,7 @@ pub fn other_kind(flag: &str, command: &str, path: &Path, found: ParamsKind) -> 
 impl AppError {
     /// The message with the front end's names of the fields (`name`: [`Field::flag`] or
     /// [`Field::keyword`]), causes included.
-    pub fn render(&self, name: impl Fn(Field) -> &'static str) -> String {
+    pub fn render<S: AsRef<str>>(&self, name: impl Fn(Field) -> S) -> String {
         match self {
             AppError::Request(e) => e.render(name),
             AppError::ParamsFile {
@@ -131,12 +131,14 @@ impl AppError {
                 command,
                 error,
             } => match error {
-                KindError::Params(e) => format!("{}: {}", name(*field), chain(e)),
+                KindError::Params(e) => format!("{}: {}", name(*field).as_ref(), chain(e)),
                 KindError::OtherKind { path, found } => {
-                    other_kind(name(*field), command, path, *found)
+                    other_kind(name(*field).as_ref(), command, path, *found)
                 }
             },
-            AppError::ModelFile { field, error } => format!("{}: {}", name(*field), chain(error)),
+            AppError::ModelFile { field, error } => {
+                format!("{}: {}", name(*field).as_ref(), chain(error))
+            }
             AppError::Walk(e) => chain(e),
         }
     }

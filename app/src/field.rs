@@ -66,11 +66,15 @@ pub enum Field {
     PlanForce,
     /// Steps per tick of the default plant.
     Substeps,
+    /// How the plan is read.
+    Interpolation,
+    /// The iLQR controller's impact policy.
+    Impact,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 31] = [
+    pub const ALL: [Field; 33] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -102,6 +106,8 @@ impl Field {
         Field::Cost,
         Field::PlanForce,
         Field::Substeps,
+        Field::Interpolation,
+        Field::Impact,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -138,6 +144,8 @@ impl Field {
             Field::Cost => "cost",
             Field::PlanForce => "plan_force",
             Field::Substeps => "substeps",
+            Field::Interpolation => "interpolation",
+            Field::Impact => "impact",
         }
     }
 
@@ -175,6 +183,8 @@ impl Field {
             Field::Cost => "--cost",
             Field::PlanForce => "--plan-force",
             Field::Substeps => "--substeps",
+            Field::Interpolation => "--interpolation",
+            Field::Impact => "--impact",
         }
     }
 }

@@ -14,6 +14,7 @@
 //!   of `presets/`) and how a request names one ([`catalogue::IlqrSource`]);
 //! * [`tracking`]: how a walk follows its plan (impact timing, limit-cycle residuals);
 //! * [`walk`]: `biped walk`, hybrid walking with the standard controller (report §2.4–2.6);
+//! * [`ilqr_walk`]: `biped ilqr-walk`, the iLQR controller (eq 40) on the hybrid simulator;
 //! * [`mpc_walk`]: `biped mpc-walk`, the MPC controller on the hybrid simulator.
 //!
 //! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
@@ -22,6 +23,7 @@
 pub mod catalogue;
 pub mod error;
 pub mod field;
+pub mod ilqr_walk;
 pub mod mpc_walk;
 pub mod perturbations;
 pub mod plant;

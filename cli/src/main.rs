@@ -186,6 +186,11 @@ mod parity {
     }
 
     #[test]
+    fn ilqr_walk_options_are_the_ilqr_walk_requests_fields() {
+        same_options("ilqr-walk", biped_app::ilqr_walk::IlqrWalkRequest::FIELDS);
+    }
+
+    #[test]
     fn mpc_walk_options_are_the_mpc_walk_requests_fields() {
         same_options("mpc-walk", biped_app::mpc_walk::MpcWalkRequest::FIELDS);
     }

@@ -5,12 +5,9 @@
 
 use anyhow::{bail, Result};
 use biped_app::Perturbations;
-use biped_control::estimator::{Ekf, EkfSettings};
-use biped_control::ocp::OcpParams;
-use biped_dynamics::Model;
-use biped_sim::control::{Controller, U_MAX};
-use biped_sim::disturbance::{NoisyController, Push, StateNoise, Terrain};
-use biped_sim::{Integrator, WalkConfig};
+use biped_control::estimator::EkfSettings;
+use biped_sim::disturbance::{Push, StateNoise, Terrain};
+use biped_sim::WalkConfig;
 use serde_json::json;
 
 /// Where a push acts unless `--push-at` says: step 5, 0.1 s into it.
@@ -183,49 +180,6 @@ pub(crate) struct EstimatorArgs {
 }
 
 pub use biped_control::estimator::FILTERED_PLANT_DT;
-
-impl EstimatorArgs {
-    /// The filter's settings for sensors of `noise` (none without `--estimator ekf`); sets the
-    /// plant to semi-implicit Euler when no integrator was chosen.
-    pub fn resolve(
-        &self,
-        cfg: &mut WalkConfig,
-        integrator_given: bool,
-        noise: Option<&StateNoise>,
-    ) -> Result<Option<EkfSettings>> {
-        if self.estimator != crate::choice::Estimator::Ekf {
-            return Ok(None);
-        }
-        // The filter is a sampled-data stage: the walker stops at its ticks on any plant.
-        if !integrator_given {
-            cfg.integrator = Integrator::SemiImplicit {
-                dt: FILTERED_PLANT_DT,
-            };
-            // Trajectory samples on the new step's grid.
-            if let Some(p) = cfg.output_period {
-                cfg.output_period = Some(cfg.snap_output_period(p));
-            }
-        }
-        let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
-        Ok(Some(EkfSettings::for_sensors(sq, sdq, U_MAX)))
-    }
-}
-
-/// `inner` behind the filter `ekf` (when set) and the sensor noise `noise` (when set).
-pub(crate) fn sensed<'a, M: Model, C: Controller + 'a>(
-    inner: C,
-    ekf: Option<EkfSettings>,
-    noise: Option<StateNoise>,
-) -> Box<dyn Controller + 'a> {
-    let est: Box<dyn Controller + 'a> = match ekf {
-        Some(e) => Box::new(Ekf::<_, M>::new(inner, &OcpParams::default(), e)),
-        None => Box::new(inner),
-    };
-    match noise {
-        Some(n) => Box::new(NoisyController::new(est, n)),
-        None => est,
-    }
-}
 
 /// The filter's line of the text output.
 pub(crate) fn estimator_line(ekf: &EkfSettings) -> String {

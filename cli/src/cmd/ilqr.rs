@@ -4,54 +4,30 @@
 use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
 use crate::perturb::{self, EstimatorArgs, PerturbationArgs};
 use anyhow::{bail, Context, Result};
-use biped_control::estimator::EkfSettings;
+use biped_app::catalogue::{IlqrResolved, IlqrSource};
+use biped_app::ilqr_walk::{IlqrWalkRequest, PreparedIlqrWalk};
+use biped_app::Field;
 use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
 use biped_control::limits::MAX_SCHEDULE_STEPS;
 use biped_control::ocp::{OcpReport, REPORT_ROW, ROBUST_ROW_NAME};
-use biped_control::walking::{IlqrController, IlqrParams, IlqrStats, ImpactPolicy, KeptPlan};
+use biped_control::walking::{IlqrParams, IlqrStats, ImpactPolicy};
 use biped_dynamics::{DefaultModel as M, Model};
-use biped_sim::control::State as SimState;
-use biped_sim::disturbance::StateNoise;
 use biped_sim::output::AnimationOptions;
-use biped_sim::{Metrics, Walk, WalkConfig, Walker};
+use biped_sim::WalkConfig;
 use indicatif::ProgressBar;
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Limit cycles found by `biped ilqr-tune` (`--row` name, file under presets/, text):
-/// from Table 2's vel-0.877 row with a velocity target (0.880 m/s, step-map spectral radius
-/// 1.07: walks from its own state, not robust), and from freq-1.7 with the stability term
-/// (0.632 m/s, spectral radius 0.09).
-pub const CYCLE_PRESETS: [(&str, &str, &str); 2] = [
-    (
-        "vel-0.877-cycle",
-        "presets/ilqr-vel-0.877-cycle.toml",
-        include_str!("../../../presets/ilqr-vel-0.877-cycle.toml"),
-    ),
-    (
-        "freq-1.7-cycle",
-        "presets/ilqr-freq-1.7-cycle.toml",
-        include_str!("../../../presets/ilqr-freq-1.7-cycle.toml"),
-    ),
-];
-/// The default of `ilqr-walk`.
-pub const CYCLE_ROW: &str = "vel-0.877-cycle";
+pub use biped_app::catalogue::{CYCLE_PRESETS, CYCLE_ROW};
 
 /// A report row (Table 2's or §3.5.1's `robust-0.8`), or a limit-cycle preset, given to
 /// `flag`.
 pub fn row_params(flag: &str, name: &str) -> Result<IlqrParams> {
-    if let Some((_, file, text)) = CYCLE_PRESETS.iter().find(|p| p.0 == name) {
-        return Ok(IlqrParams::from_toml(text, std::path::Path::new(file))?);
-    }
-    IlqrParams::row(name).map_err(|e| {
-        anyhow::anyhow!(
-            "{flag}: {e}, or a limit-cycle preset: {}",
-            CYCLE_PRESETS.map(|p| p.0).join(", ")
-        )
-    })
+    biped_app::catalogue::ilqr_row(Field::Row, name)
+        .map_err(|e| anyhow::anyhow!(e.render(|f| if f == Field::Row { flag } else { f.flag() })))
 }
 
 /// Where Φ comes from and how the walk is shown (shared by both commands).
@@ -226,96 +202,71 @@ fn resolve(c: &Common, command: &str) -> Result<Resolved> {
 }
 
 /// Plans, walks, and reports the walk as `biped walk` does, plus the plan and the
-/// controller's counters.
+/// controller's counters (`extra`: `ilqr-tune`'s search, as `search`).
 fn walk_and_report(
-    r: &Resolved,
-    policy: ImpactPolicy,
+    prepared: PreparedIlqrWalk,
     extra: serde_json::Value,
-    x_start: Option<SimState>,
-    sensors: Sensors,
+    out_dir: Option<&Path>,
+    anim: &AnimationOptions,
     json: bool,
 ) -> Result<()> {
-    let Sensors { noise, ekf } = sensors;
-    let mut ctrl = IlqrController::<M>::new(&r.params, policy)
-        .map_err(|e| anyhow::anyhow!("iLQR parameters: {e}"))?;
-    let plan = *ctrl.plan_report();
-    let walker = Walker::<M>::new(r.cfg)?;
-    let start = Instant::now();
-    let walk = match (&x_start, noise.is_some() || ekf.is_some()) {
-        (Some(x), false) => walker.run(
-            x,
-            &mut KeptPlan {
-                inner: &mut ctrl,
-                x0: r.params.x0(),
-            },
-        ),
-        (None, false) => walker.run(&r.params.x0(), &mut ctrl),
-        (x, true) => {
-            let kept = KeptPlan {
-                inner: &mut ctrl,
-                x0: r.params.x0(),
-            };
-            let x0 = x.unwrap_or(kept.x0);
-            walker.run(&x0, &mut perturb::sensed::<M, _>(kept, ekf, noise))
-        }
-    };
-    let wall = start.elapsed().as_secs_f64();
-    let metrics = Metrics::of(&walk);
-    let stats = *ctrl.stats();
-    let timing = impact_timing(&walk, r.params.horizon);
-    let residuals = residuals(&r.params, &walk);
+    let run = prepared.run()?;
+    let r = &run.prepared;
+    let (label, is_row, policy) = (&r.source.label, r.source.is_row, r.policy);
+    let (noise, ekf, cfg) = (r.noise, r.ekf, &r.cfg);
+    let (walk, metrics, wall, plan, stats) =
+        (&run.walk, &run.metrics, run.wall, &run.plan, run.stats);
+    let timing = json!(run.timing);
+    let residuals = &run.residuals;
+    let params = &run.saved;
     let mut fields = serde_json::Map::new();
     fields.insert("controller".into(), json!("ilqr"));
-    fields.insert("row".into(), json!(r.is_row.then_some(&r.label)));
-    fields.insert("params_file".into(), json!((!r.is_row).then_some(&r.label)));
-    let mut params = r.params.clone();
-    params.steps = Some(r.cfg.steps);
-    params.impact = Some(policy);
-    params.interpolation = Some(r.params.interpolation.unwrap_or_default());
+    fields.insert("row".into(), json!(is_row.then_some(label)));
+    fields.insert("params_file".into(), json!((!is_row).then_some(label)));
     fields.insert("params".into(), json!(params));
-    if let Some(x) = &x_start {
+    if let Some(x) = &r.x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
-    perturb::json_fields(&mut fields, &r.cfg, noise.as_ref());
+    perturb::json_fields(&mut fields, cfg, noise.as_ref());
     if let Some(e) = &ekf {
         fields.insert("estimator".into(), json!({"kind": "ekf", "ekf": e}));
     }
-    fields.insert("plan".into(), plan_json(&plan, r.params.horizon));
+    fields.insert("plan".into(), json!(run.plan_summary()));
     fields.insert("impact_policy".into(), json!(policy));
     fields.insert("ilqr".into(), json!(stats));
-    fields.insert("impact_timing".into(), json!(timing));
+    fields.insert("impact_timing".into(), timing.clone());
     fields.insert("cycle_residuals".into(), json!(residuals));
     if !extra.is_null() {
         fields.insert("search".into(), extra);
     }
-    let p = &r.params;
+    let p = &r.source.params;
     let described = Described {
         heading: format!(
             "{} {} (iLQR controller, impacts: {policy}, plan read: {})",
-            params_kind(&r.label, r.is_row),
-            r.label,
-            r.params.interpolation.unwrap_or_default()
+            params_kind(label, is_row),
+            label,
+            p.interpolation.unwrap_or_default()
         ),
         details: [format!(
             "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
             p.q0, p.dq0, p.alpha, p.step, p.horizon
         )]
         .into_iter()
-        .chain(x_start.as_ref().map(walk::x_start_line))
-        .chain(perturb::lines(&r.cfg, noise.as_ref()))
+        .chain(r.x_start.as_ref().map(walk::x_start_line))
+        .chain(perturb::lines(cfg, noise.as_ref()))
         .chain(ekf.as_ref().map(perturb::estimator_line))
-        .chain([plan_line(&plan)])
+        .chain([plan_line(plan)])
         .collect(),
         fields,
-        footer: footer(&timing, &residuals, &stats, policy),
+        footer: footer(&timing, residuals, &stats, policy),
     };
     let out = Output {
-        cfg: &r.cfg,
-        out_dir: r.out_dir.as_deref(),
-        anim: &r.anim,
+        cfg,
+        out_dir,
+        anim,
         json,
     };
-    walk::report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
+    walk::report::<M>(walk, metrics, wall, &described, &out, |dir| {
         let path = dir.join("ilqr_params.toml");
         params.write(&path)?;
         Ok(path)
@@ -363,42 +314,6 @@ pub(crate) fn plan_line(plan: &OcpReport) -> String {
     )
 }
 
-/// The JSON `plan` of the walking commands.
-pub(crate) fn plan_json(plan: &OcpReport, horizon: f64) -> serde_json::Value {
-    json!({
-        "iterations": plan.summary.iterations, "converged": plan.summary.converged,
-        "cost": plan.summary.cost, "solve_ms": plan.solve_time.as_secs_f64() * 1e3,
-        "foot_landing": [plan.foot_landing[0], plan.foot_landing[1]],
-        "horizon": horizon,
-    })
-}
-
-pub(crate) fn impact_timing(walk: &Walk, horizon: f64) -> serde_json::Value {
-    let d: Vec<f64> = walk.steps.iter().map(|s| s.duration - horizon).collect();
-    if d.is_empty() {
-        return serde_json::Value::Null;
-    }
-    let mean = d.iter().sum::<f64>() / d.len() as f64;
-    let min = d.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = d.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    json!({"mean_s": mean, "earliest_s": min, "latest_s": max,
-           "early_steps": d.iter().filter(|v| **v < 0.0).count()})
-}
-
-/// `‖x0 − x⁺ₖ‖₂` after every completed step (eq 45 per step).
-pub(crate) fn residuals(p: &IlqrParams, walk: &Walk) -> Vec<f64> {
-    let x0 = p.x0();
-    walk.steps
-        .iter()
-        .map(|s| {
-            (0..6)
-                .map(|i| (x0[i] - s.x_plus[i]).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        })
-        .collect()
-}
-
 pub(crate) fn footer(
     timing: &serde_json::Value,
     res: &[f64],
@@ -438,32 +353,52 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
     let x_start = a
         .x_start
         .as_deref()
-        .map(|s| walk::x_start("--x-start", s))
+        .map(|s| walk::x_start("--x-start", s).map(|x| std::array::from_fn(|i| x[i])))
         .transpose()?;
-    let mut r = resolve(&a.common, "ilqr-walk")?;
-    let noise = a.perturb.apply(&mut r.cfg)?;
-    let ekf = a
-        .estimator
-        .resolve(&mut r.cfg, a.common.int.chosen(), noise.as_ref())?;
-    let policy = match a.impact {
-        Some(i) => i.into(),
-        None => r.params.impact.unwrap_or_default(),
+    let c = &a.common;
+    let source = match (&c.params, &c.row) {
+        (Some(path), _) => IlqrSource::File(path.clone()),
+        (None, Some(name)) => IlqrSource::Row(name.clone()),
+        (None, None) => IlqrSource::Row(CYCLE_ROW.to_string()),
     };
-    walk_and_report(
-        &r,
-        policy,
-        serde_json::Value::Null,
+    let label = match &source {
+        IlqrSource::File(path) => path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "params".into()),
+        IlqrSource::Row(name) => name.clone(),
+        IlqrSource::Given(_, label) => label.clone(),
+    };
+    let (out_dir, anim) = c.output.files(
+        format!("out/ilqr-walk-{label}"),
+        format!("{label} (iLQR, {})", M::NAME),
+    )?;
+    let request = IlqrWalkRequest {
+        source: Some(source),
+        steps: walk::steps_flag(&c.steps)?,
+        interpolation: c.interpolation.map(Into::into),
+        plan_force: c.plan_force,
+        impact: a.impact.map(Into::into),
+        plant: c.int.request(),
         x_start,
-        Sensors { noise, ekf },
-        a.common.output.json,
+        estimator: a.estimator.estimator.into(),
+        perturbations: a
+            .perturb
+            .request(c.output.hip_force, c.output.hip_force_ramp)?,
+        sample_dt: out_dir.is_some().then_some(c.output.sample_dt),
+    };
+    let prepared = request.prepare()?;
+    if let Some(dir) = &out_dir {
+        // Before the walk: an unwritable folder would lose it.
+        crate::files::probe_dir("--out", dir)?;
+    }
+    walk_and_report(
+        prepared,
+        serde_json::Value::Null,
+        out_dir.as_deref(),
+        &anim,
+        c.output.json,
     )
-}
-
-/// What stands between the plant and the controller: sensor noise and the filter.
-#[derive(Default)]
-struct Sensors {
-    noise: Option<StateNoise>,
-    ekf: Option<EkfSettings>,
 }
 
 /// Steps of `--schedule`.
@@ -504,7 +439,7 @@ impl SearchProgress for Bar {
 }
 
 pub fn run_tune(a: TuneArgs) -> Result<()> {
-    let mut r = resolve(&a.common, "ilqr-tune")?;
+    let r = resolve(&a.common, "ilqr-tune")?;
     let stages = schedule(&a.schedule)?;
     if let Some(p) = &a.save {
         // Before the search: an unwritable --save would lose it.
@@ -590,13 +525,23 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
         "stages": results, "seconds": seconds, "interrupted": progress.stopped(),
         "start": r.params, "saved": save,
     });
-    r.params = tuned;
+    let prepared = PreparedIlqrWalk {
+        source: IlqrResolved {
+            params: tuned,
+            label: r.label.clone(),
+            is_row: r.is_row,
+        },
+        policy: ImpactPolicy::Hold,
+        cfg: r.cfg,
+        noise: None,
+        ekf: None,
+        x_start: None,
+    };
     walk_and_report(
-        &r,
-        ImpactPolicy::Hold,
+        prepared,
         extra,
-        None,
-        Sensors::default(),
+        r.out_dir.as_deref(),
+        &r.anim,
         a.common.output.json,
     )
 }

@@ -223,11 +223,6 @@ pub(crate) struct IntegratorArgs {
 }
 
 impl IntegratorArgs {
-    /// Whether `--integrator` was given.
-    pub(crate) fn chosen(&self) -> bool {
-        self.integrator.is_some()
-    }
-
     /// The plant's request.
     pub(crate) fn request(&self) -> PlantRequest {
         PlantRequest {
