@@ -6,13 +6,17 @@
 # 1. a venv with casadi==3.8.2 (bench/casadi/requirements.txt), made once;
 # 2. bench/casadi/generate.py: the model derived in CasADi, C generated, and
 #    gcc -O3 -march=native -shared -fPIC into target/casadi/libbiped_casadi.so;
-# 3. `biped bench dynamics --casadi target/casadi/libbiped_casadi.so --json "$@"`.
+# 3. the tool with the `casadi` feature (the default tool has no --casadi and loads no library
+#    at run time): cargo build --release -p biped --no-default-features --features casadi,
+#    in a target directory of its own, so that target/release/biped stays the product's;
+# 4. `biped bench dynamics --casadi target/casadi/libbiped_casadi.so --json "$@"`.
 #
-# Needs python3 (3.11+, for tomllib) with pip and venv, and gcc. Every step is skipped when its
-# result is up to date. Environment:
-#   BIPED        the biped binary (default: ${CARGO_TARGET_DIR:-target}/release/biped). It is not
-#                built here; build it without the `regenerate` feature:
-#                cargo build --release -p biped --no-default-features
+# Needs python3 (3.11+, for tomllib) with pip and venv, gcc and cargo. Every step is skipped when
+# its result is up to date; the first build of the tool takes minutes (without Symbolica: the
+# committed generated/ is used). Environment:
+#   BIPED        a biped binary built with `--features casadi`, used instead of building one
+#   CASADI_TARGET_DIR  the target directory of that build
+#                (default: ${CARGO_TARGET_DIR:-target}/casadi/cargo)
 #   CASADI_VENV  the venv (default: target/casadi-venv)
 #   PYTHON       the interpreter the venv is made from (default: python3)
 #   CC, CFLAGS   compiler and flags of the library (default: gcc, "-O3 -march=native")
@@ -26,7 +30,8 @@ cd "$root"
 venv="${CASADI_VENV:-$root/target/casadi-venv}"
 out="$root/target/casadi"
 target_dir="${CARGO_TARGET_DIR:-$root/target}"
-biped="${BIPED:-$target_dir/release/biped}"
+build_dir="${CASADI_TARGET_DIR:-$target_dir/casadi/cargo}"
+biped="${BIPED:-$build_dir/release/biped}"
 want="$(sed -n 's/^casadi==//p' "$here/requirements.txt")"
 
 if ! "$venv/bin/python" -c "import casadi, sys; sys.exit(casadi.__version__ != '$want')" 2>/dev/null; then
@@ -43,9 +48,12 @@ if [[ "${C_HARNESS:-0}" == 1 ]]; then
     "$out/harness" >&2
 fi
 
+if [[ -z "${BIPED:-}" ]]; then
+    cargo build --release --quiet -p biped --no-default-features --features casadi \
+        --target-dir "$build_dir" >&2
+fi
 if [[ ! -x "$biped" ]]; then
-    echo "run.sh: no biped binary at $biped; build it with" >&2
-    echo "  cargo build --release -p biped --no-default-features   (or set BIPED=path)" >&2
+    echo "run.sh: no biped binary at $biped" >&2
     exit 1
 fi
 exec "$biped" bench dynamics --casadi "$lib" --json "$@"
