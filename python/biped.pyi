@@ -187,8 +187,8 @@ def walk(
     """
 
 def request_fields(function: str) -> List[str]:
-    """The keywords of ``function`` (``"walk"``, ``"mpc_walk"``): the fields of its request in
-    the application layer, every one of which it takes."""
+    """The keywords of ``function`` (``"walk"``, ``"ilqr_walk"``, ``"mpc_walk"``): the fields
+    of its request in the application layer, every one of which it takes."""
 
 class Tuned:
     """The result of :func:`tune`."""
@@ -480,6 +480,12 @@ class IlqrWalk(Walk):
     def cycle_residuals(self) -> Array:
         """‖x0 − x⁺ₖ‖ after every step (eq 45), ``(steps,)``."""
     @property
+    def noise(self) -> Optional[Dict[str, Any]]:
+        """The measurement noise: ``sigma_q``, ``sigma_dq``, ``clip``, ``period``, ``seed``."""
+    @property
+    def estimator(self) -> Dict[str, Any]:
+        """``kind`` (``none``, ``ekf``) and the filter's settings ``ekf``."""
+    @property
     def x_start(self) -> Optional[Array]: ...
 
 def ilqr_walk(
@@ -489,26 +495,42 @@ def ilqr_walk(
     steps: Optional[int] = None,
     impact: Optional[str] = None,
     interpolation: Optional[str] = None,
+    plan_force: Optional[float] = None,
     integrator: Optional[str] = None,
     dt: Optional[float] = None,
     rtol: Optional[float] = None,
     atol: Optional[float] = None,
     x_start: Optional[ArrayLike] = None,
+    estimator: str = "none",
     hip_force: float = 0.0,
     hip_force_ramp: float = 0.0,
+    noise_q: Optional[ArrayLike] = None,
+    noise_dq: Optional[ArrayLike] = None,
+    noise_seed: Optional[int] = None,
+    push: Optional[float] = None,
+    push_at: Optional[ArrayLike] = None,
+    terrain: Optional[float] = None,
+    terrain_seed: Optional[int] = None,
     sample_dt: Optional[float] = 0.002,
 ) -> IlqrWalk:
     """Walks with the report's iLQR controller (§3.2–3.4, eq 40) as ``biped ilqr-walk``
     does: the plan of ``row`` (a Table 2 row, ``robust-0.8`` or a preset of
     :data:`ILQR_PRESETS`, default ``vel-0.877-cycle``) or ``params`` (an iLQR parameters
-    file) replayed every step with its feedback.
+    file) replayed every step with its feedback. The keywords are the fields of its request
+    (:func:`request_fields`).
 
     ``impact``: ``periodic`` (the plan kept, with the orbit-stabilising periodic gains),
     ``hold`` (the plan and its own gains, the report's controller) or ``replan`` (re-solved
     from each post-impact state) [default: the file's, else periodic]; ``interpolation``:
-    ``phase``, ``linear`` or ``zoh`` [default: the file's, else phase]; ``steps``,
-    ``integrator``, ``dt``, ``rtol``, ``atol``, ``hip_force``, ``hip_force_ramp``, ``sample_dt`` as for
-    :func:`walk`; ``x_start`` starts there with the plan solved from x0."""
+    ``phase``, ``linear`` or ``zoh`` [default: the file's, else phase]; ``plan_force`` (N):
+    the hip force the plan is made under (the planner's model; ``hip_force`` is the plant's);
+    ``steps``, ``integrator``, ``dt``, ``rtol``, ``atol``, ``sample_dt`` as for :func:`walk`;
+    ``x_start`` starts there with the plan solved from x0 (and kept: no re-plan at the start).
+    ``estimator="ekf"`` filters the measurement (the plant becomes semi-implicit Euler at
+    0.1 ms unless ``integrator`` is given); the perturbations (``hip_force``,
+    ``hip_force_ramp``, ``noise_q``, ``noise_dq``, ``noise_seed``, ``push``, ``push_at``,
+    ``terrain``, ``terrain_seed``) are those of :func:`walk`. A fall is an outcome; bad input
+    raises ValueError naming the keyword."""
 
 class MpcWalk(Walk):
     """The result of :func:`mpc_walk`: a :class:`Walk` plus the MPC's plan, settings and

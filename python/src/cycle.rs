@@ -4,6 +4,7 @@
 
 use crate::error::{from_error, value_error};
 use crate::params::{choice, ilqr_params, path, standard_params, to_py};
+use biped_app::Field;
 use biped_control::poincare::{
     analyse_after_warmup, basin, basin_directions, Basin, BasinSettings, Cycle, CycleSettings,
     NewtonSettings, StepMap, WalkerMap, WarmAnalysis, ANALYSIS_ATOL, ANALYSIS_RTOL,
@@ -92,7 +93,9 @@ fn ilqr(arg: &Bound<'_, PyAny>) -> PyResult<Source> {
     let text = arg.extract::<String>().ok();
     let p = match text {
         Some(name) if !(Path::new(&name).exists() || name.ends_with(".toml")) => {
-            crate::ilqr::row_params("--ilqr", &name)?
+            biped_app::catalogue::ilqr_row(Field::Row, &name).map_err(|e| {
+                value_error(e.render(|f| if f == Field::Row { "--ilqr" } else { f.flag() }))
+            })?
         }
         _ => ilqr_params("--ilqr", "biped cycle --ilqr", &path(arg)?)?,
     };

@@ -26,6 +26,7 @@ use pyo3::prelude::*;
 /// The application layer's requests that a function here builds, by the function's name.
 const REQUESTS: &[(&str, &[biped_app::Field])] = &[
     ("walk", biped_app::walk::WalkRequest::FIELDS),
+    ("ilqr_walk", biped_app::ilqr_walk::IlqrWalkRequest::FIELDS),
     ("mpc_walk", biped_app::mpc_walk::MpcWalkRequest::FIELDS),
 ];
 
@@ -55,7 +56,10 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OCP_ROWS", biped_control::ocp::REPORT_ROW_NAMES.to_vec())?;
     m.add(
         "ILQR_PRESETS",
-        ilqr::CYCLE_PRESETS.iter().map(|p| p.0).collect::<Vec<_>>(),
+        biped_app::catalogue::CYCLE_PRESETS
+            .iter()
+            .map(|p| p.0)
+            .collect::<Vec<_>>(),
     )?;
     m.add_class::<model::PyModel>()?;
     m.add_class::<walk::PyWalk>()?;

@@ -121,8 +121,8 @@ pub fn mpc_walk(
     let summary = Summary {
         label: r.source.label.clone(),
         is_row: r.source.is_row,
-        plan: json!(run.plan_summary()),
-        impact_timing: json!(run.timing),
+        plan: run.plan_summary(),
+        impact_timing: run.timing,
         residuals: run.residuals.clone(),
     };
     let result = PyMpcWalk {

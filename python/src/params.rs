@@ -1,13 +1,12 @@
 //! The arguments of the commands not yet served by the application layer (`tune`, `ocp`, the
-//! iLQR, MPC and schedule walks) checked as the `biped` tool checks its flags, with the same
+//! schedule walk, `cycle`, `transition`) checked as the `biped` tool checks its flags, with the same
 //! messages: the keyword `steps` is `--steps`, `params` is `--params`, …
 
 use crate::error::{from_error, value_error};
 use biped_control::files::{KindError, ParamsKind};
 use biped_control::schedule::library::LibraryError;
-use biped_sim::limits::{MAX_DT, MAX_STEPS, MIN_DT};
-use biped_sim::walk::{DEFAULT_ATOL, DEFAULT_DT, DEFAULT_RTOL};
-use biped_sim::{Integrator, WalkParams};
+use biped_sim::limits::MAX_STEPS;
+use biped_sim::WalkParams;
 use pyo3::prelude::*;
 use std::path::Path;
 
@@ -130,73 +129,6 @@ pub fn steps(flag: Option<i64>, from_file: Option<usize>) -> PyResult<usize> {
         Some(n) => Ok(n as usize),
         None => Ok(from_file.unwrap_or(30)),
     }
-}
-
-/// `--integrator`, `--dt`, `--rtol`, `--atol` over the parameters file's integrator.
-pub fn integrator(
-    name: Option<&str>,
-    dt: Option<f64>,
-    rtol: Option<f64>,
-    atol: Option<f64>,
-    from_file: Option<Integrator>,
-) -> PyResult<Integrator> {
-    let name = match (name, from_file) {
-        (Some(n), _) => n.to_string(),
-        (None, Some(i)) => i.name().to_string(),
-        (None, None) => "dopri".to_string(),
-    };
-    if !Integrator::NAMES.contains(&name.as_str()) {
-        return Err(value_error(format!(
-            "invalid value '{name}' for '--integrator <INTEGRATOR>' [possible values: {}]",
-            Integrator::NAMES.join(", ")
-        )));
-    }
-    let fixed = name != "dopri";
-    if let Some(dt) = dt {
-        positive("--dt", dt)?;
-        if dt < MIN_DT {
-            return Err(value_error(format!(
-                "--dt: must be at least {MIN_DT:e} s, got {dt:e} (a swing phase of up to 2 s would \
-                 take more than 200000 steps)"
-            )));
-        }
-        if dt > MAX_DT {
-            return Err(value_error(format!(
-                "--dt: must be at most {MAX_DT} s, got {dt}"
-            )));
-        }
-        if !fixed {
-            return Err(value_error(
-                "--dt: applies to the fixed-step integrators (--integrator rk4, semi-implicit or \
-                 euler), not dopri",
-            ));
-        }
-    }
-    for (flag, v) in [("--rtol", rtol), ("--atol", atol)] {
-        if let Some(v) = v {
-            if fixed {
-                return Err(value_error(format!(
-                    "{flag}: applies to --integrator dopri only, not {name}"
-                )));
-            }
-            if flag == "--atol" {
-                nonneg("--atol", v)?;
-            } else {
-                positive(flag, v)?;
-            }
-        }
-    }
-    let (mut d, mut r, mut a) = (DEFAULT_DT, DEFAULT_RTOL, DEFAULT_ATOL);
-    if let Some(i) = from_file.filter(|i| i.name() == name) {
-        match i {
-            Integrator::Dopri { rtol, atol } => (r, a) = (rtol, atol),
-            _ => d = i.dt().unwrap_or(d),
-        }
-    }
-    let i = Integrator::from_name(&name, dt.unwrap_or(d), rtol.unwrap_or(r), atol.unwrap_or(a))
-        .expect("checked name");
-    i.validate().map_err(|e| from_error(None, &e))?;
-    Ok(i)
 }
 
 /// A path argument: `str` or `os.PathLike`.
