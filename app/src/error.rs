@@ -4,6 +4,7 @@
 
 use crate::field::Field;
 use biped_control::files::{KindError, ParamsKind};
+use biped_control::schedule::library::LibraryError;
 use std::fmt;
 use std::path::Path;
 
@@ -83,6 +84,22 @@ pub enum AppError {
         /// The model file's error.
         error: biped_codegen::ModelError,
     },
+    /// A gait library that cannot be read, or whose gaits cannot be built.
+    Library {
+        /// The field that named it.
+        field: Field,
+        /// What was wrong.
+        error: LibraryError,
+    },
+    /// A gait library's controllers or schedule that cannot be built.
+    Schedule {
+        /// The field that named the library.
+        field: Field,
+        /// The library as the request named it, when the message names it (`{field} {spec}:`).
+        spec: Option<String>,
+        /// What was wrong.
+        message: String,
+    },
     /// The walk's configuration (never a simulation failure: those are outcomes).
     Walk(biped_sim::WalkError),
 }
@@ -139,6 +156,28 @@ impl AppError {
             AppError::ModelFile { field, error } => {
                 format!("{}: {}", name(*field).as_ref(), chain(error))
             }
+            AppError::Library { field, error } => {
+                let flag = name(*field);
+                let flag = flag.as_ref();
+                match error {
+                    LibraryError::Read { .. } => format!("{flag}: {}", error.chain()),
+                    LibraryError::OtherKind { at, path } => other_kind(
+                        &format!("{flag} {at}: params"),
+                        "biped ilqr-walk --params",
+                        path,
+                        ParamsKind::Standard,
+                    ),
+                    _ => format!("{flag} {}", error.chain()),
+                }
+            }
+            AppError::Schedule {
+                field,
+                spec,
+                message,
+            } => match spec {
+                Some(spec) => format!("{} {spec}: {message}", name(*field).as_ref()),
+                None => message.clone(),
+            },
             AppError::Walk(e) => chain(e),
         }
     }

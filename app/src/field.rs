@@ -70,11 +70,21 @@ pub enum Field {
     Interpolation,
     /// The iLQR controller's impact policy.
     Impact,
+    /// The gait library.
+    Schedule,
+    /// What plays each gait.
+    Controller,
+    /// When another gait may take over.
+    Switch,
+    /// The shortest time between two switches (ms).
+    Dwell,
+    /// Standard deviations of the estimate that leave a band.
+    BandSigmas,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 33] = [
+    pub const ALL: [Field; 38] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -108,6 +118,11 @@ impl Field {
         Field::Substeps,
         Field::Interpolation,
         Field::Impact,
+        Field::Schedule,
+        Field::Controller,
+        Field::Switch,
+        Field::Dwell,
+        Field::BandSigmas,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -146,6 +161,11 @@ impl Field {
             Field::Substeps => "substeps",
             Field::Interpolation => "interpolation",
             Field::Impact => "impact",
+            Field::Schedule => "schedule",
+            Field::Controller => "controller",
+            Field::Switch => "switch",
+            Field::Dwell => "dwell",
+            Field::BandSigmas => "band_sigmas",
         }
     }
 
@@ -185,6 +205,11 @@ impl Field {
             Field::Substeps => "--substeps",
             Field::Interpolation => "--interpolation",
             Field::Impact => "--impact",
+            Field::Schedule => "--schedule",
+            Field::Controller => "--controller",
+            Field::Switch => "--switch",
+            Field::Dwell => "--dwell",
+            Field::BandSigmas => "--band-sigmas",
         }
     }
 }

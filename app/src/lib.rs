@@ -15,7 +15,9 @@
 //! * [`tracking`]: how a walk follows its plan (impact timing, limit-cycle residuals);
 //! * [`walk`]: `biped walk`, hybrid walking with the standard controller (report §2.4–2.6);
 //! * [`ilqr_walk`]: `biped ilqr-walk`, the iLQR controller (eq 40) on the hybrid simulator;
-//! * [`mpc_walk`]: `biped mpc-walk`, the MPC controller on the hybrid simulator.
+//! * [`mpc_walk`]: `biped mpc-walk`, the MPC controller on the hybrid simulator;
+//! * [`schedule_walk`]: `biped schedule-walk`, gaits planned under hip forces, switched on
+//!   the force a filter estimates.
 //!
 //! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
 //! checks its options against that list, so that no option exists in one and not the other.
@@ -27,6 +29,7 @@ pub mod ilqr_walk;
 pub mod mpc_walk;
 pub mod perturbations;
 pub mod plant;
+pub mod schedule_walk;
 pub mod tracking;
 pub mod walk;
 

@@ -191,6 +191,14 @@ mod parity {
     }
 
     #[test]
+    fn schedule_walk_options_are_the_schedule_walk_requests_fields() {
+        same_options(
+            "schedule-walk",
+            biped_app::schedule_walk::ScheduleWalkRequest::FIELDS,
+        );
+    }
+
+    #[test]
     fn mpc_walk_options_are_the_mpc_walk_requests_fields() {
         same_options("mpc-walk", biped_app::mpc_walk::MpcWalkRequest::FIELDS);
     }

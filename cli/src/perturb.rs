@@ -6,12 +6,9 @@
 use anyhow::{bail, Result};
 use biped_app::Perturbations;
 use biped_control::estimator::EkfSettings;
-use biped_sim::disturbance::{Push, StateNoise, Terrain};
+use biped_sim::disturbance::StateNoise;
 use biped_sim::WalkConfig;
 use serde_json::json;
-
-/// Where a push acts unless `--push-at` says: step 5, 0.1 s into it.
-pub const DEFAULT_PUSH_AT: (usize, f64) = (5, 0.1);
 
 #[derive(clap::Args, Default)]
 pub(crate) struct PerturbationArgs {
@@ -71,91 +68,6 @@ impl PerturbationArgs {
             terrain_seed: self.terrain_seed,
         })
     }
-
-    /// The noise of `--noise-q`, `--noise-dq`, `--noise-seed` (none without the first two).
-    pub fn noise(&self) -> Result<Option<StateNoise>> {
-        let sigma = |flag: &str, text: &Option<String>| -> Result<[f64; 3]> {
-            let Some(t) = text else {
-                return Ok([0.0; 3]);
-            };
-            let v = crate::args::vector::<3>(flag, t)?;
-            if v.iter().any(|s| *s < 0.0) {
-                bail!("{flag}: standard deviations must be >= 0, got {t}");
-            }
-            Ok([v[0], v[1], v[2]])
-        };
-        if self.noise_q.is_none() && self.noise_dq.is_none() {
-            return Ok(None);
-        }
-        let n = StateNoise::new(
-            sigma("--noise-q", &self.noise_q)?,
-            sigma("--noise-dq", &self.noise_dq)?,
-            self.noise_seed,
-        );
-        n.check()
-            .map_err(|e| anyhow::anyhow!("--noise-q/--noise-dq: {e}"))?;
-        Ok(Some(n))
-    }
-
-    /// The push of `--push` and `--push-at`.
-    pub fn push(&self) -> Result<Option<Push>> {
-        let Some(impulse) = self.push else {
-            return Ok(None);
-        };
-        if !impulse.is_finite() {
-            bail!("--push: must be a finite impulse in N·s, got {impulse}");
-        }
-        let (step, t) = match &self.push_at {
-            None => DEFAULT_PUSH_AT,
-            Some(text) => {
-                let v = crate::args::vector::<2>("--push-at", text)?;
-                if !(v[0] >= 1.0 && v[0].fract() == 0.0 && v[0] <= 1e6) {
-                    bail!(
-                        "--push-at: the step must be a whole number >= 1, got {}",
-                        v[0]
-                    );
-                }
-                if !(v[1].is_finite() && v[1] >= 0.0) {
-                    bail!(
-                        "--push-at: the time into the step must be >= 0 s, got {}",
-                        v[1]
-                    );
-                }
-                (v[0] as usize, v[1])
-            }
-        };
-        Ok(Some(Push::new(impulse, step, t)))
-    }
-
-    /// The terrain of `--terrain` and `--terrain-seed`.
-    pub fn terrain(&self) -> Result<Option<Terrain>> {
-        let Some(amplitude) = self.terrain else {
-            return Ok(None);
-        };
-        if !(amplitude.is_finite() && amplitude >= 0.0) {
-            bail!("--terrain: must be a finite height >= 0 in m, got {amplitude}");
-        }
-        Ok(Some(Terrain {
-            amplitude,
-            seed: self.terrain_seed,
-        }))
-    }
-
-    /// Checks the flags and sets the walk's push and terrain; returns the noise.
-    pub fn apply(&self, cfg: &mut WalkConfig) -> Result<Option<StateNoise>> {
-        cfg.push = self.push()?;
-        cfg.terrain = self.terrain()?;
-        if let Some(p) = &cfg.push {
-            if p.step > cfg.steps {
-                bail!(
-                    "--push-at: step {} is beyond the walk's {} steps",
-                    p.step,
-                    cfg.steps
-                );
-            }
-        }
-        self.noise()
-    }
 }
 
 /// `f` when it is a finite force, else an error naming `flag`.
@@ -178,8 +90,6 @@ pub(crate) struct EstimatorArgs {
     #[arg(long, value_enum, default_value = "none")]
     pub estimator: crate::choice::Estimator,
 }
-
-pub use biped_control::estimator::FILTERED_PLANT_DT;
 
 /// The filter's line of the text output.
 pub(crate) fn estimator_line(ekf: &EkfSettings) -> String {

@@ -13,9 +13,6 @@ use biped_control::mpc::{
 };
 use biped_control::walking::{IlqrStats, ImpactPolicy};
 use biped_dynamics::{DefaultModel as M, Model};
-use biped_sim::control::{Controller, State as SimState};
-use indicatif::ProgressBar;
-use nalgebra::Vector2;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -93,29 +90,6 @@ pub struct Args {
     // Last: the heading applies to every argument after it.
     #[command(flatten, next_help_heading = PLANT_HEADING)]
     int: walk::IntegratorArgs,
-}
-
-/// The controller behind a progress bar that advances at every impact.
-pub(crate) struct Progressed<'a, C> {
-    pub inner: C,
-    pub bar: &'a ProgressBar,
-}
-
-impl<C: Controller> Controller for Progressed<'_, C> {
-    fn reset(&mut self, step: usize, x0: &SimState) {
-        self.inner.reset(step, x0)
-    }
-    #[inline(always)]
-    fn control(&mut self, t: f64, x: &SimState, step: usize) -> Vector2<f64> {
-        self.inner.control(t, x, step)
-    }
-    fn on_impact(&mut self, step: usize, x_plus: &SimState) {
-        self.bar.set_position(step as u64);
-        self.inner.on_impact(step, x_plus)
-    }
-    fn period(&self, step: usize) -> Option<f64> {
-        self.inner.period(step)
-    }
 }
 
 pub fn run(a: Args) -> Result<()> {

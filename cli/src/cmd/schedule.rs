@@ -3,20 +3,16 @@
 //! disturbance, which no single gait survives over the whole [−51, 18] N).
 
 use crate::choice::{Player, Switch};
-use crate::cmd::mpc::Progressed;
 use crate::cmd::walk::{self, Described, Output, OutputArgs};
-use crate::perturb::{self, PerturbationArgs, FILTERED_PLANT_DT};
+use crate::perturb::{self, PerturbationArgs};
 use anyhow::{Context, Result};
-use biped_control::estimator::EkfSettings;
+use biped_app::schedule_walk::ScheduleWalkRequest;
 use biped_control::files::ParamsKind;
 use biped_control::schedule::library::{GaitPlayer, Library, LibraryError};
-use biped_control::schedule::{ForceScheduled, ScheduleSettings, ScheduledGait, SwitchAt};
+use biped_control::schedule::{ScheduledGait, SwitchAt};
 use biped_dynamics::{DefaultModel as M, Model};
-use biped_sim::control::{Controller, U_MAX};
-use biped_sim::disturbance::NoisyController;
-use biped_sim::{Integrator, Metrics, WalkConfig, Walker};
+use biped_sim::control::Controller;
 use serde_json::json;
-use std::time::Instant;
 
 /// The help heading of the plant's integrator flags.
 const PLANT_HEADING: &str =
@@ -116,76 +112,58 @@ pub fn run(a: Args) -> Result<()> {
     let x_start = a
         .x_start
         .as_deref()
-        .map(|s| walk::x_start("--x-start", s))
+        .map(|s| walk::x_start("--x-start", s).map(|x| std::array::from_fn(|i| x[i])))
         .transpose()?;
-    if !(a.band_sigmas.is_finite() && a.band_sigmas >= 0.0) {
-        anyhow::bail!(
-            "--band-sigmas: must be a finite number >= 0, got {}",
-            a.band_sigmas
-        );
-    }
-    let library = load(&a.schedule)?;
-    let (label, specs, start) = (&library.label, &library.gaits, library.start);
-    let player = GaitPlayer::from(a.controller);
-    let mpc = player == GaitPlayer::Mpc;
-    let steps = walk::steps(&a.steps, None)?;
-    let mut cfg = WalkConfig {
-        steps,
-        integrator: walk::integrator(
-            &a.int,
-            Some(Integrator::SemiImplicit {
-                dt: FILTERED_PLANT_DT,
-            }),
-        )?,
-        ..WalkConfig::default()
-    };
-    let (out_dir, anim) = a.output.resolve(
-        format!("out/schedule-walk-{label}"),
-        format!("{label} (force schedule, {})", M::NAME),
-        &mut cfg,
-    )?;
-    let noise = a.perturb.apply(&mut cfg)?;
-    let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
-    let settings = ScheduleSettings {
-        switch_at: match a.switch {
+    let request = ScheduleWalkRequest {
+        schedule: a.schedule.clone(),
+        controller: a.controller.into(),
+        switch: match a.switch {
             Switch::Tick => SwitchAt::Tick,
             Switch::Touchdown => SwitchAt::Touchdown,
         },
-        dwell_ticks: a.dwell as usize,
-        sigmas: a.band_sigmas,
-        ..ScheduleSettings::new(EkfSettings::for_sensors(sq, sdq, U_MAX))
+        dwell_ms: a.dwell,
+        band_sigmas: a.band_sigmas,
+        steps: walk::steps_flag(&a.steps)?,
+        x_start,
+        plant: a.int.request(),
+        perturbations: a
+            .perturb
+            .request(a.output.hip_force, a.output.hip_force_ramp)?,
+        sample_dt: None,
     };
-    let ocp = specs[start].params.ocp();
-    let mut sched = ForceScheduled::<_, M>::new(build(&library, player)?, &ocp, settings)
-        .map_err(|e| anyhow::anyhow!("--schedule {}: {e}", a.schedule))?;
-    let x0 = x_start.unwrap_or_else(|| specs[start].params.x0());
-    let walker = Walker::<M>::new(cfg)?;
+    // The library's label names the output folder: read it first.
+    let label = match biped_control::schedule::library::Library::load(&a.schedule) {
+        Ok(l) => l.label,
+        Err(_) => a.schedule.clone(),
+    };
+    let (out_dir, anim) = a.output.files(
+        format!("out/schedule-walk-{label}"),
+        format!("{label} (force schedule, {})", M::NAME),
+    )?;
+    let request = ScheduleWalkRequest {
+        sample_dt: out_dir.is_some().then_some(a.output.sample_dt),
+        ..request
+    };
+    let prepared = request.prepare()?;
+    if let Some(dir) = &out_dir {
+        // Before the walk: an unwritable folder would lose it.
+        crate::files::probe_dir("--out", dir)?;
+    }
+    let player = prepared.player;
+    let mpc = player == GaitPlayer::Mpc;
+    let steps = prepared.cfg.steps;
     let bar = crate::progress::bar(
         a.quiet || a.output.json || !mpc,
         "{spinner} [{elapsed_precise}] step {pos}/{len} {msg}",
     );
     bar.set_length(steps as u64);
     bar.set_message("(scheduled MPC)");
-    let clock = Instant::now();
-    let walk = match noise {
-        Some(n) => walker.run(
-            &x0,
-            &mut Progressed {
-                inner: NoisyController::new(&mut sched, n),
-                bar: &bar,
-            },
-        ),
-        None => walker.run(
-            &x0,
-            &mut Progressed {
-                inner: &mut sched,
-                bar: &bar,
-            },
-        ),
-    };
-    let wall = clock.elapsed().as_secs_f64();
+    let run = prepared.run(&mut |step| bar.set_position(step as u64))?;
     bar.finish_and_clear();
-    let metrics = Metrics::of(&walk);
+    let (walk, metrics, wall, sched) = (&run.walk, &run.metrics, run.wall, &run.sched);
+    let r = &run.prepared;
+    let (cfg, noise, x_start) = (&r.cfg, r.noise, r.x_start);
+    let (label, specs, start) = (&r.library.label, &r.library.gaits, r.library.start);
     let force = sched.filter().force();
     let sigma = sched.filter().force_sigma();
     let step_mean = sched.last_step_mean_force();
@@ -193,11 +171,11 @@ pub fn run(a: Args) -> Result<()> {
 
     let mut fields = serde_json::Map::new();
     fields.insert("controller".into(), json!("schedule"));
-    fields.insert("schedule".into(), library.report(player, &sched));
+    fields.insert("schedule".into(), run.schedule_report());
     if let Some(x) = &x_start {
         fields.insert("x_start".into(), json!(x.as_slice()));
     }
-    perturb::json_fields(&mut fields, &cfg, noise.as_ref());
+    perturb::json_fields(&mut fields, cfg, noise.as_ref());
 
     let mut footer: Vec<String> = switches
         .iter()
@@ -249,18 +227,18 @@ pub fn run(a: Args) -> Result<()> {
                 )
             })
             .chain(x_start.as_ref().map(walk::x_start_line))
-            .chain(perturb::lines(&cfg, noise.as_ref()))
+            .chain(perturb::lines(cfg, noise.as_ref()))
             .collect(),
         fields,
         footer,
     };
     let out = Output {
-        cfg: &cfg,
+        cfg,
         out_dir: out_dir.as_deref(),
         anim: &anim,
         json: a.output.json,
     };
-    walk::report::<M>(&walk, &metrics, wall, &described, &out, |dir| {
+    walk::report::<M>(walk, metrics, wall, &described, &out, |dir| {
         let path = dir.join("schedule.json");
         std::fs::write(&path, serde_json::to_string_pretty(specs)? + "\n")
             .with_context(|| format!("cannot write {}", path.display()))?;
