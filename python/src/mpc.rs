@@ -13,6 +13,7 @@ use biped_app::catalogue::IlqrSource;
 use biped_app::mpc_walk::MpcWalkRequest;
 use biped_app::{Estimator, Field, RequestError};
 use biped_control::mpc::{TickSummary, DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_TIME_BUDGET};
+use biped_control::walking::ParseNameError;
 use biped_sim::disturbance::StateNoise;
 use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
 use numpy::PyArray1;
@@ -88,11 +89,11 @@ pub fn mpc_walk(
         time_budget_ms: time_budget,
         index: choice(index, |n| {
             n.parse()
-                .map_err(|e: String| RequestError::new(Field::Index, e))
+                .map_err(|e: ParseNameError| RequestError::new(Field::Index, e.to_string()))
         })?,
         cost: choice(cost, |n| {
             n.parse()
-                .map_err(|e: String| RequestError::new(Field::Cost, e))
+                .map_err(|e: ParseNameError| RequestError::new(Field::Cost, e.to_string()))
         })?,
         plan_force,
         substeps: substeps.map(|n| whole(n, Field::Substeps, 0)).transpose()?,

@@ -47,7 +47,7 @@ use crate::ocp::{
     ocp_settings, BipedOcp, Control, DynamicsCache, OcpError, OcpReport, State, NU, NX,
 };
 use crate::periodic::{periodic_gains, PeriodicWeights};
-use crate::walking::IlqrParams;
+use crate::walking::{IlqrParams, ParseNameError};
 use box_fddp::action::{RunningData, RunningModel};
 use box_fddp::fddp::SolveSummary;
 use box_fddp::problem::ShootingProblem;
@@ -100,12 +100,16 @@ impl PlanIndex {
 }
 
 impl FromStr for PlanIndex {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ParseNameError;
+    fn from_str(s: &str) -> Result<Self, ParseNameError> {
         match s {
             "time" => Ok(PlanIndex::Time),
             "phase" => Ok(PlanIndex::Phase),
-            _ => Err(format!("`{s}` is not a plan index (time, phase)")),
+            _ => Err(ParseNameError {
+                kind: "a plan index",
+                name: s.to_string(),
+                expected: "time, phase",
+            }),
         }
     }
 }
@@ -143,12 +147,16 @@ impl MpcCost {
 }
 
 impl FromStr for MpcCost {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ParseNameError;
+    fn from_str(s: &str) -> Result<Self, ParseNameError> {
         match s {
             "task" => Ok(MpcCost::Task),
             "track" => Ok(MpcCost::Track),
-            _ => Err(format!("`{s}` is not an MPC cost (task, track)")),
+            _ => Err(ParseNameError {
+                kind: "an MPC cost",
+                name: s.to_string(),
+                expected: "task, track",
+            }),
         }
     }
 }
