@@ -187,8 +187,9 @@ def walk(
     """
 
 def request_fields(function: str) -> List[str]:
-    """The keywords of ``function`` (``"walk"``, ``"ilqr_walk"``, ``"mpc_walk"``): the fields
-    of its request in the application layer, every one of which it takes."""
+    """The keywords of ``function`` (``"walk"``, ``"ilqr_walk"``, ``"mpc_walk"``,
+    ``"schedule_walk"``): the fields of its request in the application layer, every one of
+    which it takes."""
 
 class Tuned:
     """The result of :func:`tune`."""
@@ -640,29 +641,42 @@ def schedule_walk(
     *,
     controller: str = "ilqr",
     switch: str = "tick",
-    dwell: int = 50,
+    dwell: Optional[int] = None,
     band_sigmas: float = 1.0,
     steps: Optional[int] = None,
     x_start: Optional[ArrayLike] = None,
-    noise_q: Optional[ArrayLike] = None,
-    noise_dq: Optional[ArrayLike] = None,
-    noise_seed: int = 0,
+    integrator: Optional[str] = None,
+    dt: Optional[float] = None,
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
     hip_force: float = 0.0,
     hip_force_ramp: float = 0.0,
+    noise_q: Optional[ArrayLike] = None,
+    noise_dq: Optional[ArrayLike] = None,
+    noise_seed: Optional[int] = None,
+    push: Optional[float] = None,
+    push_at: Optional[ArrayLike] = None,
+    terrain: Optional[float] = None,
+    terrain_seed: Optional[int] = None,
     sample_dt: Optional[float] = 0.002,
 ) -> ScheduleWalk:
     """Walks with a force schedule as ``biped schedule-walk`` does: the gaits of the library
     ``schedule`` (``forced``, built in: robust-0.8 and gaits planned under −20 to −51 N; or a
     schedule file of ``[[gait]]`` tables with ``params``, ``impact``, ``from``, ``to``) behind
     a Kalman filter of the state and the hip force; when the estimate leaves the active gait's
-    band, the neighbouring gait on its side takes over.
+    band, the neighbouring gait on its side takes over. The keywords are the fields of its
+    request (:func:`request_fields`).
 
     ``controller``: ``ilqr`` (each gait's impact policy) or ``mpc`` (the tracking MPC);
-    ``switch``: at any ``tick`` (at least ``dwell`` ms apart) or at a ``touchdown``;
-    ``band_sigmas``: how many standard deviations of the estimate, besides 2 N, it must leave
-    the active gait's band by;
-    ``steps``, ``x_start``, ``noise_q``, ``noise_dq``, ``noise_seed``, ``hip_force``,
-    ``hip_force_ramp``, ``sample_dt`` as for :func:`mpc_walk`."""
+    ``switch``: at any ``tick`` (at least ``dwell`` ms apart, default 50) or at a
+    ``touchdown``; ``band_sigmas``: how many standard deviations of the estimate, besides 2 N,
+    it must leave the active gait's band by; ``steps`` (default 30), ``x_start`` (default the
+    first gait's x0). The plant: semi-implicit Euler at 0.1 ms, or ``integrator`` (``dt``,
+    ``rtol``, ``atol`` as for :func:`walk`), the control held between 1 ms ticks. The
+    perturbations (``hip_force``, ``hip_force_ramp``, ``noise_q``, ``noise_dq``,
+    ``noise_seed``, ``push``, ``push_at``, ``terrain``, ``terrain_seed``) are those of
+    :func:`walk`; ``sample_dt`` as for :func:`walk`. A fall is an outcome; bad input raises
+    ValueError naming the keyword."""
 
 def transition(
     hip_force: float = -51.0,

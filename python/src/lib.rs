@@ -28,6 +28,10 @@ const REQUESTS: &[(&str, &[biped_app::Field])] = &[
     ("walk", biped_app::walk::WalkRequest::FIELDS),
     ("ilqr_walk", biped_app::ilqr_walk::IlqrWalkRequest::FIELDS),
     ("mpc_walk", biped_app::mpc_walk::MpcWalkRequest::FIELDS),
+    (
+        "schedule_walk",
+        biped_app::schedule_walk::ScheduleWalkRequest::FIELDS,
+    ),
 ];
 
 /// The keywords of a function served by the application layer: the fields of its request

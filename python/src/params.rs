@@ -16,16 +16,6 @@ pub fn to_py<T: serde::Serialize + ?Sized>(py: Python<'_>, v: &T) -> PyResult<Py
     Ok(py.import("json")?.call_method1("loads", (text,))?.unbind())
 }
 
-/// `v` if it is finite and > 0, else the flag's error.
-pub fn positive(flag: &str, v: f64) -> PyResult<f64> {
-    if !(v.is_finite() && v > 0.0) {
-        return Err(value_error(format!(
-            "{flag}: must be a finite number > 0, got {v}"
-        )));
-    }
-    Ok(v)
-}
-
 /// `v` if it is finite.
 pub fn finite(flag: &str, v: f64) -> PyResult<f64> {
     if !v.is_finite() {

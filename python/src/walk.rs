@@ -4,13 +4,12 @@
 
 use crate::arrays::to_array;
 use crate::error::{app_error, value_error};
-use crate::params::{path, positive, to_py};
+use crate::params::{path, to_py};
 use crate::request::{choice, plant, row_and_params, vector, PerturbationKeywords};
 use biped_app::walk::{Source, WalkRequest, WalkRun};
 use biped_app::{Estimator, Field, RequestError};
 use biped_control::schedule::library::GaitSpec;
 use biped_control::walking::IlqrParams;
-use biped_sim::limits::{gib, MAX_SAMPLE_BYTES};
 use biped_sim::params::Row;
 use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
 use biped_sim::{Metrics, Walk, WalkConfig, WalkParams};
@@ -41,12 +40,6 @@ pub enum Walked {
 }
 
 impl PyWalk {
-    /// The result of a walk of `params` in `wall` seconds, with the metrics of `walk`.
-    pub fn new(walk: Walk, cfg: WalkConfig, params: Walked, wall: f64) -> Self {
-        let metrics = Metrics::of(&walk);
-        Self::from_run(walk, metrics, cfg, params, wall)
-    }
-
     /// The result of a walk of the application layer, whose `metrics` are in hand.
     pub fn from_run(
         walk: Walk,
@@ -69,45 +62,6 @@ impl PyWalk {
     pub fn outcome_text(&self) -> String {
         self.walk.outcome.to_string()
     }
-}
-
-/// Sets the hip force (`--hip-force`, rising over `--hip-force-ramp`) and the trajectory's
-/// period (`--sample-dt`, none with None) of `cfg` as the tool's output flags do.
-pub fn output(
-    cfg: &mut WalkConfig,
-    hip_force: f64,
-    hip_force_ramp: f64,
-    sample_dt: Option<f64>,
-) -> PyResult<()> {
-    if !hip_force.is_finite() {
-        return Err(value_error(format!(
-            "--hip-force: must be a finite number, got {hip_force}"
-        )));
-    }
-    if !(hip_force_ramp.is_finite() && hip_force_ramp >= 0.0) {
-        return Err(value_error(format!(
-            "--hip-force-ramp: must be a finite number of seconds >= 0, got {hip_force_ramp}"
-        )));
-    }
-    cfg.hip_force = hip_force;
-    cfg.hip_force_ramp = hip_force_ramp;
-    if let Some(s) = sample_dt {
-        positive("--sample-dt", s)?;
-        cfg.output_period = Some(cfg.snap_output_period(s));
-        let bytes = cfg.sample_bytes_bound();
-        if bytes > MAX_SAMPLE_BYTES as f64 {
-            return Err(value_error(format!(
-                "--sample-dt: {s} s over {} steps (each up to the {} s step timeout) may need {} \
-                 of trajectory samples, more than the {} limit; raise --sample-dt, walk fewer \
-                 --steps or use --no-files",
-                cfg.steps,
-                cfg.step_timeout,
-                gib(bytes),
-                gib(MAX_SAMPLE_BYTES as f64)
-            )));
-        }
-    }
-    Ok(())
 }
 
 /// Where the parameters of a walk come from: a row, a file, or a `Tuned` result; and the
