@@ -29,6 +29,7 @@ pub mod ilqr_walk;
 pub mod mpc_walk;
 pub mod perturbations;
 pub mod plant;
+mod progress;
 pub mod schedule_walk;
 pub mod tracking;
 pub mod walk;

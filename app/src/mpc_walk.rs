@@ -7,6 +7,7 @@ use crate::error::{AppError, RequestError};
 use crate::field::Field;
 use crate::perturbations::{Estimator, Perturbations};
 use crate::plant::PlantRequest;
+use crate::progress::OnImpact;
 use crate::tracking::{impact_timing, residuals, ImpactTiming, PlanSummary};
 use crate::walk::{finite, sample_period, steps};
 use biped_control::estimator::{Ekf, EkfSettings};
@@ -22,7 +23,6 @@ use biped_sim::control::{Controller, State, U_MAX};
 use biped_sim::disturbance::{NoisyController, StateNoise};
 use biped_sim::limits::MIN_DT;
 use biped_sim::{Integrator, Metrics, Walk, WalkConfig, Walker};
-use nalgebra::Vector2;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -140,29 +140,6 @@ pub struct MpcWalkRun {
     pub timing: Option<ImpactTiming>,
     /// `‖x0 − x⁺‖` after every step.
     pub residuals: Vec<f64>,
-}
-
-/// The controller with a callback at every impact (a front end's progress).
-struct OnImpact<'a, C> {
-    inner: C,
-    on_step: &'a mut dyn FnMut(usize),
-}
-
-impl<C: Controller> Controller for OnImpact<'_, C> {
-    fn reset(&mut self, step: usize, x0: &State) {
-        self.inner.reset(step, x0)
-    }
-    #[inline(always)]
-    fn control(&mut self, t: f64, x: &State, step: usize) -> Vector2<f64> {
-        self.inner.control(t, x, step)
-    }
-    fn on_impact(&mut self, step: usize, x_plus: &State) {
-        (self.on_step)(step);
-        self.inner.on_impact(step, x_plus)
-    }
-    fn period(&self, step: usize) -> Option<f64> {
-        self.inner.period(step)
-    }
 }
 
 fn in_range(field: Field, v: u64, max: usize) -> Result<(), RequestError> {

@@ -6,6 +6,7 @@ use crate::error::{AppError, RequestError};
 use crate::field::Field;
 use crate::perturbations::Perturbations;
 use crate::plant::PlantRequest;
+use crate::progress::OnImpact;
 use crate::walk::{finite, sample_period, steps};
 use biped_control::estimator::{EkfSettings, FILTERED_PLANT_DT};
 use biped_control::schedule::library::{GaitPlayer, Library};
@@ -14,7 +15,6 @@ use biped_dynamics::DefaultModel as M;
 use biped_sim::control::{Controller, State, U_MAX};
 use biped_sim::disturbance::{NoisyController, StateNoise};
 use biped_sim::{Integrator, Metrics, Walk, WalkConfig, Walker};
-use nalgebra::Vector2;
 use std::time::Instant;
 
 /// A walk with a force schedule.
@@ -93,29 +93,6 @@ pub struct ScheduleWalkRun {
     pub metrics: Metrics,
     /// Wall time of the walk (s).
     pub wall: f64,
-}
-
-/// The controller with a callback at every impact (a front end's progress).
-struct OnImpact<'a, C> {
-    inner: C,
-    on_step: &'a mut dyn FnMut(usize),
-}
-
-impl<C: Controller> Controller for OnImpact<'_, C> {
-    fn reset(&mut self, step: usize, x0: &State) {
-        self.inner.reset(step, x0)
-    }
-    #[inline(always)]
-    fn control(&mut self, t: f64, x: &State, step: usize) -> Vector2<f64> {
-        self.inner.control(t, x, step)
-    }
-    fn on_impact(&mut self, step: usize, x_plus: &State) {
-        (self.on_step)(step);
-        self.inner.on_impact(step, x_plus)
-    }
-    fn period(&self, step: usize) -> Option<f64> {
-        self.inner.period(step)
-    }
 }
 
 impl ScheduleWalkRequest {
