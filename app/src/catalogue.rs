@@ -4,6 +4,7 @@
 
 use crate::error::{AppError, RequestError};
 use crate::field::Field;
+use crate::walk::stem;
 use biped_control::walking::IlqrParams;
 use std::path::{Path, PathBuf};
 
@@ -46,6 +47,17 @@ pub fn ilqr_row(field: Field, name: &str) -> Result<IlqrParams, AppError> {
     })
 }
 
+/// The plan's hip force `f` (N), when finite.
+pub fn plan_force(f: f64) -> Result<f64, RequestError> {
+    if !f.is_finite() {
+        return Err(RequestError::new(
+            Field::PlanForce,
+            format!("must be a finite force in N, got {f}"),
+        ));
+    }
+    Ok(f)
+}
+
 /// Where an iLQR controller's parameters come from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum IlqrSource {
@@ -69,6 +81,15 @@ pub struct IlqrResolved {
 }
 
 impl IlqrSource {
+    /// The label the outputs give the parameters: the row's name, the file's stem.
+    pub fn label(&self) -> String {
+        match self {
+            IlqrSource::Row(name) => name.clone(),
+            IlqrSource::File(path) => stem(path),
+            IlqrSource::Given(_, label) => label.clone(),
+        }
+    }
+
     /// The parameters (`None`: the default row), a file read by `command` (the message names
     /// it: `biped mpc-walk --params`).
     pub fn resolve(
@@ -84,13 +105,9 @@ impl IlqrSource {
                         error,
                     }
                 })?;
-                let label = path
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "params".into());
                 IlqrResolved {
                     params,
-                    label,
+                    label: stem(path),
                     is_row: false,
                 }
             }

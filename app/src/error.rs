@@ -3,6 +3,7 @@
 //! ([`AppError`]).
 
 use crate::field::Field;
+use crate::model::ModelLookupError;
 use biped_control::files::{KindError, ParamsKind};
 use biped_control::schedule::library::LibraryError;
 use std::fmt;
@@ -77,12 +78,12 @@ pub enum AppError {
         /// What was wrong with the file.
         error: KindError,
     },
-    /// A model file that cannot be read.
-    ModelFile {
+    /// A model argument that names no generated model.
+    Model {
         /// The field that named the model.
         field: Field,
-        /// The model file's error.
-        error: biped_codegen::ModelError,
+        /// What was wrong.
+        error: ModelLookupError,
     },
     /// A gait library that cannot be read, or whose gaits cannot be built.
     Library {
@@ -137,6 +138,22 @@ pub fn other_kind(flag: &str, command: &str, path: &Path, found: ParamsKind) -> 
     }
 }
 
+/// A gait library's error given to `flag`: the flag, then the file (or `: cannot read` it),
+/// then the causes, each once; a gait's parameters file of the standard controller's kind as
+/// [`other_kind`] names it.
+pub fn library_message(flag: &str, e: &LibraryError) -> String {
+    match e {
+        LibraryError::Read { .. } => format!("{flag}: {}", e.chain()),
+        LibraryError::OtherKind { at, path } => other_kind(
+            &format!("{flag} {at}: params"),
+            "biped ilqr-walk --params",
+            path,
+            ParamsKind::Standard,
+        ),
+        _ => format!("{flag} {}", e.chain()),
+    }
+}
+
 impl AppError {
     /// The message with the front end's names of the fields (`name`: [`Field::flag`] or
     /// [`Field::keyword`]), causes included.
@@ -153,23 +170,8 @@ impl AppError {
                     other_kind(name(*field).as_ref(), command, path, *found)
                 }
             },
-            AppError::ModelFile { field, error } => {
-                format!("{}: {}", name(*field).as_ref(), chain(error))
-            }
-            AppError::Library { field, error } => {
-                let flag = name(*field);
-                let flag = flag.as_ref();
-                match error {
-                    LibraryError::Read { .. } => format!("{flag}: {}", error.chain()),
-                    LibraryError::OtherKind { at, path } => other_kind(
-                        &format!("{flag} {at}: params"),
-                        "biped ilqr-walk --params",
-                        path,
-                        ParamsKind::Standard,
-                    ),
-                    _ => format!("{flag} {}", error.chain()),
-                }
-            }
+            AppError::Model { field, error } => error.message(name(*field).as_ref()),
+            AppError::Library { field, error } => library_message(name(*field).as_ref(), error),
             AppError::Schedule {
                 field,
                 spec,
@@ -185,7 +187,7 @@ impl AppError {
 
 /// `e: cause: cause…`, each cause once (a message that already ends with its cause's text
 /// does not repeat it).
-fn chain(e: &dyn std::error::Error) -> String {
+pub(crate) fn chain(e: &dyn std::error::Error) -> String {
     let mut s = e.to_string();
     let mut last = s.clone();
     let mut cause = e.source();

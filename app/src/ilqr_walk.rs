@@ -1,13 +1,13 @@
 //! `biped ilqr-walk`: walking with the report's iLQR controller `u = u* + K(x − x*)` (eq 40)
 //! on the hybrid simulator, under the request's plant, perturbations, sensors and estimator.
 
-use crate::catalogue::{IlqrResolved, IlqrSource};
+use crate::catalogue::{plan_force, IlqrResolved, IlqrSource};
 use crate::error::{AppError, RequestError};
 use crate::field::Field;
 use crate::perturbations::{sensed, Estimator, Perturbations};
 use crate::plant::PlantRequest;
 use crate::tracking::{impact_timing, residuals, ImpactTiming, PlanSummary};
-use crate::walk::{finite, sample_period, steps};
+use crate::walk::{configure, start_state, steps};
 use biped_control::estimator::EkfSettings;
 use biped_control::ocp::OcpReport;
 use biped_control::walking::{
@@ -116,35 +116,17 @@ impl IlqrWalkRequest {
 
     /// Resolves the parameters and checks every field, in the order the tool always has.
     pub fn prepare(&self) -> Result<PreparedIlqrWalk, AppError> {
-        let x_start = self
-            .x_start
-            .map(|x| finite(Field::XStart, x))
-            .transpose()?
-            .map(|x| State::from_column_slice(&x));
+        let x_start = start_state(self.x_start)?;
         let mut source = IlqrSource::resolve(self.source.as_ref(), "biped ilqr-walk --params")?;
         if let Some(i) = self.interpolation {
             source.params.interpolation = Some(i);
         }
         if let Some(f) = self.plan_force {
-            if !f.is_finite() {
-                return Err(RequestError::new(
-                    Field::PlanForce,
-                    format!("must be a finite force in N, got {f}"),
-                )
-                .into());
-            }
-            source.params.hip_force = f;
+            source.params.hip_force = plan_force(f)?;
         }
         let steps = steps(self.steps, source.params.steps)?;
         let integrator = self.plant.resolve(None)?;
-        let mut cfg = WalkConfig {
-            steps,
-            integrator,
-            ..WalkConfig::default()
-        };
-        self.perturbations.apply_force(&mut cfg)?;
-        sample_period(&mut cfg, self.sample_dt)?;
-        let noise = self.perturbations.apply(&mut cfg)?;
+        let (mut cfg, noise) = configure(steps, integrator, &self.perturbations, self.sample_dt)?;
         let ekf = self
             .estimator
             .resolve(&mut cfg, self.plant.chosen(), noise.as_ref());

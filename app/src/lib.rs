@@ -26,6 +26,7 @@ pub mod catalogue;
 pub mod error;
 pub mod field;
 pub mod ilqr_walk;
+pub mod model;
 pub mod mpc_walk;
 pub mod perturbations;
 pub mod plant;

@@ -2,14 +2,14 @@
 //! re-solved by box-FDDP at every tick over a receding horizon that crosses the impact —
 //! on the hybrid simulator, under the request's plant, perturbations, sensors and estimator.
 
-use crate::catalogue::{IlqrResolved, IlqrSource};
+use crate::catalogue::{plan_force, IlqrResolved, IlqrSource};
 use crate::error::{AppError, RequestError};
 use crate::field::Field;
 use crate::perturbations::{Estimator, Perturbations};
 use crate::plant::PlantRequest;
 use crate::progress::OnImpact;
 use crate::tracking::{impact_timing, residuals, ImpactTiming, PlanSummary};
-use crate::walk::{finite, sample_period, steps};
+use crate::walk::{configure, start_state, steps};
 use biped_control::estimator::{Ekf, EkfSettings};
 use biped_control::mpc::{
     MpcController, MpcCost, MpcError, MpcSettings, PlanIndex, TickSummary, DEFAULT_HORIZON_MARGIN,
@@ -186,21 +186,10 @@ impl MpcWalkRequest {
 
     /// Resolves the parameters and checks every field, in the order the tool always has.
     pub fn prepare(&self) -> Result<PreparedMpcWalk, AppError> {
-        let x_start = self
-            .x_start
-            .map(|x| finite(Field::XStart, x))
-            .transpose()?
-            .map(|x| State::from_column_slice(&x));
+        let x_start = start_state(self.x_start)?;
         let mut source = IlqrSource::resolve(self.source.as_ref(), "biped mpc-walk --params")?;
         if let Some(f) = self.plan_force {
-            if !f.is_finite() {
-                return Err(RequestError::new(
-                    Field::PlanForce,
-                    format!("must be a finite force in N, got {f}"),
-                )
-                .into());
-            }
-            source.params.hip_force = f;
+            source.params.hip_force = plan_force(f)?;
         }
         let params = &source.params;
         in_range(Field::Iterations, self.iterations, MAX_ITERATIONS)?;
@@ -255,14 +244,7 @@ impl MpcWalkRequest {
             .into());
         }
         let steps = steps(self.steps, params.steps)?;
-        let mut cfg = WalkConfig {
-            steps,
-            integrator: plant,
-            ..WalkConfig::default()
-        };
-        self.perturbations.apply_force(&mut cfg)?;
-        sample_period(&mut cfg, self.sample_dt)?;
-        let noise = self.perturbations.apply(&mut cfg)?;
+        let (cfg, noise) = configure(steps, plant, &self.perturbations, self.sample_dt)?;
         let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
         let ekf = (self.estimator == Estimator::Ekf).then(|| EkfSettings {
             period: settings.tick(),

@@ -7,7 +7,7 @@ use crate::field::Field;
 use crate::perturbations::Perturbations;
 use crate::plant::PlantRequest;
 use crate::progress::OnImpact;
-use crate::walk::{finite, sample_period, steps};
+use crate::walk::{configure, start_state, steps};
 use biped_control::estimator::{EkfSettings, FILTERED_PLANT_DT};
 use biped_control::schedule::library::{GaitPlayer, Library};
 use biped_control::schedule::{ForceScheduled, ScheduleSettings, SwitchAt};
@@ -123,11 +123,7 @@ impl ScheduleWalkRequest {
 
     /// Reads the library and checks every field, in the order the tool always has.
     pub fn prepare(&self) -> Result<PreparedScheduleWalk, AppError> {
-        let x_start = self
-            .x_start
-            .map(|x| finite(Field::XStart, x))
-            .transpose()?
-            .map(|x| State::from_column_slice(&x));
+        let x_start = start_state(self.x_start)?;
         if !(self.band_sigmas.is_finite() && self.band_sigmas >= 0.0) {
             return Err(RequestError::new(
                 Field::BandSigmas,
@@ -150,16 +146,10 @@ impl ScheduleWalkRequest {
             error,
         })?;
         let steps = steps(self.steps, None)?;
-        let mut cfg = WalkConfig {
-            steps,
-            integrator: self.plant.resolve(Some(Integrator::SemiImplicit {
-                dt: FILTERED_PLANT_DT,
-            }))?,
-            ..WalkConfig::default()
-        };
-        self.perturbations.apply_force(&mut cfg)?;
-        sample_period(&mut cfg, self.sample_dt)?;
-        let noise = self.perturbations.apply(&mut cfg)?;
+        let integrator = self.plant.resolve(Some(Integrator::SemiImplicit {
+            dt: FILTERED_PLANT_DT,
+        }))?;
+        let (cfg, noise) = configure(steps, integrator, &self.perturbations, self.sample_dt)?;
         let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
         let settings = ScheduleSettings {
             switch_at: self.switch,

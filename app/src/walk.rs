@@ -117,6 +117,52 @@ pub fn finite<const N: usize>(field: Field, v: [f64; N]) -> Result<[f64; N], Req
     }
 }
 
+/// The start state of `x_start` (none: the parameters' x0).
+pub fn start_state(x_start: Option<[f64; 6]>) -> Result<Option<State>, RequestError> {
+    Ok(x_start
+        .map(|x| finite(Field::XStart, x))
+        .transpose()?
+        .map(|x| State::from_column_slice(&x)))
+}
+
+/// A file's label in the outputs: its stem.
+pub fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "params".into())
+}
+
+/// The configuration of a walk of `steps` on `integrator` under `perturbations`, recording
+/// its trajectory every `sample_dt` (checked, with the walk's own rules); and the sensors'
+/// noise.
+pub fn configure(
+    steps: usize,
+    integrator: biped_sim::Integrator,
+    perturbations: &Perturbations,
+    sample_dt: Option<f64>,
+) -> Result<(WalkConfig, Option<StateNoise>), RequestError> {
+    let mut cfg = WalkConfig {
+        steps,
+        integrator,
+        ..WalkConfig::default()
+    };
+    perturbations.apply_force(&mut cfg)?;
+    sample_period(&mut cfg, sample_dt)?;
+    let noise = perturbations.apply(&mut cfg)?;
+    Ok((cfg, noise))
+}
+
+impl Source {
+    /// The label the outputs give the parameters: the row's name, the file's stem.
+    pub fn label(&self) -> String {
+        match self {
+            Source::Row(name) => name.clone(),
+            Source::File(path) => stem(path),
+            Source::Given(_, label) => label.clone(),
+        }
+    }
+}
+
 /// Steps to walk: `steps`, else `from_file`, else 30.
 pub fn steps(steps: Option<i64>, from_file: Option<usize>) -> Result<usize, RequestError> {
     match steps {
@@ -131,45 +177,6 @@ pub fn steps(steps: Option<i64>, from_file: Option<usize>) -> Result<usize, Requ
         Some(n) => Ok(n as usize),
         None => Ok(from_file.unwrap_or(30)),
     }
-}
-
-/// Resolves a model: a generated model's name, or a model file whose parameters equal
-/// those of a generated model (`field` names it in errors). Returns the model's name.
-pub fn model(field: Field, arg: Option<&str>) -> Result<&'static str, AppError> {
-    let Some(arg) = arg else {
-        return Ok(<biped_dynamics::DefaultModel as Model>::NAME);
-    };
-    if let Some(name) = biped_dynamics::MODELS.iter().find(|m| **m == arg) {
-        return Ok(name);
-    }
-    let path = Path::new(arg);
-    if !path.exists() {
-        return Err(RequestError::new(
-            field,
-            format!(
-                "`{arg}` is neither a generated model ({}) nor an existing model file",
-                biped_dynamics::MODELS.join(", ")
-            ),
-        )
-        .into());
-    }
-    let params = biped_codegen::ModelParams::from_file(path)
-        .map_err(|error| AppError::ModelFile { field, error })?;
-    for name in biped_dynamics::MODELS {
-        let p = with_model!(*name, M => M::PARAMS).expect("listed model");
-        if p.masses == params.m && p.lengths == params.l && p.gravity == params.g {
-            return Ok(name);
-        }
-    }
-    Err(RequestError::new(
-        field,
-        format!(
-            "{arg}: its parameters match no generated model ({}); put the file under model/ \
-             and rebuild so that `cargo build` generates its dynamics",
-            biped_dynamics::MODELS.join(", ")
-        ),
-    )
-    .into())
 }
 
 /// Sets the trajectory's output period `sample_dt` (snapped to the fixed step) in `cfg`,
@@ -233,11 +240,7 @@ impl WalkRequest {
 
     /// Resolves the parameters and checks every field, in the order the tool always has.
     pub fn prepare(&self) -> Result<PreparedWalk, AppError> {
-        let x_start = self
-            .x_start
-            .map(|x| finite(Field::XStart, x))
-            .transpose()?
-            .map(|x| State::from_column_slice(&x));
+        let x_start = start_state(self.x_start)?;
         let (mut params, row, label, file) = match &self.source {
             Some(Source::File(path)) => {
                 let params = biped_control::files::read_standard(path).map_err(|error| {
@@ -247,11 +250,7 @@ impl WalkRequest {
                         error,
                     }
                 })?;
-                let stem = path
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "params".into());
-                (params, None, stem, Some(path.clone()))
+                (params, None, stem(path), Some(path.clone()))
             }
             Some(Source::Given(p, label)) => ((**p).clone(), None, label.clone(), None),
             Some(Source::Row(name)) => {
@@ -290,18 +289,14 @@ impl WalkRequest {
                     }
                 }
             }
-            _ => crate::walk::model(Field::Model, self.model.as_deref())?,
+            _ => crate::model::resolve(self.model.as_deref()).map_err(|error| AppError::Model {
+                field: Field::Model,
+                error,
+            })?,
         };
         let steps = steps(self.steps, params.steps)?;
         let integrator = self.plant.resolve(params.integrator)?;
-        let mut cfg = WalkConfig {
-            steps,
-            integrator,
-            ..WalkConfig::default()
-        };
-        self.perturbations.apply_force(&mut cfg)?;
-        sample_period(&mut cfg, self.sample_dt)?;
-        let noise = self.perturbations.apply(&mut cfg)?;
+        let (mut cfg, noise) = configure(steps, integrator, &self.perturbations, self.sample_dt)?;
         let ekf = self
             .estimator
             .resolve(&mut cfg, self.plant.chosen(), noise.as_ref());

@@ -1,8 +1,7 @@
 //! Parsing of command-line values shared by the subcommands.
 
 use anyhow::{bail, Context, Result};
-use biped_control::files::{KindError, ParamsKind};
-use biped_dynamics::Model;
+use biped_control::files::KindError;
 use nalgebra::SVector;
 use std::path::Path;
 
@@ -37,31 +36,7 @@ pub fn model(arg: Option<&str>) -> Result<&'static str> {
 /// [`model`] for a value that came from `origin` (a flag, or a key of a file), which the
 /// errors name.
 pub fn model_from(origin: &str, arg: Option<&str>) -> Result<&'static str> {
-    let Some(arg) = arg else {
-        return Ok(<biped_dynamics::DefaultModel as biped_dynamics::Model>::NAME);
-    };
-    if let Some(name) = biped_dynamics::MODELS.iter().find(|m| **m == arg) {
-        return Ok(name);
-    }
-    let path = Path::new(arg);
-    if !path.exists() {
-        bail!(
-            "{origin}: `{arg}` is neither a generated model ({}) nor an existing model file",
-            biped_dynamics::MODELS.join(", ")
-        );
-    }
-    let params = biped_codegen::ModelParams::from_file(path).with_context(|| origin.to_string())?;
-    for name in biped_dynamics::MODELS {
-        let p = biped_dynamics::with_model!(*name, M => M::PARAMS).expect("listed model");
-        if p.masses == params.m && p.lengths == params.l && p.gravity == params.g {
-            return Ok(name);
-        }
-    }
-    bail!(
-        "{origin}: {arg}: its parameters match no generated model ({}); put the file under model/ \
-         and rebuild so that `cargo build` generates its dynamics",
-        biped_dynamics::MODELS.join(", ")
-    )
+    biped_app::model::resolve(arg).map_err(|e| anyhow::anyhow!(e.message(origin)))
 }
 
 /// Reads a standard-controller parameters file given to `flag` of `command`; a file of the
@@ -89,26 +64,7 @@ fn kind_error(flag: &str, command: &str, e: KindError) -> anyhow::Error {
     }
 }
 
-/// The message of a parameters file of the other controller's kind (`found`) given to `flag`
-/// of `command`: what it is, the commands that read it, and what `command` needs.
-pub fn other_kind(flag: &str, command: &str, path: &Path, found: ParamsKind) -> String {
-    match found {
-        ParamsKind::Ilqr => format!(
-            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
-             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
-             standard-controller parameters file ([controller] kind = \"standard\"), as \
-             `biped walk` and `biped tune` write it",
-            path.display()
-        ),
-        ParamsKind::Standard => format!(
-            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
-             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
-             robustness --standard`; `{command}` needs an iLQR controller parameters file \
-             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
-            path.display()
-        ),
-    }
-}
+pub use biped_app::error::other_kind;
 
 /// A clap value parser of whole numbers in `min..=max`, whose errors state the rule (clap's
 /// own says only "invalid digit found in string" for `-1`).

@@ -8,36 +8,11 @@ use biped_dynamics::model::point;
 use biped_dynamics::{with_model, Model, Trig};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use pyo3::prelude::*;
-use std::path::Path;
 
 /// Resolves a model argument as `--model` does: a generated model's name, or a model file
 /// whose parameters equal those of a generated model. `origin` names the argument.
 pub fn resolve(origin: &str, arg: Option<&str>) -> PyResult<&'static str> {
-    let Some(arg) = arg else {
-        return Ok(<biped_dynamics::DefaultModel as Model>::NAME);
-    };
-    if let Some(name) = biped_dynamics::MODELS.iter().find(|m| **m == arg) {
-        return Ok(name);
-    }
-    let models = biped_dynamics::MODELS.join(", ");
-    let path = Path::new(arg);
-    if !path.exists() {
-        return Err(value_error(format!(
-            "{origin}: `{arg}` is neither a generated model ({models}) nor an existing model file"
-        )));
-    }
-    let params = biped_codegen::ModelParams::from_file(path)
-        .map_err(|e| crate::error::from_error(Some(origin), &e))?;
-    for name in biped_dynamics::MODELS {
-        let p = with_model!(*name, M => M::PARAMS).expect("listed model");
-        if p.masses == params.m && p.lengths == params.l && p.gravity == params.g {
-            return Ok(name);
-        }
-    }
-    Err(value_error(format!(
-        "{origin}: {arg}: its parameters match no generated model ({models}); put the file under \
-         model/ and rebuild so that `cargo build` generates its dynamics"
-    )))
+    biped_app::model::resolve(arg).map_err(|e| value_error(e.message(origin)))
 }
 
 /// A generated model of the three-link biped: `Model("three_link")`, `Model("heavy_torso")`

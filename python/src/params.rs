@@ -3,7 +3,7 @@
 //! messages: the keyword `steps` is `--steps`, `params` is `--params`, …
 
 use crate::error::{from_error, value_error};
-use biped_control::files::{KindError, ParamsKind};
+use biped_control::files::KindError;
 use biped_control::schedule::library::LibraryError;
 use biped_sim::limits::MAX_STEPS;
 use biped_sim::WalkParams;
@@ -74,39 +74,11 @@ fn kind_error(flag: &str, command: &str, e: KindError) -> PyErr {
     }
 }
 
-/// A parameters file of the other controller's kind (`found`) given to `flag` of `command`,
-/// in the tool's words (`args::other_kind`).
-pub fn other_kind(flag: &str, command: &str, path: &Path, found: ParamsKind) -> String {
-    match found {
-        ParamsKind::Ilqr => format!(
-            "{flag}: {} is an iLQR controller parameters file (alpha, step, horizon), read by \
-             `biped ilqr-walk --params` and `biped robustness --ilqr`; `{command}` needs a \
-             standard-controller parameters file ([controller] kind = \"standard\"), as \
-             `biped walk` and `biped tune` write it",
-            path.display()
-        ),
-        ParamsKind::Standard => format!(
-            "{flag}: {} is a standard-controller parameters file ([controller] kind = \
-             \"standard\"), read by `biped walk --params`, `biped tune --from` and `biped \
-             robustness --standard`; `{command}` needs an iLQR controller parameters file \
-             (q0, dq0, alpha, step, horizon), as `biped ilqr-tune` writes it",
-            path.display()
-        ),
-    }
-}
+pub use biped_app::error::other_kind;
 
-/// A gait library's error as given to `flag` (`cmd::schedule::library_error`).
+/// A gait library's error as given to `flag` (the tool's words).
 pub fn library_error(flag: &str, e: &LibraryError) -> PyErr {
-    value_error(match e {
-        LibraryError::Read { .. } => format!("{flag}: {}", e.chain()),
-        LibraryError::OtherKind { at, path } => other_kind(
-            &format!("{flag} {at}: params"),
-            "biped ilqr-walk --params",
-            path,
-            ParamsKind::Standard,
-        ),
-        _ => format!("{flag} {}", e.chain()),
-    })
+    value_error(biped_app::error::library_message(flag, e))
 }
 
 /// `--steps` over the parameters file's `steps`, else 30.

@@ -103,14 +103,7 @@ pub fn run(a: Args) -> Result<()> {
         (None, Some(name)) => IlqrSource::Row(name.clone()),
         (None, None) => IlqrSource::Row(CYCLE_ROW.to_string()),
     };
-    let label = match &source {
-        IlqrSource::File(path) => path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "params".into()),
-        IlqrSource::Row(name) => name.clone(),
-        IlqrSource::Given(_, label) => label.clone(),
-    };
+    let label = source.label();
     let (out_dir, anim) = a.output.files(
         format!("out/mpc-walk-{label}"),
         format!("{label} (MPC, {})", M::NAME),

@@ -7,8 +7,7 @@ use crate::cmd::walk::{self, Described, Output, OutputArgs};
 use crate::perturb::{self, PerturbationArgs};
 use anyhow::{Context, Result};
 use biped_app::schedule_walk::ScheduleWalkRequest;
-use biped_control::files::ParamsKind;
-use biped_control::schedule::library::{GaitPlayer, Library, LibraryError};
+use biped_control::schedule::library::{GaitPlayer, Library};
 use biped_control::schedule::{ScheduledGait, SwitchAt};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::Controller;
@@ -74,21 +73,7 @@ pub(crate) fn load(spec: &str) -> Result<Library> {
     Library::load(spec).map_err(|e| anyhow::anyhow!(library_error("--schedule", &e)))
 }
 
-/// A library's error as given to `flag`: the flag, then the file (or `: cannot read` it),
-/// then the causes, each once; a gait's parameters file of the standard controller's kind as
-/// [`crate::args::other_kind`] names it.
-pub(crate) fn library_error(flag: &str, e: &LibraryError) -> String {
-    match e {
-        LibraryError::Read { .. } => format!("{flag}: {}", e.chain()),
-        LibraryError::OtherKind { at, path } => crate::args::other_kind(
-            &format!("{flag} {at}: params"),
-            "biped ilqr-walk --params",
-            path,
-            ParamsKind::Standard,
-        ),
-        _ => format!("{flag} {}", e.chain()),
-    }
-}
+pub(crate) use biped_app::error::library_message as library_error;
 
 /// The controllers of a library, played by `player`.
 pub(crate) fn build(

@@ -293,14 +293,7 @@ pub fn run(a: Args) -> Result<()> {
         (None, Some(name)) => Source::Row(name.clone()),
         (None, None) => Source::Row(DEFAULT_ROW.to_string()),
     };
-    let label = match &source {
-        Source::File(path) => path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "params".into()),
-        Source::Row(name) => name.clone(),
-        Source::Given(_, label) => label.clone(),
-    };
+    let label = source.label();
     let (out_dir, anim) = a.output.files(format!("out/walk-{label}"), String::new())?;
     let request = WalkRequest {
         source: Some(source),
