@@ -1,11 +1,13 @@
 //! Named parameter sets beyond the libraries' tables: the limit cycles `ilqr-tune` found,
 //! embedded from the top-level `presets/` folder, and how a request names an iLQR
-//! controller's parameters (a report row, a preset, a file).
+//! controller's parameters (a report row, a preset, a file), and the standard controllers
+//! matched to their speed.
 
 use crate::error::{AppError, RequestError};
 use crate::field::Field;
 use crate::walk::stem;
 use biped_control::walking::IlqrParams;
+use biped_sim::WalkParams;
 use std::path::{Path, PathBuf};
 
 /// Limit cycles found by `biped ilqr-tune` (name, file under `presets/`, text): from
@@ -128,4 +130,79 @@ impl IlqrSource {
             },
         })
     }
+}
+
+/// Standard controllers tuned by `biped tune` to the steady velocity of an iLQR gait (name,
+/// file under `presets/`, text): the robustness comparison's partners at matched speed.
+pub const STANDARD_PRESETS: [(&str, &str, &str); 3] = [
+    (
+        "matched-0.88",
+        "presets/standard-matched-0.88.toml",
+        include_str!("../../presets/standard-matched-0.88.toml"),
+    ),
+    (
+        "matched-0.63",
+        "presets/standard-matched-0.63.toml",
+        include_str!("../../presets/standard-matched-0.63.toml"),
+    ),
+    (
+        "matched-0.8",
+        "presets/standard-matched-0.8.toml",
+        include_str!("../../presets/standard-matched-0.8.toml"),
+    ),
+];
+
+/// Whether `spec` names a file: one that exists, or a `.toml` name (whose absence is then
+/// reported as a file that cannot be read).
+fn is_file(spec: &str) -> bool {
+    Path::new(spec).exists() || spec.ends_with(".toml")
+}
+
+/// iLQR parameters named by `field` of `command` (`biped robustness --ilqr`): a file, else a
+/// report row or a limit-cycle preset.
+pub fn ilqr_spec(field: Field, command: &'static str, spec: &str) -> Result<IlqrParams, AppError> {
+    if is_file(spec) {
+        return biped_control::files::read_ilqr(Path::new(spec)).map_err(|error| {
+            AppError::ParamsFile {
+                field,
+                command,
+                error,
+            }
+        });
+    }
+    ilqr_row(field, spec)
+}
+
+/// Standard-controller parameters named by `field` of `command` (`biped robustness
+/// --standard`): a preset ([`STANDARD_PRESETS`]), a Table 1 row or a file.
+pub fn standard_spec(
+    field: Field,
+    command: &'static str,
+    spec: &str,
+) -> Result<WalkParams, AppError> {
+    if let Some((name, file, text)) = STANDARD_PRESETS.iter().find(|p| p.0 == spec) {
+        return WalkParams::from_toml(text, Path::new(file))
+            .map_err(|e| RequestError::new(field, format!("preset {name}: {e}")).into());
+    }
+    if let Some(r) = biped_sim::row(spec) {
+        return Ok(r.params());
+    }
+    if is_file(spec) {
+        return biped_control::files::read_standard(Path::new(spec)).map_err(|error| {
+            AppError::ParamsFile {
+                field,
+                command,
+                error,
+            }
+        });
+    }
+    Err(RequestError::new(
+        field,
+        format!(
+            "`{spec}` is not a file, a Table 1 row ({}) or a preset ({})",
+            biped_sim::params::row_names().join(", "),
+            STANDARD_PRESETS.map(|p| p.0).join(", ")
+        ),
+    )
+    .into())
 }

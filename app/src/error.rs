@@ -103,6 +103,14 @@ pub enum AppError {
     },
     /// The walk's configuration (never a simulation failure: those are outcomes).
     Walk(biped_sim::WalkError),
+    /// Parameters that cannot serve the request (a controller that cannot be built from
+    /// them, a gait that does not complete its unperturbed walk); the message names them.
+    Unfit {
+        /// The field that named the parameters.
+        field: Field,
+        /// What was wrong, naming the parameters.
+        message: String,
+    },
 }
 
 impl From<RequestError> for AppError {
@@ -181,6 +189,7 @@ impl AppError {
                 None => message.clone(),
             },
             AppError::Walk(e) => chain(e),
+            AppError::Unfit { message, .. } => message.clone(),
         }
     }
 }

@@ -80,11 +80,23 @@ pub enum Field {
     Dwell,
     /// Standard deviations of the estimate that leave a band.
     BandSigmas,
+    /// iLQR controller parameters (a file, a report row or a preset).
+    Ilqr,
+    /// Standard-controller parameters (a file, a Table 1 row or a preset).
+    Standard,
+    /// Seeds per perturbation level.
+    Seeds,
+    /// The controllers of a perturbation suite.
+    Controllers,
+    /// The gaits of a perturbation suite.
+    Gaits,
+    /// The plant of a model-mismatch walk.
+    Mismatch,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 38] = [
+    pub const ALL: [Field; 44] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -123,6 +135,12 @@ impl Field {
         Field::Switch,
         Field::Dwell,
         Field::BandSigmas,
+        Field::Ilqr,
+        Field::Standard,
+        Field::Seeds,
+        Field::Controllers,
+        Field::Gaits,
+        Field::Mismatch,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -166,6 +184,12 @@ impl Field {
             Field::Switch => "switch",
             Field::Dwell => "dwell",
             Field::BandSigmas => "band_sigmas",
+            Field::Ilqr => "ilqr",
+            Field::Standard => "standard",
+            Field::Seeds => "seeds",
+            Field::Controllers => "controllers",
+            Field::Gaits => "gaits",
+            Field::Mismatch => "mismatch",
         }
     }
 
@@ -210,6 +234,12 @@ impl Field {
             Field::Switch => "--switch",
             Field::Dwell => "--dwell",
             Field::BandSigmas => "--band-sigmas",
+            Field::Ilqr => "--ilqr",
+            Field::Standard => "--standard",
+            Field::Seeds => "--seeds",
+            Field::Controllers => "--controllers",
+            Field::Gaits => "--gaits",
+            Field::Mismatch => "--mismatch",
         }
     }
 }

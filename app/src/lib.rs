@@ -17,7 +17,9 @@
 //! * [`ilqr_walk`]: `biped ilqr-walk`, the iLQR controller (eq 40) on the hybrid simulator;
 //! * [`mpc_walk`]: `biped mpc-walk`, the MPC controller on the hybrid simulator;
 //! * [`schedule_walk`]: `biped schedule-walk`, gaits planned under hip forces, switched on
-//!   the force a filter estimates.
+//!   the force a filter estimates;
+//! * [`robustness`]: `biped robustness`, the perturbation tests of report §3.5.1, for the
+//!   matched pairs or the suite of every controller.
 //!
 //! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
 //! checks its options against that list, so that no option exists in one and not the other.
@@ -31,6 +33,7 @@ pub mod mpc_walk;
 pub mod perturbations;
 pub mod plant;
 mod progress;
+pub mod robustness;
 pub mod schedule_walk;
 pub mod tracking;
 pub mod walk;

@@ -159,3 +159,22 @@ impl std::fmt::Display for Estimator {
         f.write_str(self.name())
     }
 }
+
+/// `--estimator` of `robustness --controllers`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SuiteEstimator {
+    None,
+    Ekf,
+    Both,
+}
+
+impl From<SuiteEstimator> for biped_app::robustness::SuiteEstimators {
+    fn from(e: SuiteEstimator) -> Self {
+        use biped_app::robustness::SuiteEstimators as S;
+        match e {
+            SuiteEstimator::None => S::None,
+            SuiteEstimator::Ekf => S::Ekf,
+            SuiteEstimator::Both => S::Both,
+        }
+    }
+}

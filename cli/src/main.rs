@@ -202,4 +202,12 @@ mod parity {
     fn mpc_walk_options_are_the_mpc_walk_requests_fields() {
         same_options("mpc-walk", biped_app::mpc_walk::MpcWalkRequest::FIELDS);
     }
+
+    #[test]
+    fn robustness_options_are_the_robustness_requests_fields() {
+        same_options(
+            "robustness",
+            biped_app::robustness::RobustnessRequest::FIELDS,
+        );
+    }
 }

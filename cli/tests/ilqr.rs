@@ -539,6 +539,24 @@ fn bad_input_is_named() {
             needles: &["--controllers"],
         },
         BadInput {
+            label: "an unknown estimator setting of the suite",
+            files: &[],
+            args: &[
+                "robustness",
+                "--controllers",
+                "standard",
+                "--estimator",
+                "kalman",
+            ],
+            needles: &["--estimator", "kalman", "none, ekf, both"],
+        },
+        BadInput {
+            label: "the pairs' impact policy with the suite",
+            files: &[],
+            args: &["robustness", "--controllers", "ilqr", "--impact", "hold"],
+            needles: &["--impact", "--controllers"],
+        },
+        BadInput {
             label: "the schedule without its 0.8 gait",
             files: &[],
             args: &[

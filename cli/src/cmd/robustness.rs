@@ -1,42 +1,15 @@
 //! `biped robustness`: the standard and the iLQR controller at matched speed — cost of
-//! transport, and the perturbation tests of report §3.5.1 (joint-state noise, hip force).
+//! transport, and the perturbation tests of report §3.5.1 (joint-state noise, hip force) —
+//! or, with `--controllers`, the suite of every controller ([`crate::cmd::suite`]). The
+//! tests are `biped_app::robustness`'s; this module parses and renders.
 
-use anyhow::{bail, Result};
-use biped_control::robustness::{
-    limits, Limits, RobustnessSettings, REPORT_FORCE, REPORT_SIGMA_DQ, REPORT_SIGMA_Q,
+use anyhow::Result;
+use biped_app::robustness::{
+    PairReport, PairsReport, Progress, RobustnessReport, RobustnessRequest,
 };
-use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
+use biped_control::robustness::{REPORT_FORCE, REPORT_SIGMA_DQ, REPORT_SIGMA_Q};
 use biped_dynamics::DefaultModel as M;
-use biped_sim::{Metrics, WalkConfig, WalkParams, Walker};
 use indicatif::ProgressBar;
-use serde_json::json;
-use std::path::Path;
-
-/// Standard controllers tuned by `biped tune` to the steady velocity of an iLQR preset:
-/// (`--standard` name, file, text).
-pub const STANDARD_PRESETS: [(&str, &str, &str); 3] = [
-    (
-        "matched-0.88",
-        "presets/standard-matched-0.88.toml",
-        include_str!("../../../presets/standard-matched-0.88.toml"),
-    ),
-    (
-        "matched-0.63",
-        "presets/standard-matched-0.63.toml",
-        include_str!("../../../presets/standard-matched-0.63.toml"),
-    ),
-    (
-        "matched-0.8",
-        "presets/standard-matched-0.8.toml",
-        include_str!("../../../presets/standard-matched-0.8.toml"),
-    ),
-];
-
-/// The default pairs at matched speed: (iLQR preset, standard preset).
-pub(crate) const PAIRS: [(&str, &str); 2] = [
-    ("vel-0.877-cycle", "matched-0.88"),
-    ("freq-1.7-cycle", "matched-0.63"),
-];
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -77,8 +50,8 @@ pub struct Args {
     gaits: String,
     /// State estimator of the suite: none, ekf (an extended Kalman filter for the report's
     /// sensor noise, at 1 kHz) or both.
-    #[arg(long, default_value = "both", requires = "controllers")]
-    estimator: String,
+    #[arg(long, value_enum, default_value = "both", requires = "controllers")]
+    estimator: crate::choice::SuiteEstimator,
     /// Plant of the suite's model-mismatch walk (the controllers stay designed for
     /// three_link).
     #[arg(
@@ -92,9 +65,9 @@ pub struct Args {
     /// out/robustness].
     #[arg(long, value_name = "DIR", requires = "controllers")]
     out: Option<std::path::PathBuf>,
-    /// iLQR impact policy.
-    #[arg(long, default_value = "periodic", value_enum)]
-    impact: crate::choice::Impact,
+    /// iLQR impact policy of the matched pairs [default: periodic].
+    #[arg(long, value_enum, conflicts_with = "controllers")]
+    impact: Option<crate::choice::Impact>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -103,110 +76,65 @@ pub struct Args {
     json: bool,
 }
 
-pub(crate) fn ilqr_params(arg: &str) -> Result<IlqrParams> {
-    let path = Path::new(arg);
-    if path.exists() || arg.ends_with(".toml") {
-        return crate::args::ilqr_params("--ilqr", "biped robustness --ilqr", path);
+/// The progress bar's prefix and position.
+pub(crate) struct Bar<'a>(pub &'a ProgressBar);
+
+impl Progress for Bar<'_> {
+    fn stage(&self, label: String) {
+        self.0.set_prefix(label);
     }
-    crate::cmd::ilqr::row_params("--ilqr", arg)
+    fn walks(&self, n: usize) {
+        self.0.set_position(n as u64);
+    }
 }
 
-pub(crate) fn standard_params(arg: &str) -> Result<WalkParams> {
-    if let Some((_, file, text)) = STANDARD_PRESETS.iter().find(|p| p.0 == arg) {
-        return Ok(WalkParams::from_toml(text, Path::new(file))?);
-    }
-    if let Some(r) = biped_sim::row(arg) {
-        return Ok(r.params());
-    }
-    let path = Path::new(arg);
-    if path.exists() || arg.ends_with(".toml") {
-        return crate::args::standard_params("--standard", "biped robustness --standard", path);
-    }
-    bail!(
-        "--standard: `{arg}` is not a file, a Table 1 row ({}) or a preset ({})",
-        biped_sim::params::row_names().join(", "),
-        STANDARD_PRESETS.map(|p| p.0).join(", ")
-    )
-}
-
-/// The (iLQR, standard) pairs to compare.
-fn pairs(a: &Args) -> Vec<(String, String)> {
-    match (&a.ilqr, &a.standard) {
-        (None, None) => PAIRS
-            .iter()
-            .map(|(i, s)| (i.to_string(), s.to_string()))
-            .collect(),
-        (i, s) => {
-            let i = i.clone().unwrap_or_else(|| PAIRS[0].0.to_string());
-            let s = s.clone().unwrap_or_else(|| {
-                PAIRS
-                    .iter()
-                    .find(|p| p.0 == i)
-                    .map_or(PAIRS[0].1, |p| p.1)
-                    .to_string()
-            });
-            vec![(i, s)]
-        }
+/// The request of the arguments.
+fn request(a: &Args) -> RobustnessRequest {
+    let list = |s: &str| s.split(',').map(str::to_string).collect::<Vec<_>>();
+    let suite = a.controllers.is_some();
+    RobustnessRequest {
+        ilqr: a.ilqr.clone(),
+        standard: a.standard.clone(),
+        steps: Some(a.steps as i64),
+        seeds: Some(a.seeds as i64),
+        iterations: a.iterations.map(|n| n as i64),
+        controllers: a.controllers.as_deref().map(list),
+        gaits: suite.then(|| list(&a.gaits)),
+        estimator: suite.then(|| a.estimator.into()),
+        mismatch: suite.then(|| a.mismatch.clone()),
+        impact: a.impact.map(Into::into),
     }
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let policy = ImpactPolicy::from(a.impact);
-    if let Some(list) = &a.controllers {
-        let bar = crate::progress::bar(
-            a.quiet || a.json,
-            "{spinner} {prefix} [{elapsed_precise}] {pos} walks",
-        );
-        let choice = crate::cmd::suite::Choice {
-            controllers: list.clone(),
-            gaits: a.gaits.clone(),
-            estimator: a.estimator.clone(),
-            mismatch: a.mismatch.clone(),
-            steps: a.steps as usize,
-            seeds: a.seeds,
-            iterations: a.iterations.unwrap_or(6) as usize,
-            out: Some(a.out.clone().unwrap_or_else(|| "out/robustness".into())),
-            json: a.json,
-        };
-        return crate::cmd::suite::run(choice, &bar);
+    let prepared = request(&a).prepare()?;
+    if let biped_app::robustness::PreparedRobustness::Suite(_) = &prepared {
+        let out = a.out.clone().unwrap_or_else(|| "out/robustness".into());
+        return crate::cmd::suite::run(&prepared, &out, a.json, a.quiet);
     }
-    let settings = RobustnessSettings {
-        steps: a.steps as usize,
-        seeds: (1..=a.seeds).collect(),
-        iterations: a.iterations.unwrap_or(10) as usize,
-        ..RobustnessSettings::default()
-    };
-    let mut inputs = Vec::new();
-    for (i, s) in pairs(&a) {
-        inputs.push((i.clone(), s.clone(), ilqr_params(&i)?, standard_params(&s)?));
-    }
-    let hidden = a.quiet || a.json;
-    let bar = crate::progress::bar(hidden, "{spinner} {prefix} [{elapsed_precise}] {pos} walks");
-    let mut results = Vec::new();
-    for (iname, sname, ilqr, standard) in &inputs {
-        results.push(compare(
-            iname, sname, ilqr, standard, policy, &settings, &bar,
-        )?);
-    }
+    let bar = crate::progress::bar(
+        a.quiet || a.json,
+        "{spinner} {prefix} [{elapsed_precise}] {pos} walks",
+    );
+    let report = prepared.run(&Bar(&bar))?;
     bar.finish_and_clear();
+    let RobustnessReport::Pairs(r) = &report else {
+        unreachable!("prepared as pairs")
+    };
     if a.json {
-        let j = json!({
-            "steps": settings.steps, "seeds": settings.seeds, "bisection_iterations": settings.iterations,
-            "max_scale": settings.max_scale, "max_force": settings.max_force,
-            "reference_sigma_q": REPORT_SIGMA_Q, "reference_sigma_dq": REPORT_SIGMA_DQ,
-            "impact_policy": policy,
-            "pairs": results,
-            "report_ilqr": { "sigma_q": REPORT_SIGMA_Q, "sigma_dq": REPORT_SIGMA_DQ, "hip_force_n": REPORT_FORCE, "cot_change": [-0.4, -0.3] },
-        });
-        outln!("{}", serde_json::to_string_pretty(&j)?)?;
+        outln!("{}", serde_json::to_string_pretty(&report.to_json())?)?;
         return Ok(());
     }
+    print_pairs(r)
+}
+
+fn print_pairs(r: &PairsReport) -> Result<()> {
     outln!(
         "{} steps on model {}, dopri (rtol 1e-8, atol 1e-10); noise σ = s·σ_ref with σ_ref = σ_q {:?} rad, σ_q̇ {:?} rad/s, clipped at ±3σ, all of {} seeds; bisection {} iterations",
-        settings.steps, walk_model(), REPORT_SIGMA_Q, REPORT_SIGMA_DQ, settings.seeds.len(), settings.iterations
+        r.steps, walk_model(), REPORT_SIGMA_Q, REPORT_SIGMA_DQ, r.seeds.len(), r.bisection_iterations
     )?;
-    for r in &results {
-        print_pair(r)?;
+    for p in &r.pairs {
+        print_pair(p)?;
     }
     outln!(
         "\nreport's iLQR: s = 1 (σ_q {:?}, σ_q̇ {:?}), hip force [{}, {}] N, CoT 30–40 % lower",
@@ -219,64 +147,7 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
-/// Both controllers at matched speed: their walks and perturbation limits.
-pub(crate) fn compare(
-    iname: &str,
-    sname: &str,
-    ilqr: &IlqrParams,
-    standard: &WalkParams,
-    policy: ImpactPolicy,
-    settings: &RobustnessSettings,
-    bar: &ProgressBar,
-) -> Result<serde_json::Value> {
-    let cfg = WalkConfig {
-        steps: settings.steps,
-        ..WalkConfig::default()
-    };
-    let walker = Walker::<M>::new(cfg)?;
-    let mut std_ctrl = standard.controller.build();
-    let std_walk = walker.run(&standard.x0(), &mut std_ctrl);
-    let mut ilqr_ctrl = IlqrController::<M>::new(ilqr, policy)
-        .map_err(|e| anyhow::anyhow!("iLQR parameters {iname}: {e}"))?;
-    let ilqr_walk = walker.run(&ilqr.x0(), &mut ilqr_ctrl);
-    for (name, w) in [(sname, &std_walk), (iname, &ilqr_walk)] {
-        if !w.outcome.is_completed() {
-            bail!(
-                "{name} does not complete {} steps unperturbed: {}",
-                settings.steps,
-                w.outcome
-            );
-        }
-    }
-    let (ms, mi) = (Metrics::of(&std_walk), Metrics::of(&ilqr_walk));
-    bar.set_prefix(format!("standard {sname}"));
-    let l_std = limits::<M, _>(&mut std_ctrl, &standard.x0(), settings, |n| {
-        bar.set_position(n as u64)
-    })?;
-    bar.set_prefix(format!("iLQR {iname}"));
-    let l_ilqr = limits::<M, _>(&mut ilqr_ctrl, &ilqr.x0(), settings, |n| {
-        bar.set_position(n as u64)
-    })?;
-    let side = |name: &str, m: &Metrics, l: &Limits| {
-        json!({
-            "name": name, "velocity": m.steady.velocity, "cot": m.cot, "step_length": m.steady.step_length,
-            "limits": {
-                "angle_scale": l.angle_scale, "sigma_q_angles_only": Limits::sigma_q(l.angle_scale),
-                "velocity_scale": l.velocity_scale, "sigma_dq_velocities_only": Limits::sigma_dq(l.velocity_scale),
-                "both_scale": l.both_scale, "impact_scale": l.impact_scale,
-                "hip_force_n": [l.force_backward, l.force_forward], "walks": l.walks,
-            },
-        })
-    };
-    Ok(json!({
-        "standard": side(sname, &ms, &l_std),
-        "ilqr": side(iname, &mi, &l_ilqr),
-        "cot_change_ilqr_vs_standard": (mi.cot - ms.cot) / ms.cot,
-    }))
-}
-
-fn print_pair(r: &serde_json::Value) -> Result<()> {
-    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+fn print_pair(r: &PairReport) -> Result<()> {
     outln!()?;
     outln!(
         "{:<22} {:>8} {:>9} {:>7} | {:>6} {:>10} {:>6} {:>6} {:>16}",
@@ -290,29 +161,24 @@ fn print_pair(r: &serde_json::Value) -> Result<()> {
         "x+",
         "hip force (N)"
     )?;
-    for (kind, label) in [("standard", "standard"), ("ilqr", "iLQR")] {
-        let c = &r[kind];
-        let l = &c["limits"];
+    for (c, label) in [(&r.standard, "standard"), (&r.ilqr, "iLQR")] {
+        let l = &c.limits;
         outln!(
             "{:<22} {:>8.4} {:>9.2} {:>7.4} | {:>6.3} {:>10.3} {:>6.3} {:>6.3} {:>16}",
-            format!("{label} {}", c["name"].as_str().unwrap_or("")),
-            f(&c["velocity"]),
-            f(&c["cot"]),
-            f(&c["step_length"]),
-            f(&l["angle_scale"]),
-            f(&l["velocity_scale"]),
-            f(&l["both_scale"]),
-            f(&l["impact_scale"]),
-            format!(
-                "[{:.1}, {:.1}]",
-                f(&l["hip_force_n"][0]),
-                f(&l["hip_force_n"][1])
-            )
+            format!("{label} {}", c.name),
+            c.velocity,
+            c.cot,
+            c.step_length,
+            l.angle_scale,
+            l.velocity_scale,
+            l.both_scale,
+            l.impact_scale,
+            format!("[{:.1}, {:.1}]", l.hip_force_n[0], l.hip_force_n[1])
         )?;
     }
     outln!(
         "iLQR cost of transport {:+.1} % against the standard controller",
-        100.0 * f(&r["cot_change_ilqr_vs_standard"])
+        100.0 * r.cot_change_ilqr_vs_standard
     )?;
     Ok(())
 }

@@ -8,9 +8,8 @@ use crate::perturb::{self, PerturbationArgs};
 use anyhow::{Context, Result};
 use biped_app::schedule_walk::ScheduleWalkRequest;
 use biped_control::schedule::library::{GaitPlayer, Library};
-use biped_control::schedule::{ScheduledGait, SwitchAt};
+use biped_control::schedule::SwitchAt;
 use biped_dynamics::{DefaultModel as M, Model};
-use biped_sim::control::Controller;
 use serde_json::json;
 
 /// The help heading of the plant's integrator flags.
@@ -18,7 +17,7 @@ const PLANT_HEADING: &str =
     "Plant [default: semi-implicit Euler at 0.1 ms; the walker stops at every 1 ms tick]";
 
 /// The horizon of the scheduled tracking MPC (s), the suite's.
-pub const MPC_HORIZON: f64 = crate::cmd::suite::TRACK_HORIZON;
+pub const MPC_HORIZON: f64 = biped_app::robustness::TRACK_HORIZON;
 const _: () = assert!(MPC_HORIZON == biped_control::schedule::library::MPC_HORIZON);
 
 #[derive(clap::Args)]
@@ -74,14 +73,6 @@ pub(crate) fn load(spec: &str) -> Result<Library> {
 }
 
 pub(crate) use biped_app::error::library_message as library_error;
-
-/// The controllers of a library, played by `player`.
-pub(crate) fn build(
-    library: &Library,
-    player: GaitPlayer,
-) -> Result<Vec<ScheduledGait<Box<dyn Controller + Send>>>> {
-    library.build(player).map_err(|e| anyhow::anyhow!("{e}"))
-}
 
 /// The band in words: `[−25, −10) N`, `≥ −10 N`, `< −45.5 N`.
 fn band_text(b: (f64, f64)) -> String {

@@ -1,385 +1,45 @@
 //! `biped robustness --controllers …`: the perturbation suite of every controller at two
 //! speeds — measurement noise, constant hip force each way, pushes, uneven terrain and a
-//! plant the controller was not designed for — as a table, JSON and a bar chart.
+//! plant the controller was not designed for — as a table, JSON and a bar chart. The suite
+//! is `biped_app::robustness`'s; this module renders it.
 
-use anyhow::{bail, Context, Result};
-use biped_control::estimator::{Ekf, EkfSettings};
-use biped_control::mpc::{
-    MpcController, MpcCost, MpcSettings, PlanIndex, DEFAULT_HORIZON_MARGIN, DEFAULT_SUBSTEPS,
-};
-use biped_control::robustness::{
-    suite, SuiteLimits, SuiteSettings, REPORT_FORCE, REPORT_SIGMA_DQ, REPORT_SIGMA_Q,
-};
-use biped_control::schedule::library::GaitPlayer;
-use biped_control::schedule::{ForceScheduled, ScheduleSettings};
-use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy};
-use biped_dynamics::{with_model, DefaultModel as M};
-use biped_sim::control::{Controller, U_MAX};
-use biped_sim::{Integrator, Metrics, WalkConfig, WalkParams, Walker};
+use anyhow::{Context, Result};
+use biped_app::robustness::{PreparedRobustness, RobustnessReport, SuiteRow};
+use biped_control::robustness::{SuiteLimits, REPORT_FORCE, REPORT_SIGMA_DQ, REPORT_SIGMA_Q};
 use plotters::prelude::*;
-use serde::Serialize;
-use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// The gaits of the suite: (name, iLQR/MPC preset, standard preset).
-pub const GAITS: [(&str, &str, &str); 2] = [
-    ("0.88", "vel-0.877-cycle", "matched-0.88"),
-    ("0.8", "robust-0.8", "matched-0.8"),
-];
-
-/// The controllers `--controllers` names; `ilqr` is every impact policy, `mpc` both costs.
-pub const CONTROLLERS: [&str; 10] = [
-    "standard",
-    "ilqr",
-    "ilqr-hold",
-    "ilqr-periodic",
-    "ilqr-replan",
-    "mpc",
-    "mpc-task",
-    "mpc-track",
-    "scheduled",
-    "scheduled-mpc",
-];
-
-/// The estimator settings of a controller's rows at `gait`: the schedule's library is built
-/// on robust-0.8 (the 0.8 m/s gait) and carries its own filter, so it has one row there.
-fn rows_of(kind: Kind, gait: &str, estimators: &[bool]) -> Vec<bool> {
-    match kind {
-        Kind::Scheduled(_) if gait != SCHEDULED_GAIT => vec![],
-        Kind::Scheduled(_) => vec![true],
-        _ => estimators.to_vec(),
-    }
-}
-
-/// The gait the force schedule is run at.
-const SCHEDULED_GAIT: &str = "0.8";
-
-/// The horizon of the tracking MPC (s): short of the impact for most of a step, ending on
-/// the periodic value function.
-pub const TRACK_HORIZON: f64 = 0.1;
-
-/// A controller of the suite.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Kind {
-    Standard,
-    Ilqr(ImpactPolicy),
-    Mpc(MpcCost),
-    /// The built-in force schedule (`schedule-walk`), its gaits played by the iLQR
-    /// controller or the tracking MPC, behind its own filter of the force.
-    Scheduled(GaitPlayer),
-}
-
-impl Kind {
-    fn name(&self) -> String {
-        match self {
-            Kind::Standard => "standard".into(),
-            Kind::Ilqr(p) => format!("ilqr-{p}"),
-            Kind::Mpc(MpcCost::Task) => "mpc-task".into(),
-            Kind::Mpc(MpcCost::Track) => "mpc-track".into(),
-            Kind::Scheduled(GaitPlayer::Ilqr) => "scheduled".into(),
-            Kind::Scheduled(GaitPlayer::Mpc) => "scheduled-mpc".into(),
-        }
-    }
-}
-
-/// The suite's choices from the command line.
-pub(crate) struct Choice {
-    pub controllers: String,
-    pub gaits: String,
-    pub estimator: String,
-    pub mismatch: String,
-    pub steps: usize,
-    pub seeds: u64,
-    pub iterations: usize,
-    pub out: Option<PathBuf>,
-    pub json: bool,
-}
-
-fn kinds(list: &str) -> Result<Vec<Kind>> {
-    let mut v = Vec::new();
-    for name in list.split(',').map(str::trim) {
-        let add: Vec<Kind> = match name {
-            "standard" => vec![Kind::Standard],
-            "ilqr" => vec![
-                Kind::Ilqr(ImpactPolicy::Hold),
-                Kind::Ilqr(ImpactPolicy::Periodic),
-                Kind::Ilqr(ImpactPolicy::Replan),
-            ],
-            "mpc" => vec![Kind::Mpc(MpcCost::Task), Kind::Mpc(MpcCost::Track)],
-            "mpc-task" => vec![Kind::Mpc(MpcCost::Task)],
-            "mpc-track" => vec![Kind::Mpc(MpcCost::Track)],
-            "scheduled" => vec![Kind::Scheduled(GaitPlayer::Ilqr)],
-            "scheduled-mpc" => vec![Kind::Scheduled(GaitPlayer::Mpc)],
-            n => match n.strip_prefix("ilqr-").map(str::parse::<ImpactPolicy>) {
-                Some(Ok(p)) => vec![Kind::Ilqr(p)],
-                _ => bail!(
-                    "--controllers: `{name}` is not a controller ({})",
-                    CONTROLLERS.join(", ")
-                ),
-            },
-        };
-        for k in add {
-            if !v.contains(&k) {
-                v.push(k);
-            }
-        }
-    }
-    Ok(v)
-}
-
-fn gaits(list: &str) -> Result<Vec<(&'static str, &'static str, &'static str)>> {
-    list.split(',')
-        .map(str::trim)
-        .map(|g| {
-            GAITS.iter().copied().find(|x| x.0 == g).with_context(|| {
-                format!(
-                    "--gaits: `{g}` is not a gait of the suite ({})",
-                    GAITS.map(|x| x.0).join(", ")
-                )
-            })
-        })
-        .collect()
-}
-
-fn estimators(s: &str) -> Result<Vec<bool>> {
-    Ok(match s {
-        "none" => vec![false],
-        "ekf" => vec![true],
-        "both" => vec![false, true],
-        _ => bail!("--estimator: `{s}` is not one of none, ekf, both"),
-    })
-}
-
-/// One row of the suite.
-#[derive(Serialize)]
-struct Row {
-    gait: &'static str,
-    controller: String,
-    estimator: &'static str,
-    params: &'static str,
-    plant: String,
-    velocity: f64,
-    cot: f64,
-    limits: SuiteLimits,
-    mismatch: Mismatch,
-}
-
-impl Row {
-    /// The controller's name, `+ekf` behind the filter (a schedule has a filter of its own).
-    fn label(&self) -> String {
-        let ekf = if self.estimator == "ekf" { "+ekf" } else { "" };
-        format!("{}{ekf}", self.controller)
-    }
-}
-
-/// The unperturbed walk on the mismatched plant.
-#[derive(Serialize)]
-struct Mismatch {
-    plant: String,
-    completed: bool,
-    steps: usize,
-    velocity: Option<f64>,
-}
-
-/// The plant of a controller: the MPC's and the filter's ticked semi-implicit Euler, else the
-/// default adaptive method.
-fn plant(ticked: bool) -> Integrator {
-    if ticked {
-        MpcSettings::default().plant_integrator(DEFAULT_SUBSTEPS)
-    } else {
-        WalkConfig::default().integrator
-    }
-}
-
-/// The EKF of the suite: the report's sensors at 1 kHz.
-fn ekf_settings() -> EkfSettings {
-    EkfSettings::for_sensors(REPORT_SIGMA_Q, REPORT_SIGMA_DQ, U_MAX)
-}
-
-/// What builds a fresh controller for each walk running at a time.
-type Factory<'a> = dyn Fn() -> Box<dyn Controller + Send> + Sync + 'a;
-
-/// The MPC of the suite: no time budget (its iterations, and so the results, do not depend
-/// on the machine's load); the task cost on `mpc-walk`'s default horizon, which crosses the
-/// impact, or the tracking cost read by phase on [`TRACK_HORIZON`].
-fn mpc_settings(kind: Kind, ilqr: &IlqrParams) -> MpcSettings {
-    let base = MpcSettings {
-        time_budget: f64::INFINITY,
-        ..MpcSettings::default()
+/// Runs the prepared suite, writes `robustness.json` and `robustness.svg` into `out` and
+/// prints the table (or the JSON).
+pub(crate) fn run(
+    prepared: &PreparedRobustness,
+    out: &Path,
+    json: bool,
+    quiet: bool,
+) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("--out {}", out.display()))?;
+    let bar = crate::progress::bar(
+        quiet || json,
+        "{spinner} {prefix} [{elapsed_precise}] {pos} walks",
+    );
+    let report = prepared.run(&crate::cmd::robustness::Bar(&bar))?;
+    let j = report.to_json();
+    let RobustnessReport::Suite(rep) = report else {
+        unreachable!("prepared as a suite")
     };
-    match kind {
-        Kind::Mpc(MpcCost::Track) => MpcSettings {
-            horizon: TRACK_HORIZON,
-            index: PlanIndex::Phase,
-            cost: MpcCost::Track,
-            ..base
-        },
-        _ => MpcSettings {
-            horizon: ilqr.horizon + DEFAULT_HORIZON_MARGIN,
-            ..base
-        },
-    }
-}
-
-/// Builds the controller `kind` (behind the filter with `ekf`) and hands it to `f`.
-fn with_controller<R>(
-    kind: Kind,
-    ekf: bool,
-    ilqr: &IlqrParams,
-    standard: &WalkParams,
-    f: &mut dyn FnMut(&Factory) -> R,
-) -> Result<R> {
-    // Built once here so that a bad parameter set is an error; the factories below build the
-    // same parameters again, which cannot fail then.
-    let mpc_settings = mpc_settings(kind, ilqr);
-    match kind {
-        Kind::Standard => {}
-        Kind::Ilqr(p) => {
-            IlqrController::<M>::new(ilqr, p).map_err(|e| anyhow::anyhow!("iLQR {e}"))?;
-        }
-        Kind::Mpc(_) => {
-            MpcController::<M>::new(ilqr, mpc_settings).map_err(|e| anyhow::anyhow!("{e}"))?;
-        }
-        Kind::Scheduled(player) => {
-            crate::cmd::schedule::build(&crate::cmd::schedule::load("forced")?, player)?;
-        }
-    }
-    let library = match kind {
-        Kind::Scheduled(_) => Some(crate::cmd::schedule::load("forced")?),
-        _ => None,
-    };
-    let ocp = ilqr.ocp();
-    let make = move || -> Box<dyn Controller + Send> {
-        let bare: Box<dyn Controller + Send> = match kind {
-            Kind::Standard => Box::new(standard.controller.build()),
-            Kind::Ilqr(p) => Box::new(IlqrController::<M>::new(ilqr, p).expect("built above")),
-            Kind::Mpc(_) => {
-                Box::new(MpcController::<M>::new(ilqr, mpc_settings).expect("built above"))
-            }
-            // The schedule carries its own filter, of the state and the hip force.
-            Kind::Scheduled(player) => {
-                let library = library.as_ref().expect("loaded above for this kind");
-                let gaits = library.build(player).expect("built above");
-                return Box::new(
-                    ForceScheduled::<_, M>::new(gaits, &ocp, ScheduleSettings::new(ekf_settings()))
-                        .expect("the built-in schedule holds 0 N"),
-                );
-            }
-        };
-        if ekf {
-            Box::new(Ekf::<_, M>::new(bare, &ocp, ekf_settings()))
-        } else {
-            bare
-        }
-    };
-    Ok(f(&make))
-}
-
-pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
-    let kinds = kinds(&c.controllers)?;
-    let gaits = gaits(&c.gaits)?;
-    let estimators = estimators(&c.estimator)?;
-    if !biped_dynamics::MODELS.contains(&c.mismatch.as_str()) {
-        bail!(
-            "--mismatch: `{}` is not a generated model ({})",
-            c.mismatch,
-            biped_dynamics::MODELS.join(", ")
-        );
-    }
-    if let Some(dir) = &c.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("--out {}", dir.display()))?;
-    }
-    let settings = SuiteSettings {
-        steps: c.steps,
-        seeds: (1..=c.seeds).collect(),
-        iterations: c.iterations,
-        ..SuiteSettings::default()
-    };
-    let total: usize = gaits
-        .iter()
-        .flat_map(|g| kinds.iter().map(|&k| rows_of(k, g.0, &estimators).len()))
-        .sum();
-    if total == 0 {
-        bail!("--controllers: the force schedule runs at gait {SCHEDULED_GAIT} only; add it to --gaits");
-    }
-    let mut rows = Vec::new();
-    for (gait, ilqr_name, std_name) in &gaits {
-        let ilqr = crate::cmd::robustness::ilqr_params(ilqr_name)?;
-        let standard = crate::cmd::robustness::standard_params(std_name)?;
-        for &kind in &kinds {
-            for ekf in rows_of(kind, gait, &estimators) {
-                let label = format!(
-                    "{}/{total} {gait} m/s {}{}",
-                    rows.len() + 1,
-                    kind.name(),
-                    if ekf { "+ekf" } else { "" }
-                );
-                bar.set_prefix(label);
-                let ticked = ekf || matches!(kind, Kind::Mpc(_));
-                let estimator = match (kind, ekf) {
-                    (Kind::Scheduled(_), _) => "ekf-force",
-                    (_, true) => "ekf",
-                    _ => "none",
-                };
-                let cfg = WalkConfig {
-                    steps: c.steps,
-                    integrator: plant(ticked),
-                    ..WalkConfig::default()
-                };
-                let s = SuiteSettings {
-                    walk: cfg,
-                    ..settings.clone()
-                };
-                let (x0, params) = match kind {
-                    Kind::Standard => (standard.x0(), *std_name),
-                    Kind::Scheduled(_) => (ilqr.x0(), "forced"),
-                    _ => (ilqr.x0(), *ilqr_name),
-                };
-                let row = with_controller(kind, ekf, &ilqr, &standard, &mut |make| {
-                    let nominal = Walker::<M>::new(cfg)?.run(&x0, &mut make());
-                    let metrics = Metrics::of(&nominal);
-                    let limits = suite::<M, _, _>(make, &x0, &s, |n| bar.set_position(n as u64))?;
-                    let mismatch = mismatch_walk(&c.mismatch, cfg, &x0, make)?;
-                    anyhow::Ok(Row {
-                        gait,
-                        controller: kind.name(),
-                        estimator,
-                        params,
-                        plant: plant_name(&cfg.integrator),
-                        velocity: metrics.steady.velocity,
-                        cot: metrics.cot,
-                        limits,
-                        mismatch,
-                    })
-                })??;
-                rows.push(row);
-            }
-        }
-    }
+    let rows = &rep.results;
     bar.finish_and_clear();
-    let j = json!({
-        "steps": settings.steps, "seeds": settings.seeds, "bisection_iterations": settings.iterations,
-        "max_scale": settings.max_scale, "max_force": settings.max_force,
-        "max_push": settings.max_push, "max_terrain": settings.max_terrain,
-        "reference_sigma_q": REPORT_SIGMA_Q, "reference_sigma_dq": REPORT_SIGMA_DQ,
-        "push": "a 10 ms pulse at a step uniform in 3..=10, a start uniform in the first 80 % of the unperturbed step, either direction; one per seed",
-        "terrain": "footfall heights uniform in ±amplitude, one draw per step and seed",
-        "report_ilqr": { "noise_scale": 1.0, "hip_force_n": REPORT_FORCE },
-        "results": rows,
-    });
-    if let Some(dir) = &c.out {
-        let path = dir.join("robustness.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&j)?)
-            .with_context(|| format!("writing {}", path.display()))?;
-        chart(&rows, &dir.join("robustness.svg"))?;
-    }
-    if c.json {
+    let path = out.join("robustness.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&j)?)
+        .with_context(|| format!("writing {}", path.display()))?;
+    chart(rows, &out.join("robustness.svg"))?;
+    if json {
         outln!("{}", serde_json::to_string_pretty(&j)?)?;
         return Ok(());
     }
     outln!(
         "largest perturbation survived for {} steps by all of {} seeds (bisection, {} iterations); noise in multiples of the report's σ (σ_q {:?} rad, σ_q̇ {:?} rad/s, ±3σ, 1 kHz)",
-        settings.steps, settings.seeds.len(), settings.iterations, REPORT_SIGMA_Q, REPORT_SIGMA_DQ
+        rep.steps, rep.seeds.len(), rep.bisection_iterations, REPORT_SIGMA_Q, REPORT_SIGMA_DQ
     )?;
     outln!(
         "{:<5} {:<18} {:<16} {:>7} {:>8} | {:>6} {:>16} {:>8} {:>8} | {:<12}",
@@ -394,7 +54,7 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
         "terrain",
         "mismatch"
     )?;
-    for r in &rows {
+    for r in rows {
         let l = &r.limits;
         if !l.nominal {
             outln!(
@@ -402,7 +62,7 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
                 r.gait,
                 r.label(),
                 r.params,
-                settings.steps
+                rep.steps
             )?;
             continue;
         }
@@ -427,46 +87,18 @@ pub(crate) fn run(c: Choice, bar: &indicatif::ProgressBar) -> Result<()> {
         "report's iLQR: noise 1, hip force [{}, {}] N; mismatch: the unperturbed walk on plant {}",
         REPORT_FORCE[0],
         REPORT_FORCE[1],
-        c.mismatch
+        rep.mismatch
     )?;
-    if let Some(dir) = &c.out {
-        outln!(
-            "wrote {} and {}",
-            dir.join("robustness.json").display(),
-            dir.join("robustness.svg").display()
-        )?;
-    }
+    outln!(
+        "wrote {} and {}",
+        out.join("robustness.json").display(),
+        out.join("robustness.svg").display()
+    )?;
     Ok(())
 }
 
-fn plant_name(i: &Integrator) -> String {
-    match i {
-        Integrator::SemiImplicit { dt } => format!("semi-implicit Euler, dt {dt} s"),
-        Integrator::Dopri { rtol, atol } => format!("dopri (rtol {rtol:e}, atol {atol:e})"),
-        other => format!("{other:?}"),
-    }
-}
-
-/// The unperturbed walk of a controller designed for `three_link` on plant `name`.
-fn mismatch_walk(
-    name: &str,
-    cfg: WalkConfig,
-    x0: &biped_sim::State,
-    make: &Factory,
-) -> Result<Mismatch> {
-    let walk = with_model!(name, P => Walker::<P>::new(cfg).map(|w| w.run(x0, &mut make())))
-        .context("resolved model")??;
-    let completed = walk.outcome.is_completed();
-    Ok(Mismatch {
-        plant: name.to_string(),
-        completed,
-        steps: walk.steps.len(),
-        velocity: completed.then(|| Metrics::of(&walk).steady.velocity),
-    })
-}
-
 /// Bars of each limit, one panel per perturbation, with the report's claim as a line.
-fn chart(rows: &[Row], path: &Path) -> Result<()> {
+fn chart(rows: &[SuiteRow], path: &Path) -> Result<()> {
     let labels: Vec<String> = rows
         .iter()
         .map(|r| {
@@ -576,31 +208,4 @@ fn chart(rows: &[Row], path: &Path) -> Result<()> {
     }
     std::fs::write(path, svg).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn controller_lists_expand_and_bad_names_are_named() {
-        assert_eq!(kinds("standard,ilqr,mpc").unwrap().len(), 6);
-        assert_eq!(
-            kinds("ilqr-periodic,ilqr").unwrap()[0],
-            Kind::Ilqr(ImpactPolicy::Periodic)
-        );
-        let e = kinds("standard,lqr").unwrap_err().to_string();
-        assert!(e.contains("--controllers") && e.contains("`lqr`"), "{e}");
-        let e = gaits("0.88,1.2").unwrap_err().to_string();
-        assert!(e.contains("--gaits") && e.contains("`1.2`"), "{e}");
-        assert!(estimators("kalman").is_err());
-    }
-
-    #[test]
-    fn every_gait_preset_resolves() {
-        for (_, i, s) in GAITS {
-            crate::cmd::robustness::ilqr_params(i).unwrap();
-            crate::cmd::robustness::standard_params(s).unwrap();
-        }
-    }
 }

@@ -6,6 +6,9 @@ use super::html::{Cell, Table};
 use super::sections::{num, Block, Budget, Content, Section};
 use super::svg::inline_file;
 use anyhow::Result;
+use biped_app::catalogue::{ilqr_spec, standard_spec};
+use biped_app::robustness::{compare, Silent, PAIRS};
+use biped_app::Field;
 use biped_control::ocp::{BipedOcp, REPORT_ROW, REPORT_ROW_NAMES};
 use biped_control::poincare::{
     analyse, basin, basin_directions, BasinSettings, Cycle, CycleSettings, StepMap, WalkerMap,
@@ -17,7 +20,7 @@ use biped_control::robustness::{
 use biped_control::walking::{IlqrController, ImpactPolicy, KeptPlan};
 use biped_dynamics::DefaultModel as M;
 use biped_sim::{Integrator, WalkConfig};
-use serde_json::{json, Value};
+use serde_json::json;
 
 /// §3.3–3.4: every Table 2 row's optimum.
 pub fn table2_section() -> Result<Section> {
@@ -345,27 +348,25 @@ pub fn robustness_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> 
         iterations: b.robust_iterations,
         ..RobustnessSettings::default()
     };
-    let bar = indicatif::ProgressBar::hidden();
     let mut pairs = Vec::new();
-    let n_pairs = crate::cmd::robustness::PAIRS.len() as f64;
-    for (iname, sname) in crate::cmd::robustness::PAIRS {
+    let n_pairs = PAIRS.len() as f64;
+    for (iname, sname) in PAIRS {
         progress(
             format!("{iname} against {sname}"),
             pairs.len() as f64 / n_pairs,
         );
-        let ilqr = crate::cmd::robustness::ilqr_params(iname)?;
-        let standard = crate::cmd::robustness::standard_params(sname)?;
-        pairs.push(crate::cmd::robustness::compare(
+        let ilqr = ilqr_spec(Field::Ilqr, "biped robustness --ilqr", iname)?;
+        let standard = standard_spec(Field::Standard, "biped robustness --standard", sname)?;
+        pairs.push(compare(
             iname,
             sname,
             &ilqr,
             &standard,
             ImpactPolicy::Hold,
             &settings,
-            &bar,
+            &Silent,
         )?);
     }
-    let f = |v: &Value| v.as_f64().unwrap_or(f64::NAN);
     let mut cot = Table::new(&[
         "iLQR gait",
         "v (m/s)",
@@ -385,15 +386,15 @@ pub fn robustness_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> 
     ]);
     let mut measured = Vec::new();
     for p in &pairs {
-        let (i, s) = (&p["ilqr"], &p["standard"]);
-        let change = f(&p["cot_change_ilqr_vs_standard"]);
+        let (i, s) = (&p.ilqr, &p.standard);
+        let change = p.cot_change_ilqr_vs_standard;
         cot.rows.push(vec![
-            Cell::text(i["name"].as_str().unwrap_or("")),
-            Cell::text(num(f(&i["velocity"]), 4)),
-            Cell::text(num(f(&i["cot"]), 4)),
-            Cell::text(s["name"].as_str().unwrap_or("")),
-            Cell::text(num(f(&s["velocity"]), 4)),
-            Cell::text(num(f(&s["cot"]), 4)),
+            Cell::text(i.name.clone()),
+            Cell::text(num(i.velocity, 4)),
+            Cell::text(num(i.cot, 4)),
+            Cell::text(s.name.clone()),
+            Cell::text(num(s.velocity, 4)),
+            Cell::text(num(s.cot, 4)),
             Cell::with(
                 format!("{:+.1} %", 100.0 * change),
                 if change < 0.0 { "ok" } else { "bad" },
@@ -401,23 +402,23 @@ pub fn robustness_section(b: &Budget, progress: &mut dyn FnMut(String, f64)) -> 
         ]);
         measured.push(format!(
             "{}: CoT {:+.1} % against {}",
-            i["name"].as_str().unwrap_or(""),
+            i.name,
             100.0 * change,
-            s["name"].as_str().unwrap_or("")
+            s.name
         ));
         for (kind, c) in [("iLQR", i), ("standard", s)] {
-            let l = &c["limits"];
+            let l = &c.limits;
             rob.rows.push(vec![
-                Cell::text(format!("{kind} {}", c["name"].as_str().unwrap_or(""))),
-                Cell::text(num(f(&l["angle_scale"]), 3)),
-                Cell::text(num(f(&l["velocity_scale"]), 3)),
-                Cell::text(num(f(&l["both_scale"]), 3)),
-                Cell::text(num(f(&l["impact_scale"]), 3)),
+                Cell::text(format!("{kind} {}", c.name)),
+                Cell::text(num(l.angle_scale, 3)),
+                Cell::text(num(l.velocity_scale, 3)),
+                Cell::text(num(l.both_scale, 3)),
+                Cell::text(num(l.impact_scale, 3)),
                 // `+ 0.0` shows −0.0 as 0.0.
                 Cell::text(format!(
                     "[{:.1}, {:.1}]",
-                    f(&l["hip_force_n"][0]) + 0.0,
-                    f(&l["hip_force_n"][1]) + 0.0
+                    l.hip_force_n[0] + 0.0,
+                    l.hip_force_n[1] + 0.0
                 )),
             ]);
         }
