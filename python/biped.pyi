@@ -703,3 +703,30 @@ def transition(
     steps, the gait played after the first impact by ``then`` (``ilqr`` or ``mpc``). Returns
     ``biped transition --json`` without its ``seconds``: the counts (``plans_walk``,
     ``walked``, ``best_steps_walked``), ``best`` and every candidate in ``results``."""
+
+def robustness(
+    *,
+    ilqr: Optional[str] = None,
+    standard: Optional[str] = None,
+    steps: Optional[int] = None,
+    seeds: Optional[int] = None,
+    iterations: Optional[int] = None,
+    controllers: Optional[Union[str, Sequence[str]]] = None,
+    gaits: Optional[Union[str, Sequence[str]]] = None,
+    estimator: Optional[str] = None,
+    mismatch: Optional[str] = None,
+    impact: Optional[str] = None,
+) -> Dict[str, Any]:
+    """The perturbation tests of report §3.5.1, as ``biped robustness`` runs them: the largest
+    joint-state noise (a multiple of the report's σ, on the angles, the velocities, both and
+    after every impact) and constant hip force each way that every one of ``seeds`` (default
+    5) walks of ``steps`` (default 30) steps survives, by bisection with ``iterations``
+    (default 10; 6 for the suite) per limit. By default for the standard and the iLQR
+    controller at matched speed (``ilqr``: a file, a Table 2 row, robust-0.8 or a limit-cycle
+    preset; ``standard``: a file, a Table 1 row or a preset matched-0.88, matched-0.63,
+    matched-0.8; ``impact``: periodic, hold or replan), with their costs of transport. With
+    ``controllers`` (names of the tool's ``--controllers``: standard, ilqr, ilqr-hold,
+    ilqr-periodic, ilqr-replan, mpc, mpc-task, mpc-track, scheduled, scheduled-mpc), the suite
+    instead: noise, hip force, pushes and terrain for each controller at ``gaits`` (0.88,
+    0.8), with ``estimator`` none, ekf or both, and the unperturbed walk on the plant
+    ``mismatch`` (default heavy_torso). Returns ``biped robustness --json`` as a dict."""

@@ -2,9 +2,8 @@
 //! ([`model`]), hybrid walking with the standard controller ([`walk`]), its tuning
 //! ([`tune`]), the report's optimal-control problem ([`ocp`]), walking with the iLQR
 //! controller ([`ilqr`]), the MPC ([`mpc`]), the force schedule ([`schedule`]), the entry into
-//! its gaits ([`transition`]) and the
-//! limit-cycle analysis of a gait
-//! ([`cycle`]), over the workspace's crates as the `biped` tool calls them, with
+//! its gaits ([`transition`]), the limit-cycle analysis of a gait ([`cycle`]) and the
+//! perturbation tests ([`robustness`]), over the workspace's crates as the `biped` tool calls them, with
 //! its messages as `ValueError`s.
 
 mod arrays;
@@ -16,6 +15,7 @@ mod mpc;
 mod ocp;
 mod params;
 mod request;
+mod robustness;
 mod schedule;
 mod transition;
 mod tune;
@@ -31,6 +31,10 @@ const REQUESTS: &[(&str, &[biped_app::Field])] = &[
     (
         "schedule_walk",
         biped_app::schedule_walk::ScheduleWalkRequest::FIELDS,
+    ),
+    (
+        "robustness",
+        biped_app::robustness::RobustnessRequest::FIELDS,
     ),
 ];
 
@@ -82,5 +86,6 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mpc::mpc_walk, m)?)?;
     m.add_function(wrap_pyfunction!(schedule::schedule_walk, m)?)?;
     m.add_function(wrap_pyfunction!(transition::transition, m)?)?;
+    m.add_function(wrap_pyfunction!(robustness::robustness, m)?)?;
     Ok(())
 }
