@@ -15,7 +15,10 @@
 //!   targets when the start walks far from it), or a range of them warm-started along a chain
 //!   ([`sweep()`]), split into shards for a cluster;
 //! * [`output`]: a sweep's JSON lines, CSV and SVG, and the merge of shards;
-//! * [`monitor`]: progress counters and the stop flag shared with a front end.
+//! * [`monitor`]: progress counters and the stop flag shared with a front end;
+//! * [`newton`](mod@newton): the direct method — the gait as a fixed point of the step map at
+//!   the target, solved by Gauss–Newton with the spectral radius as a constraint
+//!   ([`tune_fixed_point`]).
 //!
 //! ```no_run
 //! use biped_control::tune::{tune_target, Bounds, Monitor, MultistartSettings, ObjectiveSpec};
@@ -34,6 +37,7 @@ pub mod bounds;
 pub mod monitor;
 pub mod multistart;
 pub mod nelder_mead;
+pub mod newton;
 pub mod objective;
 pub mod output;
 pub mod sweep;
@@ -42,6 +46,7 @@ pub use bounds::Bounds;
 pub use monitor::Monitor;
 pub use multistart::{multistart, start_rng, MultistartResult, MultistartSettings};
 pub use nelder_mead::{nelder_mead, NmSettings, RunResult, StopReason};
+pub use newton::{tune_fixed_point, FixedPointTune, NewtonTuneSettings};
 pub use objective::{
     criterion_from_name, fixed_point_of, params_of, phi_of, Evaluation, Objective, ObjectiveError,
     ObjectiveSpec, Phi, CRITERION_NAMES, FAILURE, N_PHI, PERIODICITY_WEIGHT, PHI_NAMES,
