@@ -12,6 +12,8 @@
 //!   stages that put them in front of a controller ([`perturbations::sensed`]);
 //! * [`catalogue`]: the named iLQR parameter sets (report rows and the limit-cycle presets
 //!   of `presets/`) and how a request names one ([`catalogue::IlqrSource`]);
+//! * [`gait_design`]: the standard controller tuned at a fixed point of its step map, stable
+//!   by constraint, from the seeds nearest the target (the direct method);
 //! * [`tracking`]: how a walk follows its plan (impact timing, limit-cycle residuals);
 //! * [`walk`]: `biped walk`, hybrid walking with the standard controller (report §2.4–2.6);
 //! * [`ilqr_walk`]: `biped ilqr-walk`, the iLQR controller (eq 40) on the hybrid simulator;
@@ -27,6 +29,7 @@
 pub mod catalogue;
 pub mod error;
 pub mod field;
+pub mod gait_design;
 pub mod ilqr_walk;
 pub mod model;
 pub mod mpc_walk;
