@@ -13,11 +13,14 @@
 //!   receding horizon that crosses the impact;
 //! * [`poincare`] — a gait as a periodic orbit: fixed point, Floquet multipliers, gait
 //!   sensitivity norm and basin of the step map of any controller;
+//! * [`continuation`] — families of gaits: the fixed point continued in a gain, α or the hip
+//!   force by pseudo-arclength, with its folds, period doublings and Neimark–Sacker points;
 //! * [`robustness`] — the perturbation tests of §3.5.1;
 //! * [`schedule`] — gaits planned under hip forces, switched on the force a filter estimates;
 //! * [`transition`] — whether a forced gait can be walked into with the force known from the
 //!   start: first steps solved over a two-step horizon that keeps the swing foot clear;
-//! * [`tune`] — Nelder–Mead tuning of the standard controller (eq 35);
+//! * [`tune`] — tuning of the standard controller: Nelder–Mead on eq 35, and the direct
+//!   method at a fixed point with stability as a constraint;
 //! * [`files`] — reading a controller's parameters file as the kind a command needs;
 //! * [`limits`] — the bounds of the inputs, shared by the library, the files and the flags.
 //!
@@ -37,6 +40,7 @@
 //! assert!((v - 0.743).abs() < 1e-3, "{v:.4} m/s");
 //! ```
 
+pub mod continuation;
 pub mod estimator;
 pub mod files;
 pub mod limit_cycle;

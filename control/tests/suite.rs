@@ -2,6 +2,7 @@
 //! link and one set of the walker's and solver's instantiations instead of one per file.
 
 mod bounds;
+mod continuation;
 mod newton_tune;
 mod params_fuzz;
 mod periodic;
