@@ -92,11 +92,17 @@ pub enum Field {
     Gaits,
     /// The plant of a model-mismatch walk.
     Mismatch,
+    /// The continued parameter.
+    Parameter,
+    /// The range a branch spans.
+    Range,
+    /// The first arclength step.
+    Step,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 44] = [
+    pub const ALL: [Field; 47] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -141,6 +147,9 @@ impl Field {
         Field::Controllers,
         Field::Gaits,
         Field::Mismatch,
+        Field::Parameter,
+        Field::Range,
+        Field::Step,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -190,6 +199,9 @@ impl Field {
             Field::Controllers => "controllers",
             Field::Gaits => "gaits",
             Field::Mismatch => "mismatch",
+            Field::Parameter => "parameter",
+            Field::Range => "range",
+            Field::Step => "step",
         }
     }
 
@@ -240,6 +252,9 @@ impl Field {
             Field::Controllers => "--controllers",
             Field::Gaits => "--gaits",
             Field::Mismatch => "--mismatch",
+            Field::Parameter => "--parameter",
+            Field::Range => "--range",
+            Field::Step => "--step",
         }
     }
 }

@@ -12,6 +12,8 @@
 //!   stages that put them in front of a controller ([`perturbations::sensed`]);
 //! * [`catalogue`]: the named iLQR parameter sets (report rows and the limit-cycle presets
 //!   of `presets/`) and how a request names one ([`catalogue::IlqrSource`]);
+//! * [`continuation`]: `biped continue`, a gait's family in one parameter with its
+//!   bifurcations;
 //! * [`gait_design`]: the standard controller tuned at a fixed point of its step map, stable
 //!   by constraint, from the seeds nearest the target (the direct method);
 //! * [`tracking`]: how a walk follows its plan (impact timing, limit-cycle residuals);
@@ -27,6 +29,7 @@
 //! checks its options against that list, so that no option exists in one and not the other.
 
 pub mod catalogue;
+pub mod continuation;
 pub mod error;
 pub mod field;
 pub mod gait_design;

@@ -57,6 +57,8 @@ enum Command {
     Robustness(cmd::robustness::Args),
     /// A gait as a periodic orbit: fixed point of the step map, Floquet multipliers, gait sensitivity norm and basin estimate, for the standard or the iLQR controller.
     Cycle(cmd::cycle::Args),
+    /// A gait's family in one parameter (a gain, α or the hip force): its fixed point continued by pseudo-arclength, with the folds, period doublings and Neimark–Sacker points it crosses.
+    Continue(cmd::continuation::Args),
     /// The report reproduced: runs its experiments and writes one self-contained web page (report/index.html) and its numbers (report.json).
     Report(cmd::report::Args),
     /// Tune the standard controller with Nelder–Mead (report §2.6, eq 35): one target, a sweep of targets (sharded), or a merge of shards.
@@ -97,6 +99,7 @@ fn main() -> ExitCode {
         Command::Transition(a) => cmd::transition::run(a),
         Command::Robustness(a) => cmd::robustness::run(a),
         Command::Cycle(a) => cmd::cycle::run(a),
+        Command::Continue(a) => cmd::continuation::run(a),
         Command::Report(a) => cmd::report::run(a),
     };
     let result = result.and_then(|()| Ok(out::flush()?));
@@ -209,5 +212,10 @@ mod parity {
             "robustness",
             biped_app::robustness::RobustnessRequest::FIELDS,
         );
+    }
+
+    #[test]
+    fn continue_options_are_the_continue_requests_fields() {
+        same_options("continue", biped_app::continuation::ContinueRequest::FIELDS);
     }
 }

@@ -8,7 +8,9 @@
 //!   orientation kept from the last one); the predictor `y + Δs t` is corrected by Newton's
 //!   method on `G(y) = 0, tᵀ(y − y_pred) = 0` (7×7). `∂P/∂x` is analytic (the variational
 //!   equations, [`analytic_linearisation`]), `∂P/∂λ` by central differences; λ is scaled by
-//!   `max(1, |λ₀|)`. The step Δs halves when the corrector fails and grows after easy steps.
+//!   the range. The step Δs halves when the corrector fails, moves more than Δs/2 from its
+//!   predictor or turns the tangent by more than 25° (a jump to another branch), and grows
+//!   after the others.
 //! * **Events** between two points, from the Floquet multipliers (the eigenvalues of
 //!   `∂P/∂x`): a **fold** when a real multiplier crosses +1 (the branch turns back in λ), a
 //!   **period doubling** when one crosses −1, a **Neimark–Sacker** bifurcation when a complex
@@ -372,7 +374,16 @@ pub fn continue_branch<M: Model>(
         let next = p
             .correct(&pred, &t, settings.newton_tol)
             .and_then(|yn| Ok((yn, p.point(&yn)?)));
-        let (yn, pt) = match next {
+        // A corrector that moved far from its predictor, or a tangent that turned sharply,
+        // may have jumped to another branch: the step is halved instead.
+        let next = next.and_then(|(yn, pt)| {
+            let tn = p.tangent(&yn, &t)?;
+            if (yn - pred).norm() > 0.5 * ds.max(1e-9) || tn.dot(&t) < 0.9 {
+                return Err("the step leaves the branch".to_string());
+            }
+            Ok((yn, pt, tn))
+        });
+        let (yn, pt, tn) = match next {
             Ok(v) => v,
             Err(reason) => {
                 ds *= 0.5;
@@ -408,7 +419,6 @@ pub fn continue_branch<M: Model>(
                 events.push(ev);
             }
         }
-        let tn = p.tangent(&yn, &t).unwrap_or(t);
         y = yn;
         t = tn;
         points.push(pt);

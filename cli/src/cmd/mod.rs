@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod bench;
+pub mod continuation;
 pub mod cycle;
 pub mod eval;
 pub mod ilqr;

@@ -175,7 +175,9 @@ impl<M: Model> Problem<M> {
         let mut c = controller(z);
         self.walker.run_into(&state(z), &mut c, &mut self.walk);
         let s = self.walk.steps.first()?;
-        if !self.walk.outcome.is_completed() || !(s.length > 0.0 && s.duration > 0.0) {
+        // Forwards, in positive time (NaN fails both).
+        let forward = s.length > 0.0 && s.duration > 0.0;
+        if !self.walk.outcome.is_completed() || !forward {
             return None;
         }
         Some(Eval {
