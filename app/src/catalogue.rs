@@ -83,6 +83,16 @@ pub struct IlqrResolved {
 }
 
 impl IlqrSource {
+    /// The source one argument names (`biped cycle --ilqr FILE|NAME`): a file when it exists
+    /// or ends in `.toml`, else a row or preset.
+    pub fn parse_arg(arg: &str) -> IlqrSource {
+        if Path::new(arg).exists() || arg.ends_with(".toml") {
+            IlqrSource::File(PathBuf::from(arg))
+        } else {
+            IlqrSource::Row(arg.to_string())
+        }
+    }
+
     /// The label the outputs give the parameters: the row's name, the file's stem.
     pub fn label(&self) -> String {
         match self {

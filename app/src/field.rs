@@ -92,11 +92,23 @@ pub enum Field {
     Gaits,
     /// The plant of a model-mismatch walk.
     Mismatch,
+    /// Steps walked before an analysis starts.
+    Warmup,
+    /// Newton iterations at most.
+    NewtonIterations,
+    /// Bisection iterations per direction of a basin estimate.
+    BasinIterations,
+    /// Random directions of a basin estimate.
+    BasinRandom,
+    /// Steps within which a perturbed walk has to return.
+    BasinSteps,
+    /// The seed of a random choice.
+    Seed,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 44] = [
+    pub const ALL: [Field; 50] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -141,6 +153,12 @@ impl Field {
         Field::Controllers,
         Field::Gaits,
         Field::Mismatch,
+        Field::Warmup,
+        Field::NewtonIterations,
+        Field::BasinIterations,
+        Field::BasinRandom,
+        Field::BasinSteps,
+        Field::Seed,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -190,6 +208,12 @@ impl Field {
             Field::Controllers => "controllers",
             Field::Gaits => "gaits",
             Field::Mismatch => "mismatch",
+            Field::Warmup => "warmup",
+            Field::NewtonIterations => "newton_iterations",
+            Field::BasinIterations => "basin_iterations",
+            Field::BasinRandom => "basin_random",
+            Field::BasinSteps => "basin_steps",
+            Field::Seed => "seed",
         }
     }
 
@@ -240,6 +264,12 @@ impl Field {
             Field::Controllers => "--controllers",
             Field::Gaits => "--gaits",
             Field::Mismatch => "--mismatch",
+            Field::Warmup => "--warmup",
+            Field::NewtonIterations => "--newton-iterations",
+            Field::BasinIterations => "--basin-iterations",
+            Field::BasinRandom => "--basin-random",
+            Field::BasinSteps => "--basin-steps",
+            Field::Seed => "--seed",
         }
     }
 }

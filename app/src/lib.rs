@@ -21,12 +21,15 @@
 //! * [`schedule_walk`]: `biped schedule-walk`, gaits planned under hip forces, switched on
 //!   the force a filter estimates;
 //! * [`robustness`]: `biped robustness`, the perturbation tests of report §3.5.1, for the
-//!   matched pairs or the suite of every controller.
+//!   matched pairs or the suite of every controller;
+//! * [`cycle`]: `biped cycle`, a gait as a periodic orbit of the step map: its fixed point,
+//!   Floquet multipliers, gait sensitivity norm and basin.
 //!
 //! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
 //! checks its options against that list, so that no option exists in one and not the other.
 
 pub mod catalogue;
+pub mod cycle;
 pub mod error;
 pub mod field;
 pub mod gait_design;

@@ -210,4 +210,9 @@ mod parity {
             biped_app::robustness::RobustnessRequest::FIELDS,
         );
     }
+
+    #[test]
+    fn cycle_options_are_the_cycle_requests_fields() {
+        same_options("cycle", biped_app::cycle::CycleRequest::FIELDS);
+    }
 }

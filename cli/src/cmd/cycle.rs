@@ -1,24 +1,32 @@
-//! `biped cycle`: a gait as a periodic orbit on the Poincaré section just after impact — the
-//! fixed point of the step map by Newton's method, the Floquet multipliers and spectral
-//! radius of its finite-difference Jacobian and of its analytic one (variational equations
-//! and saltation matrix, `spectral_radius`), the gait sensitivity norm and a basin estimate,
-//! for the standard controller (Table 1 rows, parameters files) and the iLQR controller
-//! (plan solved once from the parameters' x0 and kept).
+//! `biped cycle`: a gait as a periodic orbit on the Poincaré section just after impact (the
+//! application layer's [`CycleRequest`]): the fixed point of the step map, its Floquet
+//! multipliers (finite differences and analytic), the gait sensitivity norm and a basin
+//! estimate, for the standard controller and the iLQR controller; printed as text or JSON,
+//! with the multipliers' plot and `cycle.json` written to a folder.
 
 use crate::args::whole_in;
-use anyhow::{bail, Context, Result};
-use biped_control::poincare::{
-    analyse_after_warmup, basin, basin_directions, basin_walks_bound, Basin, BasinSettings, Cycle,
-    CycleSettings, NewtonSettings, StepMap, WalkerMap, WarmAnalysis, ANALYSIS_ATOL, ANALYSIS_RTOL,
+use anyhow::{Context, Result};
+use biped_app::catalogue::{IlqrSource, CYCLE_PRESETS};
+use biped_app::cycle::{
+    range, CycleController, CycleReport, CycleRequest, CycleRun, CycleSource,
+    DEFAULT_BASIN_ITERATIONS, DEFAULT_BASIN_RANDOM, DEFAULT_BASIN_STEPS, DEFAULT_NEWTON_ITERATIONS,
+    DEFAULT_SEED, DEFAULT_WARMUP,
 };
-use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy, KeptPlan};
-use biped_dynamics::{with_model, DefaultModel, Model};
-use biped_sim::{Integrator, WalkConfig, WalkParams};
-use nalgebra::Vector6;
+use biped_app::walk::Source;
+use biped_app::Field;
+use biped_control::poincare::Cycle;
+use biped_control::walking::ImpactPolicy;
+use indicatif::ProgressBar;
 use plotters::prelude::*;
-use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+
+/// The clap parser of the request's whole-number `field` within its range.
+fn whole(
+    field: Field,
+) -> impl Fn(&str) -> std::result::Result<u64, String> + Clone + Send + Sync + 'static {
+    let (min, max) = range(field);
+    whole_in(min, max)
+}
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -40,22 +48,22 @@ pub struct Args {
     #[arg(long, value_enum, requires = "ilqr")]
     impact: Option<crate::choice::FixedImpact>,
     /// Walk this many steps from x0 first and start Newton's method at the post-impact state.
-    #[arg(long, value_name = "N", default_value_t = 0, value_parser = whole_in(0, 1000), allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_WARMUP, value_parser = whole(Field::Warmup), allow_hyphen_values = true)]
     warmup: u64,
     /// Newton iterations at most.
-    #[arg(long, value_name = "N", default_value_t = 30, value_parser = whole_in(1, 1000), allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_NEWTON_ITERATIONS, value_parser = whole(Field::NewtonIterations), allow_hyphen_values = true)]
     newton_iterations: u64,
     /// Bisection iterations per direction of the basin estimate (0: no basin estimate).
-    #[arg(long, value_name = "N", default_value_t = 12, value_parser = whole_in(0, 60), allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_BASIN_ITERATIONS, value_parser = whole(Field::BasinIterations), allow_hyphen_values = true)]
     basin_iterations: u64,
     /// Random directions of the basin estimate, besides the real eigenvectors.
-    #[arg(long, value_name = "N", default_value_t = 8, value_parser = whole_in(0, 1000), allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_BASIN_RANDOM, value_parser = whole(Field::BasinRandom), allow_hyphen_values = true)]
     basin_random: u64,
     /// Steps within which a perturbed walk has to return (to within 1e-3 of x*).
-    #[arg(long, value_name = "N", default_value_t = 30, value_parser = whole_in(1, 10000), allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_BASIN_STEPS, value_parser = whole(Field::BasinSteps), allow_hyphen_values = true)]
     basin_steps: u64,
     /// Seed of the random directions.
-    #[arg(long, value_name = "S", default_value_t = 1, value_parser = whole_in(0, u64::MAX), allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_SEED, value_parser = whole_in(0, u64::MAX), allow_hyphen_values = true)]
     seed: u64,
     /// Relative tolerance of the integrator (dopri) [default: 1e-11].
     #[arg(long, value_name = "X", allow_hyphen_values = true)]
@@ -74,319 +82,70 @@ pub struct Args {
     json: bool,
 }
 
-/// What is analysed.
-enum Source {
-    Standard {
-        params: WalkParams,
-        label: String,
-        is_row: bool,
-        model: &'static str,
-    },
-    Ilqr {
-        params: IlqrParams,
-        label: String,
-        is_file: bool,
-    },
-}
-
-fn source(a: &Args) -> Result<Source> {
-    if let Some(arg) = &a.ilqr {
-        let path = Path::new(arg);
-        let (params, is_file) = if path.exists() || arg.ends_with(".toml") {
-            (
-                crate::args::ilqr_params("--ilqr", "biped cycle --ilqr", path)?,
-                true,
-            )
-        } else {
-            (crate::cmd::ilqr::row_params("--ilqr", arg)?, false)
+impl Args {
+    /// The request of the flags.
+    fn request(&self) -> CycleRequest {
+        let source = match (&self.ilqr, &self.params, &self.row) {
+            (Some(arg), _, _) => Some(CycleSource::Ilqr(IlqrSource::parse_arg(arg))),
+            (None, Some(path), _) => Some(CycleSource::Standard(Source::File(path.clone()))),
+            (None, None, Some(name)) => Some(CycleSource::Standard(Source::Row(name.clone()))),
+            (None, None, None) => None,
         };
-        let label = if is_file { stem(path) } else { arg.clone() };
-        return Ok(Source::Ilqr {
-            params,
-            label,
-            is_file,
-        });
+        CycleRequest {
+            source,
+            impact: self.impact.map(ImpactPolicy::from),
+            warmup: self.warmup as i64,
+            newton_iterations: self.newton_iterations as i64,
+            basin_iterations: self.basin_iterations as i64,
+            basin_random: self.basin_random as i64,
+            basin_steps: self.basin_steps as i64,
+            seed: self.seed,
+            rtol: self.rtol,
+            atol: self.atol,
+        }
     }
-    if let Some(path) = &a.params {
-        let params = crate::args::standard_params("--params", "biped cycle --params", path)?;
-        let model = match &params.model {
-            None => DefaultModel::NAME,
-            Some(name) => match biped_dynamics::MODELS.iter().find(|m| *m == name) {
-                Some(m) => *m,
-                None => bail!(
-                    "--params: parameters file {}: key `model`: `{name}` is not a generated model ({})",
-                    path.display(),
-                    biped_dynamics::MODELS.join(", ")
-                ),
-            },
-        };
-        return Ok(Source::Standard {
-            params,
-            label: stem(path),
-            is_row: false,
-            model,
-        });
-    }
-    let name = a.row.as_deref().unwrap_or(biped_sim::params::DEFAULT_ROW);
-    let Some(r) = biped_sim::row(name) else {
-        bail!(
-            "--row: unknown row `{name}`; the rows of Table 1 are {} (iLQR rows and presets: --ilqr)",
-            biped_sim::params::row_names().join(", ")
-        );
-    };
-    Ok(Source::Standard {
-        params: r.params(),
-        label: r.name.to_string(),
-        is_row: true,
-        model: DefaultModel::NAME,
-    })
-}
-
-fn stem(path: &Path) -> String {
-    path.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "params".into())
-}
-
-/// The integrator of `--rtol` and `--atol`.
-fn integrator(a: &Args) -> Result<Integrator> {
-    let rtol = a.rtol.unwrap_or(ANALYSIS_RTOL);
-    let atol = a.atol.unwrap_or(ANALYSIS_ATOL);
-    if !(rtol.is_finite() && rtol > 0.0) {
-        bail!("--rtol: must be a finite number > 0, got {rtol}");
-    }
-    if !(atol.is_finite() && atol >= 0.0) {
-        bail!("--atol: must be a finite number >= 0, got {atol}");
-    }
-    let i = Integrator::Dopri { rtol, atol };
-    i.validate()?;
-    Ok(i)
-}
-
-/// Everything but the map: settings, labels and the JSON fields of the source.
-struct Job {
-    cfg: WalkConfig,
-    settings: CycleSettings,
-    basin: Option<BasinSettings>,
-    warmup: usize,
-    heading: String,
-    details: Vec<String>,
-    fields: serde_json::Map<String, Value>,
-    title: String,
-    out: Option<PathBuf>,
-    json: bool,
-    quiet: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let src = source(&a)?;
-    let integrator = integrator(&a)?;
+    let prepared = a.request().prepare()?;
     if let Some(dir) = &a.out {
         // Before the work: an unwritable folder would lose it.
         crate::files::probe_dir("--out", dir)?;
     }
-    let cfg = WalkConfig {
-        integrator,
-        ..WalkConfig::default()
-    };
-    let settings = CycleSettings {
-        newton: NewtonSettings {
-            max_iterations: a.newton_iterations as usize,
-            ..NewtonSettings::default()
-        },
-        ..CycleSettings::default()
-    };
-    let basin = (a.basin_iterations > 0).then(|| BasinSettings {
-        steps: a.basin_steps as usize,
-        iterations: a.basin_iterations as usize,
-        random_directions: a.basin_random as usize,
-        seed: a.seed,
-        ..BasinSettings::default()
-    });
-    let mut job = Job {
-        cfg,
-        settings,
-        basin,
-        warmup: a.warmup as usize,
-        heading: String::new(),
-        details: Vec::new(),
-        fields: serde_json::Map::new(),
-        title: String::new(),
-        out: a.out.clone(),
-        json: a.json,
-        quiet: a.quiet,
-    };
-    match src {
-        Source::Standard {
-            params,
-            label,
-            is_row,
-            model,
-        } => {
-            job.heading = format!(
-                "{} {label} (standard controller)",
-                if is_row {
-                    "Table 1 row"
-                } else {
-                    "parameters file"
-                }
-            );
-            let g = params.controller.standard_gains();
-            job.details.push(format!(
-                "  q0 = {:?}, dq0 = {:?}; (k1P, k2P, k1D, k2D, alpha) = {:?}",
-                params.q0,
-                params.dq0,
-                g.to_table()
-            ));
-            job.title = format!("{label} (standard controller)");
-            job.fields.insert("controller".into(), json!("standard"));
-            job.fields
-                .insert("row".into(), json!(is_row.then_some(&label)));
-            job.fields
-                .insert("params_file".into(), json!((!is_row).then_some(&label)));
-            job.fields.insert("params".into(), json!(params));
-            let x0 = params.x0();
-            with_model!(model, M => {
-                let map = WalkerMap::<M, _>::new(job.cfg, params.controller.build())?;
-                analyse_map::<M, _>(map, &x0, &job)
-            })
-            .expect("resolved model")
-        }
-        Source::Ilqr {
-            params,
-            label,
-            is_file,
-        } => {
-            let policy = match (a.impact, params.impact) {
-                (Some(i), _) => i.into(),
-                (None, Some(ImpactPolicy::Hold)) => ImpactPolicy::Hold,
-                _ => ImpactPolicy::Periodic,
-            };
-            let ctrl = IlqrController::<DefaultModel>::new(&params, policy)
-                .map_err(|e| anyhow::anyhow!("--ilqr: iLQR parameters: {e}"))?;
-            match ctrl.periodic() {
-                Some(Err(e)) => job.details.push(format!(
-                    "  periodic gains: {e}; the plan's own gains are played (hold)"
-                )),
-                Some(Ok(g)) => {
-                    let predicted = biped_control::poincare::spectral_radius(&g.monodromy);
-                    job.details.push(format!(
-                        "  periodic gains: Riccati settled in {} sweeps; spectral radius {predicted:.4} as the plan's discrete model predicts it",
-                        g.sweeps
-                    ));
-                    job.fields.insert(
-                        "periodic_gains".into(),
-                        json!({"sweeps": g.sweeps, "predicted_spectral_radius": predicted}),
-                    );
-                }
-                None => {}
-            }
-            let plan = *ctrl.plan_report();
-            let kind = if is_file {
-                "parameters file"
-            } else if crate::cmd::ilqr::CYCLE_PRESETS.iter().any(|p| p.0 == label) {
-                "preset"
-            } else {
-                "report row"
-            };
-            let interpolation = params.interpolation.unwrap_or_default();
-            job.heading = format!(
-                "iLQR {kind} {label} (plan kept at every impact, gains: {policy}; plan read: {interpolation})"
-            );
-            job.details.push(format!(
-                "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
-                params.q0, params.dq0, params.alpha, params.step, params.horizon
-            ));
-            job.details
-                .push(format!("  plan: {}", crate::cmd::ilqr::plan_summary(&plan)));
-            if params.impact == Some(ImpactPolicy::Replan) {
-                job.details.push(
-                    "  (the file's impact policy replan is not a fixed controller: the step map \
-                     analysed is that of the kept plan)"
-                        .into(),
-                );
-            }
-            job.title = format!("{label} (iLQR)");
-            job.fields.insert("controller".into(), json!("ilqr"));
-            job.fields
-                .insert("row".into(), json!((!is_file).then_some(&label)));
-            job.fields
-                .insert("params_file".into(), json!(is_file.then_some(&label)));
-            job.fields.insert("params".into(), json!(params));
-            job.fields.insert("impact_policy".into(), json!(policy));
-            job.fields.insert(
-                "plan".into(),
-                json!({
-                    "iterations": plan.summary.iterations, "converged": plan.summary.converged,
-                    "cost": plan.summary.cost,
-                }),
-            );
-            let x0 = params.x0();
-            let map = WalkerMap::<DefaultModel, _>::new(job.cfg, KeptPlan { inner: ctrl, x0 })?;
-            analyse_map::<DefaultModel, _>(map, &x0, &job)
-        }
-    }
-}
-
-/// The analysis proper: warm-up, Newton, linearisation, basin; then the outputs.
-fn analyse_map<M: Model, S: StepMap>(mut map: S, x0: &Vector6<f64>, job: &Job) -> Result<()> {
-    let start_time = Instant::now();
-    let WarmAnalysis {
-        start,
-        cycle,
-        failure,
-    } = analyse_after_warmup(&mut map, x0, job.warmup, &job.settings);
-    let analysed = cycle.as_ref().filter(|c| c.failure.is_none());
-    let basin_result = match (analysed, &job.basin) {
-        (Some(c), Some(b)) => {
-            let a = &c.linearisation.as_ref().expect("analysed").a;
-            let directions = basin_directions(a, b);
-            let bar = crate::progress::bar(
-                job.quiet || job.json,
+    let mut bar: Option<ProgressBar> = None;
+    let run = prepared.run(&mut |walks, bound| {
+        let b = bar.get_or_insert_with(|| {
+            let b = crate::progress::bar(
+                a.quiet || a.json,
                 "{spinner} basin estimate [{elapsed_precise}] {pos}/{len} walks (at most)",
             );
-            bar.set_length(basin_walks_bound(directions.len(), b) as u64);
-            let r = basin(&mut map, &c.newton.x, directions, b, |n| {
-                bar.set_position(n as u64)
-            });
-            bar.finish_and_clear();
-            Some(r)
-        }
-        _ => None,
-    };
-    let seconds = start_time.elapsed().as_secs_f64();
-    let summary = summary::<M>(
-        job,
-        &start,
-        cycle.as_ref(),
-        &failure,
-        &basin_result,
-        seconds,
-    );
+            b.set_length(bound as u64);
+            b
+        });
+        b.set_position(walks as u64)
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let run = run?;
+    let report = run.report();
     let mut files = Vec::new();
-    if let Some(dir) = &job.out {
+    if let Some(dir) = &a.out {
         let svg = dir.join("multipliers.svg");
-        plot(&svg, &job.title, analysed)
+        plot(&svg, &title(&run), run.analysed())
             .with_context(|| format!("cannot draw {}", svg.display()))?;
         files.push(svg);
         let p = dir.join("cycle.json");
-        let text = serde_json::to_string_pretty(&summary)? + "\n";
+        let text = serde_json::to_string_pretty(&report)? + "\n";
         biped_sim::output::write_atomic(&p, text.as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))?;
         files.push(p);
     }
-    if job.json {
-        outln!("{}", serde_json::to_string_pretty(&summary)?)?;
+    if a.json {
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
         return Ok(());
     }
-    print_text::<M>(
-        job,
-        &start,
-        cycle.as_ref(),
-        &failure,
-        &basin_result,
-        seconds,
-    )?;
+    print_text(&run, &report)?;
     if !files.is_empty() {
         outln!(
             "wrote {}",
@@ -400,93 +159,104 @@ fn analyse_map<M: Model, S: StepMap>(mut map: S, x0: &Vector6<f64>, job: &Job) -
     Ok(())
 }
 
-fn vec6(x: &Vector6<f64>) -> Value {
-    json!(x.as_slice())
-}
-
-/// The JSON summary.
-fn summary<M: Model>(
-    job: &Job,
-    start: &Vector6<f64>,
-    cycle: Option<&Cycle>,
-    failure: &Option<String>,
-    basin: &Option<Basin>,
-    seconds: f64,
-) -> Value {
-    let analysed = cycle.filter(|c| c.failure.is_none());
-    let lin = analysed.and_then(|c| c.linearisation.as_ref());
-    let gait = analysed.and_then(|c| c.gait);
-    let gsn = analysed.and_then(|c| c.gait_sensitivity);
-    let mut s = json!({
-        "model": M::NAME,
-        "integrator": job.cfg.integrator,
-        "start": vec6(start),
-        "warmup_steps": job.warmup,
-        "converged": analysed.is_some(),
-        "failure": failure,
-        "fixed_point": analysed.map(|c| vec6(&c.newton.x)),
-        "residual": cycle.map(|c| c.newton.residual),
-        "start_residual": cycle.map(|c| c.newton.start_residual),
-        "newton_iterations": cycle.map(|c| c.newton.iterations),
-        "newton_stop": cycle.map(|c| c.newton.stop.to_string()),
-        "best_iterate": cycle.map(|c| vec6(&c.newton.x)),
-        "velocity": gait.map(|g| g.velocity),
-        "step_length": gait.map(|g| g.step_length),
-        "step_time": gait.map(|g| g.step_time),
-        "frequency": gait.map(|g| g.frequency),
-        "multipliers": analysed.map(|c| json!(c.multipliers)),
-        "spectral_radius": analysed.and_then(|c| c.spectral_radius),
-        "multipliers_analytic": analysed.map(|c| json!(c.multipliers_analytic)),
-        "jacobian": analysed.and_then(|c| c.linearisation_analytic.as_ref()).map(|l| crate::output::rows(&l.a)),
-        "indicator_jacobian": analysed.and_then(|c| c.linearisation_analytic.as_ref()).map(|l| crate::output::rows(&l.c)),
-        "spectral_radius_fd": analysed.and_then(|c| c.spectral_radius_fd),
-        "stable": analysed.and_then(|c| c.spectral_radius_fd).map(|r| r < 1.0),
-        "jacobian_fd": lin.map(|l| crate::output::rows(&l.a)),
-        "indicator_jacobian_fd": lin.map(|l| crate::output::rows(&l.c)),
-        "fd_relative_step": job.settings.newton.rel_step,
-        "gait_sensitivity_norm": gsn.map(|g| g.norm),
-        "gait_sensitivity": {
-            "definition": "sqrt(sum_k ||C A^k B||_F^2), A = dP/dx at x*, B = diag(sigma), C = d(step length m, step time s)/dx+",
-            "sigma": vec6(&job.settings.sigma),
-            "indicators": ["step_length_m", "step_time_s"],
-            "terms": gsn.map(|g| g.terms),
-        },
-        "basin": basin.as_ref().zip(job.basin.as_ref()).map(|(b, s)| json!({
-            "steps": s.steps, "tolerance": s.tolerance, "range": [s.min_size, s.max_size],
-            "bisection_iterations": s.iterations, "random_directions": s.random_directions,
-            "seed": s.seed, "smallest": b.smallest, "walks": b.walks,
-            "directions": b.directions,
-        })),
-        "seconds": seconds,
-    });
-    for (k, v) in &job.fields {
-        s[k] = v.clone();
+/// The plot's title: the label and the controller.
+fn title(run: &CycleRun) -> String {
+    let p = &run.prepared;
+    match p.controller {
+        CycleController::Standard { .. } => format!("{} (standard controller)", p.label),
+        CycleController::Ilqr { .. } => format!("{} (iLQR)", p.label),
     }
-    s
 }
 
-fn print_text<M: Model>(
-    job: &Job,
-    start: &Vector6<f64>,
-    cycle: Option<&Cycle>,
-    failure: &Option<String>,
-    basin: &Option<Basin>,
-    seconds: f64,
-) -> Result<()> {
+/// The heading (what is analysed) and the lines of its details.
+fn described(run: &CycleRun) -> (String, Vec<String>) {
+    let p = &run.prepared;
+    let label = &p.label;
+    let mut details = Vec::new();
+    match &p.controller {
+        CycleController::Standard { params, is_row, .. } => {
+            let heading = format!(
+                "{} {label} (standard controller)",
+                if *is_row {
+                    "Table 1 row"
+                } else {
+                    "parameters file"
+                }
+            );
+            let g = params.controller.standard_gains();
+            details.push(format!(
+                "  q0 = {:?}, dq0 = {:?}; (k1P, k2P, k1D, k2D, alpha) = {:?}",
+                params.q0,
+                params.dq0,
+                g.to_table()
+            ));
+            (heading, details)
+        }
+        CycleController::Ilqr {
+            params,
+            is_row,
+            policy,
+        } => {
+            let ilqr = run.ilqr.as_ref().expect("the iLQR controller's plan");
+            match &ilqr.periodic {
+                Some(Err(e)) => details.push(format!(
+                    "  periodic gains: {e}; the plan's own gains are played (hold)"
+                )),
+                Some(Ok(g)) => details.push(format!(
+                    "  periodic gains: Riccati settled in {} sweeps; spectral radius {:.4} as the plan's discrete model predicts it",
+                    g.sweeps, g.predicted_spectral_radius
+                )),
+                None => {}
+            }
+            let kind = if !is_row {
+                "parameters file"
+            } else if CYCLE_PRESETS.iter().any(|p| p.0 == label) {
+                "preset"
+            } else {
+                "report row"
+            };
+            let interpolation = params.interpolation.unwrap_or_default();
+            let heading = format!(
+                "iLQR {kind} {label} (plan kept at every impact, gains: {policy}; plan read: {interpolation})"
+            );
+            details.push(format!(
+                "  q0 = {:?}, dq0 = {:?}; alpha = {}, step {} m, T = {} s",
+                params.q0, params.dq0, params.alpha, params.step, params.horizon
+            ));
+            details.push(format!(
+                "  plan: {}",
+                crate::cmd::ilqr::plan_summary(&ilqr.plan)
+            ));
+            if params.impact == Some(ImpactPolicy::Replan) {
+                details.push(
+                    "  (the file's impact policy replan is not a fixed controller: the step map \
+                     analysed is that of the kept plan)"
+                        .into(),
+                );
+            }
+            (heading, details)
+        }
+    }
+}
+
+fn print_text(run: &CycleRun, report: &CycleReport) -> Result<()> {
+    let p = &run.prepared;
+    let (heading, details) = described(run);
     outln!(
-        "cycle of {} on model {}, {}",
-        job.heading,
-        M::NAME,
-        job.cfg.integrator.describe()
+        "cycle of {heading} on model {}, {}",
+        run.model,
+        p.cfg.integrator.describe()
     )?;
-    for line in &job.details {
+    for line in &details {
         outln!("{line}")?;
     }
-    let from = if job.warmup > 0 {
-        format!("the post-impact state after {} warm-up steps", job.warmup)
+    let seconds = report.seconds;
+    let from = if p.warmup > 0 {
+        format!("the post-impact state after {} warm-up steps", p.warmup)
     } else {
         "x0".to_string()
     };
+    let cycle = run.cycle.as_ref();
     if let Some(c) = cycle {
         let n = &c.newton;
         outln!(
@@ -497,13 +267,12 @@ fn print_text<M: Model>(
             n.stop
         )?;
     } else {
-        outln!("start {from} = {:?}", start.as_slice())?;
+        outln!("start {from} = {:?}", run.start.as_slice())?;
     }
-    let analysed = cycle.filter(|c| c.failure.is_none());
-    let Some(c) = analysed else {
+    let Some(c) = run.analysed() else {
         outln!(
             "no fixed point: {}",
-            failure.as_deref().unwrap_or("unknown")
+            run.failure.as_deref().unwrap_or("unknown")
         )?;
         if let Some(c) = cycle {
             outln!("best iterate x = {:?}", c.newton.x.as_slice())?;
@@ -554,7 +323,7 @@ fn print_text<M: Model>(
             ))
         )?;
     }
-    let sigma = job.settings.sigma;
+    let sigma = p.settings.sigma;
     match c.gait_sensitivity {
         Some(g) => outln!(
             "gait sensitivity norm {:.4} (indicators step length in m and step time in s; \
@@ -566,7 +335,7 @@ fn print_text<M: Model>(
         )?,
         None => outln!("gait sensitivity norm: infinite (the cycle is not stable)")?,
     }
-    if let (Some(b), Some(s)) = (basin, &job.basin) {
+    if let (Some(b), Some(s)) = (&run.basin, &p.basin) {
         outln!(
             "basin estimate: largest perturbation s (Euclidean in (q, q̇), {:e} … {}) along each \
              direction from which the walk is within {:e} of x* after {} steps:",
