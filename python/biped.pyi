@@ -380,6 +380,20 @@ class Cycle:
     def stable(self) -> Optional[bool]:
         """``spectral_radius_fd < 1``."""
     @property
+    def model(self) -> str:
+        """The generated model of the step map."""
+    @property
+    def row(self) -> Optional[str]:
+        """The row or preset analysed, None for parameters from a file."""
+    @property
+    def params_file(self) -> Optional[str]:
+        """The parameters file's stem (``tuned`` for a :class:`Tuned` result), None for a row."""
+    @property
+    def params(self) -> Dict[str, Any]:
+        """The parameters analysed (standard or iLQR), in the layout of their file."""
+    @property
+    def warmup_steps(self) -> int: ...
+    @property
     def controller(self) -> str:
         """``standard`` or ``ilqr``."""
     @property
@@ -411,7 +425,7 @@ class Cycle:
 def cycle(
     row: Optional[str] = None,
     *,
-    params: Optional[PathLike] = None,
+    params: Union[PathLike, Tuned, None] = None,
     ilqr: Optional[PathLike] = None,
     impact: Optional[str] = None,
     warmup: int = 0,
@@ -419,7 +433,7 @@ def cycle(
     basin_iterations: int = 12,
     basin_random: int = 8,
     basin_steps: int = 30,
-    seed: int = 1,
+    seed: Optional[int] = None,
     rtol: Optional[float] = None,
     atol: Optional[float] = None,
 ) -> Cycle:
@@ -432,7 +446,14 @@ def cycle(
     row, ``robust-0.8`` or a preset of :data:`ILQR_PRESETS`, whose plan is solved once from
     its x0 and kept at every step, with the gains ``impact`` = ``periodic`` (the
     orbit-stabilising ones) or ``hold`` (the plan's own; default: the file's ``hold``, else
-    ``periodic``)."""
+    ``periodic``); ``params`` may also be a :class:`Tuned` result. The keywords are the fields
+    of its request (:func:`request_fields`).
+
+    ``warmup`` steps are walked from x0 before Newton's method (at most
+    ``newton_iterations``) starts; the basin estimate bisects ``basin_iterations`` times along
+    the real eigenvectors and ``basin_random`` random directions (``seed``, None: 1), a walk
+    returning within ``basin_steps`` steps; ``rtol``, ``atol``: dopri's tolerances
+    (default 1e-11, 1e-13). Bad input raises a ``ValueError`` naming the keyword."""
 
 class IlqrWalk(Walk):
     """The result of :func:`ilqr_walk`: a :class:`Walk` plus the plan and the controller."""

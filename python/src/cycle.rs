@@ -1,118 +1,66 @@
-//! `biped.cycle`: a standard-controller gait as a periodic orbit on the Poincaré section just
-//! after impact (`biped cycle --row|--params`): the fixed point of the step map, its Floquet
-//! multipliers, the gait sensitivity norm and a basin estimate (`biped_control::poincare`).
+//! `biped.cycle`: a gait as a periodic orbit on the Poincaré section just after impact: its
+//! keywords are the fields of the application layer's [`CycleRequest`], which `biped cycle`
+//! runs too; it returns the fixed point of the step map, its Floquet multipliers (finite
+//! differences and analytic), the gait sensitivity norm and a basin estimate.
 
-use crate::error::{from_error, value_error};
-use crate::params::{choice, ilqr_params, path, standard_params, to_py};
-use biped_app::Field;
-use biped_control::poincare::{
-    analyse_after_warmup, basin, basin_directions, Basin, BasinSettings, Cycle, CycleSettings,
-    NewtonSettings, StepMap, WalkerMap, WarmAnalysis, ANALYSIS_ATOL, ANALYSIS_RTOL,
+use crate::error::app_error;
+use crate::params::{path, to_py};
+use crate::request::{choice, row_and_params, whole};
+use biped_app::catalogue::IlqrSource;
+use biped_app::cycle::{
+    fixed_impact, CycleController, CycleReport, CycleRequest, CycleRun, CycleSource,
+    DEFAULT_BASIN_ITERATIONS, DEFAULT_BASIN_RANDOM, DEFAULT_BASIN_STEPS, DEFAULT_NEWTON_ITERATIONS,
+    DEFAULT_SEED, DEFAULT_WARMUP,
 };
-use biped_control::walking::{IlqrController, IlqrParams, ImpactPolicy, KeptPlan};
-use biped_dynamics::{with_model, DefaultModel, Model};
-use biped_sim::{Integrator, WalkConfig, WalkParams};
-use nalgebra::Vector6;
+use biped_app::{Field, RequestError};
+use biped_control::poincare::Cycle;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde_json::{json, Value};
-use std::path::Path;
-use std::time::Instant;
 
 /// The analysis of a gait's step map.
 #[pyclass(name = "Cycle", module = "biped", frozen)]
 pub struct PyCycle {
-    start: Vector6<f64>,
-    cycle: Option<Cycle>,
-    failure: Option<String>,
-    basin: Option<(Basin, BasinSettings)>,
-    seconds: f64,
-    ilqr: Option<IlqrCycle>,
+    run: CycleRun,
+    report: CycleReport,
 }
 
-/// What the analysis of the iLQR controller adds.
-struct IlqrCycle {
-    policy: ImpactPolicy,
-    plan: Value,
-    periodic: Option<Value>,
-    params: IlqrParams,
+/// `a` and `b` given together: give one of them.
+fn conflict(a: Field, b: Field) -> PyErr {
+    app_error(RequestError::pair(
+        a,
+        b,
+        "give one of them: a row, a standard-controller parameters file or the iLQR controller",
+    ))
 }
 
-/// `whole_in(min, max)` of a flag, with clap's message.
-fn whole_in(flag: &str, v: i64, min: i64, max: i64) -> PyResult<usize> {
-    if v < min || v > max {
-        return Err(value_error(format!(
-            "invalid value '{v}' for '{flag} <N>': must be a whole number from {min} to {max}, got {v}"
-        )));
+/// What the keywords name: the standard controller of `row` or `params`, or the iLQR
+/// controller of `ilqr` (a path, or a string naming an existing file or ending in `.toml`,
+/// else a row or preset).
+fn source(
+    row: Option<&str>,
+    params: Option<&Bound<'_, PyAny>>,
+    ilqr: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<CycleSource>> {
+    match (row, params, ilqr) {
+        (Some(_), Some(_), _) => Err(row_and_params()),
+        (Some(_), _, Some(_)) => Err(conflict(Field::Row, Field::Ilqr)),
+        (_, Some(_), Some(_)) => Err(conflict(Field::Params, Field::Ilqr)),
+        (_, _, Some(arg)) => Ok(Some(CycleSource::Ilqr(match arg.extract::<String>() {
+            Ok(text) => IlqrSource::parse_arg(&text),
+            Err(_) => IlqrSource::File(path(arg)?),
+        }))),
+        (r, p, None) => Ok(crate::walk::source(r, p)?.0.map(CycleSource::Standard)),
     }
-    Ok(v as usize)
 }
 
-/// What is analysed: a standard-controller gait or the iLQR controller's.
-enum Source {
-    Standard(WalkParams, &'static str),
-    Ilqr(IlqrParams),
-}
-
-/// The standard controller of `row` or `params`.
-fn standard(row: Option<&str>, params: Option<&Bound<'_, PyAny>>) -> PyResult<Source> {
-    if let Some(f) = params {
-        let path = path(f)?;
-        let p = standard_params("--params", "biped cycle --params", &path)?;
-        let model = match &p.model {
-            None => DefaultModel::NAME,
-            Some(name) => match biped_dynamics::MODELS.iter().find(|m| *m == name) {
-                Some(m) => *m,
-                None => {
-                    return Err(value_error(format!(
-                        "--params: parameters file {}: key `model`: `{name}` is not a \
-                         generated model ({})",
-                        path.display(),
-                        biped_dynamics::MODELS.join(", ")
-                    )))
-                }
-            },
-        };
-        return Ok(Source::Standard(p, model));
-    }
-    let name = row.unwrap_or(biped_sim::params::DEFAULT_ROW);
-    let Some(r) = biped_sim::row(name) else {
-        return Err(value_error(format!(
-            "--row: unknown row `{name}`; the rows of Table 1 are {} (iLQR rows and \
-             presets: --ilqr)",
-            biped_sim::params::row_names().join(", ")
-        )));
-    };
-    Ok(Source::Standard(r.params(), DefaultModel::NAME))
-}
-
-/// The iLQR controller of `--ilqr`: a parameters file (a path, or a string naming an
-/// existing file or ending in `.toml`), else a row or preset.
-fn ilqr(arg: &Bound<'_, PyAny>) -> PyResult<Source> {
-    let text = arg.extract::<String>().ok();
-    let p = match text {
-        Some(name) if !(Path::new(&name).exists() || name.ends_with(".toml")) => {
-            biped_app::catalogue::ilqr_row(Field::Row, &name).map_err(|e| {
-                value_error(e.render(|f| if f == Field::Row { "--ilqr" } else { f.flag() }))
-            })?
-        }
-        _ => ilqr_params("--ilqr", "biped cycle --ilqr", &path(arg)?)?,
-    };
-    Ok(Source::Ilqr(p))
-}
-
-/// Analyses a gait as `biped cycle` does: the fixed point of the step map, its Floquet
-/// multipliers (finite differences and analytic), the gait sensitivity norm and a basin
-/// estimate.
-///
-/// The standard controller of `row` (Table 1) or `params` (a file), or the iLQR controller of
-/// `ilqr` (a file, a Table 2 row, `robust-0.8` or a preset) with the gains `impact`
-/// (`periodic` or `hold`) along its kept plan.
+/// Analyses a gait as `biped cycle` does (see the stub for the arguments): the keywords are
+/// the fields of [`CycleRequest`], which checks and runs them.
 #[pyfunction]
-#[pyo3(signature = (row = None, *, params = None, ilqr = None, impact = None, warmup = 0,
-    newton_iterations = 30, basin_iterations = 12, basin_random = 8, basin_steps = 30,
-    seed = 1, rtol = None, atol = None))]
+#[pyo3(signature = (row = None, *, params = None, ilqr = None, impact = None,
+    warmup = DEFAULT_WARMUP as i64, newton_iterations = DEFAULT_NEWTON_ITERATIONS as i64,
+    basin_iterations = DEFAULT_BASIN_ITERATIONS as i64, basin_random = DEFAULT_BASIN_RANDOM as i64,
+    basin_steps = DEFAULT_BASIN_STEPS as i64, seed = None, rtol = None, atol = None))]
 pub fn cycle(
     py: Python<'_>,
     row: Option<&str>,
@@ -124,143 +72,31 @@ pub fn cycle(
     basin_iterations: i64,
     basin_random: i64,
     basin_steps: i64,
-    seed: i64,
+    seed: Option<&Bound<'_, PyAny>>,
     rtol: Option<f64>,
     atol: Option<f64>,
 ) -> PyResult<PyCycle> {
-    let conflict =
-        |a: &str, b: &str| value_error(format!("the argument '{a}' cannot be used with '{b}'"));
-    match (row.is_some(), params.is_some(), ilqr.is_some()) {
-        (true, true, _) => return Err(conflict("--row <NAME>", "--params <FILE>")),
-        (true, _, true) => return Err(conflict("--row <NAME>", "--ilqr <FILE|NAME>")),
-        (_, true, true) => return Err(conflict("--params <FILE>", "--ilqr <FILE|NAME>")),
-        _ => {}
-    }
-    if let Some(i) = impact {
-        choice("--impact <IMPACT>", i, &["periodic", "hold"])?;
-        if ilqr.is_none() {
-            return Err(value_error(
-                "the following required arguments were not provided:\n  --ilqr <FILE|NAME>",
-            ));
-        }
-    }
-    let src = match ilqr {
-        Some(arg) => self::ilqr(arg)?,
-        None => standard(row, params)?,
+    let request = CycleRequest {
+        source: source(row, params, ilqr)?,
+        impact: impact.map(|n| choice(n, fixed_impact)).transpose()?,
+        warmup,
+        newton_iterations,
+        basin_iterations,
+        basin_random,
+        basin_steps,
+        seed: seed
+            .map(|s| whole(s, Field::Seed, 0))
+            .transpose()?
+            .unwrap_or(DEFAULT_SEED),
+        rtol,
+        atol,
     };
-    let rtol = rtol.unwrap_or(ANALYSIS_RTOL);
-    let atol = atol.unwrap_or(ANALYSIS_ATOL);
-    if !(rtol.is_finite() && rtol > 0.0) {
-        return Err(value_error(format!(
-            "--rtol: must be a finite number > 0, got {rtol}"
-        )));
-    }
-    if !(atol.is_finite() && atol >= 0.0) {
-        return Err(value_error(format!(
-            "--atol: must be a finite number >= 0, got {atol}"
-        )));
-    }
-    let integrator = Integrator::Dopri { rtol, atol };
-    integrator.validate().map_err(|e| from_error(None, &e))?;
-    let warmup = whole_in("--warmup", warmup, 0, 1000)?;
-    let settings = CycleSettings {
-        newton: NewtonSettings {
-            max_iterations: whole_in("--newton-iterations", newton_iterations, 1, 1000)?,
-            ..NewtonSettings::default()
-        },
-        ..CycleSettings::default()
-    };
-    let iterations = whole_in("--basin-iterations", basin_iterations, 0, 60)?;
-    let random = whole_in("--basin-random", basin_random, 0, 1000)?;
-    let steps = whole_in("--basin-steps", basin_steps, 1, 10000)?;
-    if seed < 0 {
-        return Err(value_error(format!(
-            "invalid value '{seed}' for '--seed <S>': must be a whole number >= 0, got {seed}"
-        )));
-    }
-    let basin_settings = (iterations > 0).then(|| BasinSettings {
-        steps,
-        iterations,
-        random_directions: random,
-        seed: seed as u64,
-        ..BasinSettings::default()
-    });
-    let cfg = WalkConfig {
-        integrator,
-        ..WalkConfig::default()
-    };
-    let (x0, ilqr) = match src {
-        Source::Standard(p, model) => {
-            let x0 = p.x0();
-            let controller = p.controller;
-            let c = with_model!(model, M => {
-                let map = WalkerMap::<M, _>::new(cfg, controller.build())
-                    .map_err(|e| from_error(None, &e))?;
-                py.allow_threads(|| run(map, &x0, warmup, &settings, basin_settings))
-            })
-            .expect("resolved model");
-            return Ok(c);
-        }
-        Source::Ilqr(p) => (p.x0(), p),
-    };
-    let policy = match (impact, ilqr.impact) {
-        (Some(name), _) => name.parse().expect("checked name"),
-        (None, Some(ImpactPolicy::Hold)) => ImpactPolicy::Hold,
-        _ => ImpactPolicy::Periodic,
-    };
-    let ctrl = IlqrController::<DefaultModel>::new(&ilqr, policy)
-        .map_err(|e| value_error(format!("--ilqr: iLQR parameters: {e}")))?;
-    let periodic = crate::ilqr::periodic_json(&ctrl);
-    let plan = ctrl.plan_report();
-    let plan = json!({
-        "iterations": plan.summary.iterations, "converged": plan.summary.converged,
-        "cost": plan.summary.cost,
-    });
-    let map = WalkerMap::<DefaultModel, _>::new(cfg, KeptPlan { inner: ctrl, x0 })
-        .map_err(|e| from_error(None, &e))?;
-    let c = py.allow_threads(|| run(map, &x0, warmup, &settings, basin_settings));
-    Ok(PyCycle {
-        ilqr: Some(IlqrCycle {
-            policy,
-            plan,
-            periodic,
-            params: ilqr,
-        }),
-        ..c
-    })
-}
-
-/// `analyse_map` of `biped cycle`: warm-up, Newton, linearisation, basin.
-fn run<S: StepMap>(
-    mut map: S,
-    x0: &Vector6<f64>,
-    warmup: usize,
-    settings: &CycleSettings,
-    basin_settings: Option<BasinSettings>,
-) -> PyCycle {
-    let t0 = Instant::now();
-    let WarmAnalysis {
-        start,
-        cycle,
-        failure,
-    } = analyse_after_warmup(&mut map, x0, warmup, settings);
-    let analysed = cycle.as_ref().filter(|c| c.failure.is_none());
-    let basin = match (analysed, basin_settings) {
-        (Some(c), Some(b)) => {
-            let a = &c.linearisation.as_ref().expect("analysed").a;
-            let directions = basin_directions(a, &b);
-            Some((basin(&mut map, &c.newton.x, directions, &b, |_| {}), b))
-        }
-        _ => None,
-    };
-    PyCycle {
-        start,
-        cycle,
-        failure,
-        basin,
-        seconds: t0.elapsed().as_secs_f64(),
-        ilqr: None,
-    }
+    let prepared = request.prepare().map_err(app_error)?;
+    let run = py
+        .allow_threads(|| prepared.run(&mut |_, _| {}))
+        .map_err(app_error)?;
+    let report = run.report();
+    Ok(PyCycle { run, report })
 }
 
 fn matrix<'py, const R: usize, const C: usize>(
@@ -287,7 +123,7 @@ fn complex(py: Python<'_>, ms: &[biped_control::poincare::Multiplier]) -> PyObje
 
 impl PyCycle {
     fn analysed(&self) -> Option<&Cycle> {
-        self.cycle.as_ref().filter(|c| c.failure.is_none())
+        self.run.analysed()
     }
 }
 
@@ -302,13 +138,13 @@ impl PyCycle {
     /// Why the analysis stopped short, or None.
     #[getter]
     fn failure(&self) -> Option<String> {
-        self.failure.clone()
+        self.run.failure.clone()
     }
 
     /// Where Newton's method started (x0, or the state after the warm-up), `(6,)`.
     #[getter]
     fn start<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, self.start.as_slice())
+        PyArray1::from_slice(py, self.run.start.as_slice())
     }
 
     /// The fixed point x* = P(x*), `(6,)`; None without convergence.
@@ -321,7 +157,8 @@ impl PyCycle {
     /// Newton's last (best) iterate, `(6,)`; None when the first step failed.
     #[getter]
     fn best_iterate<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.cycle
+        self.run
+            .cycle
             .as_ref()
             .map(|c| PyArray1::from_slice(py, c.newton.x.as_slice()))
     }
@@ -329,25 +166,25 @@ impl PyCycle {
     /// ‖P(x) − x‖ at the best iterate.
     #[getter]
     fn residual(&self) -> Option<f64> {
-        self.cycle.as_ref().map(|c| c.newton.residual)
+        self.run.cycle.as_ref().map(|c| c.newton.residual)
     }
 
     /// ‖P(x) − x‖ at the start.
     #[getter]
     fn start_residual(&self) -> Option<f64> {
-        self.cycle.as_ref().map(|c| c.newton.start_residual)
+        self.run.cycle.as_ref().map(|c| c.newton.start_residual)
     }
 
     /// Newton steps taken.
     #[getter]
     fn newton_iterations(&self) -> Option<usize> {
-        self.cycle.as_ref().map(|c| c.newton.iterations)
+        self.run.cycle.as_ref().map(|c| c.newton.iterations)
     }
 
     /// Why Newton's method stopped.
     #[getter]
     fn newton_stop(&self) -> Option<String> {
-        self.cycle.as_ref().map(|c| c.newton.stop.to_string())
+        self.run.cycle.as_ref().map(|c| c.newton.stop.to_string())
     }
 
     /// The gait at x*: `velocity`, `step_length`, `step_time`, `frequency`.
@@ -411,26 +248,53 @@ impl PyCycle {
             .transpose()
     }
 
+    /// The generated model of the step map.
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.run.model
+    }
+
+    /// The row or preset analysed, None for parameters from a file.
+    #[getter]
+    fn row(&self) -> Option<String> {
+        self.report.row.clone()
+    }
+
+    /// The parameters file's stem (or `tuned`), None for a row.
+    #[getter]
+    fn params_file(&self) -> Option<String> {
+        self.report.params_file.clone()
+    }
+
+    /// The parameters analysed (standard or iLQR), as a dict in the layout of their
+    /// parameters file.
+    #[getter]
+    fn params(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.report.params)
+    }
+
+    /// Warm-up steps walked before Newton's method.
+    #[getter]
+    fn warmup_steps(&self) -> usize {
+        self.report.warmup_steps
+    }
+
     /// The controller analysed: `standard` or `ilqr`.
     #[getter]
     fn controller(&self) -> &'static str {
-        if self.ilqr.is_some() {
-            "ilqr"
-        } else {
-            "standard"
-        }
+        self.report.controller
     }
 
     /// With `ilqr`, the gains played along the kept plan: `periodic` or `hold`; else None.
     #[getter]
     fn impact_policy(&self) -> Option<&'static str> {
-        self.ilqr.as_ref().map(|i| i.policy.name())
+        self.report.impact_policy.map(|p| p.name())
     }
 
     /// With `ilqr`, the plan's solve (`iterations`, `converged`, `cost`); else None.
     #[getter]
     fn plan(&self, py: Python<'_>) -> PyResult<PyObject> {
-        to_py(py, &self.ilqr.as_ref().map(|i| &i.plan))
+        to_py(py, &self.report.plan)
     }
 
     /// With `ilqr` and `impact="periodic"`: `sweeps` of the periodic Riccati recursion and
@@ -438,13 +302,24 @@ impl PyCycle {
     /// the controller play the plan's own gains; else None.
     #[getter]
     fn periodic_gains(&self, py: Python<'_>) -> PyResult<PyObject> {
-        to_py(py, &self.ilqr.as_ref().and_then(|i| i.periodic.as_ref()))
+        match self.run.ilqr.as_ref().and_then(|i| i.periodic.as_ref()) {
+            Some(Ok(g)) => to_py(py, g),
+            Some(Err(e)) => {
+                let d = PyDict::new(py);
+                d.set_item("error", e)?;
+                Ok(d.into_any().unbind())
+            }
+            None => Ok(py.None()),
+        }
     }
 
     /// With `ilqr`, its parameters (q0, dq0, alpha, step, horizon, …) as a dict; else None.
     #[getter]
     fn ilqr_params(&self, py: Python<'_>) -> PyResult<PyObject> {
-        to_py(py, &self.ilqr.as_ref().map(|i| &i.params))
+        match &self.run.prepared.controller {
+            CycleController::Ilqr { params, .. } => to_py(py, params),
+            CycleController::Standard { .. } => Ok(py.None()),
+        }
     }
 
     /// ρ < 1 (of the finite-difference multipliers).
@@ -479,29 +354,16 @@ impl PyCycle {
             .map(|g| g.norm)
     }
 
-    /// The basin estimate, as `biped cycle --json`'s `basin`.
+    /// The basin estimate: its settings, the size along every direction and the smallest.
     #[getter]
     fn basin(&self, py: Python<'_>) -> PyResult<PyObject> {
-        let Some((b, s)) = &self.basin else {
-            return Ok(py.None());
-        };
-        let d = PyDict::new(py);
-        d.set_item("steps", s.steps)?;
-        d.set_item("tolerance", s.tolerance)?;
-        d.set_item("range", (s.min_size, s.max_size))?;
-        d.set_item("bisection_iterations", s.iterations)?;
-        d.set_item("random_directions", s.random_directions)?;
-        d.set_item("seed", s.seed)?;
-        d.set_item("smallest", b.smallest)?;
-        d.set_item("walks", b.walks)?;
-        d.set_item("directions", to_py(py, &b.directions)?)?;
-        Ok(d.into_any().unbind())
+        to_py(py, &self.report.basin)
     }
 
     /// Wall time of the analysis (s).
     #[getter]
     fn seconds(&self) -> f64 {
-        self.seconds
+        self.run.seconds
     }
 
     fn __repr__(&self) -> String {
@@ -512,7 +374,7 @@ impl PyCycle {
             ),
             None => format!(
                 "<biped.Cycle no fixed point: {}>",
-                self.failure.as_deref().unwrap_or("unknown")
+                self.run.failure.as_deref().unwrap_or("unknown")
             ),
         }
     }

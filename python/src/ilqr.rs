@@ -1,9 +1,8 @@
 //! `biped.ilqr_walk`: the report's iLQR walking controller (§3.2–3.4, eq 40 on the plan of
 //! §3.3) on the hybrid simulator, under the plant, perturbations, sensors and estimator of the
 //! application layer's [`IlqrWalkRequest`] (which `biped ilqr-walk` runs too), returning the
-//! walk, the plan and the controller's counters; and what `biped.mpc_walk` and
-//! `biped.cycle(ilqr=…)` share with it (the label's kind, the plan's summary, the periodic
-//! gains' summary).
+//! walk, the plan and the controller's counters; and what `biped.mpc_walk` shares with it
+//! (the label's kind, the plan's summary).
 
 use crate::arrays::to_array;
 use crate::error::app_error;
@@ -74,7 +73,7 @@ pub fn rows<'py, const R: usize, const C: usize>(
 
 /// The periodic gains' summary (`sweeps`, `predicted_spectral_radius`), or why there are none
 /// (`error`); None unless the policy is periodic.
-pub fn periodic_json(ctrl: &IlqrController<M>) -> Option<Value> {
+fn periodic_json(ctrl: &IlqrController<M>) -> Option<Value> {
     ctrl.periodic().map(|p| match p {
         Ok(g) => json!({
             "sweeps": g.sweeps,

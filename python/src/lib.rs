@@ -36,6 +36,7 @@ const REQUESTS: &[(&str, &[biped_app::Field])] = &[
         "robustness",
         biped_app::robustness::RobustnessRequest::FIELDS,
     ),
+    ("cycle", biped_app::cycle::CycleRequest::FIELDS),
 ];
 
 /// The keywords of a function served by the application layer: the fields of its request

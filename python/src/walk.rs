@@ -66,7 +66,7 @@ impl PyWalk {
 
 /// Where the parameters of a walk come from: a row, a file, or a `Tuned` result; and the
 /// model they name (a `Tuned` result's), which walks unless the `model` keyword says.
-fn source(
+pub(crate) fn source(
     row: Option<&str>,
     params: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Option<Source>, Option<String>)> {
