@@ -125,3 +125,46 @@ fn cycle_bad_input_names_the_flag() {
     );
     fails_with(&["cycle", "--params", preset], &["--params", "--ilqr"]);
 }
+
+#[test]
+fn cycle_without_a_fixed_point_exits_0_and_says_so_last() {
+    // One Newton step from the row's x0 does not reach the fixed point; a gait that falls
+    // from its start has no step map to iterate. Neither is an error: the text's last line
+    // says that no fixed point was found, as the JSON's `converged` does.
+    let dir = tempfile::tempdir().unwrap();
+    let falls = dir.path().join("falls.toml");
+    let preset = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../presets/standard-matched-0.88.toml"
+    ))
+    .unwrap();
+    let q0 = preset.lines().find(|l| l.starts_with("q0 = ")).unwrap();
+    std::fs::write(&falls, preset.replace(q0, "q0 = [1.2, -1.0, 0.5]")).unwrap();
+    let falls = falls.to_str().unwrap();
+    for (args, failure) in [
+        (
+            vec!["--newton-iterations", "1"],
+            "Newton's method did not converge",
+        ),
+        (vec!["--params", falls], "the step from the start failed"),
+    ] {
+        let base = [&["cycle", "--basin-iterations", "0"][..], &args[..]].concat();
+        let (ok, out, err) = run(&base, dir.path());
+        assert!(ok, "{err}");
+        let last = out.lines().last().unwrap_or_default();
+        assert!(
+            last.starts_with("result: no fixed point found: ") && last.contains(failure),
+            "last line `{last}` of:\n{out}"
+        );
+        let j = json(&[&base[..], &["--json"]].concat(), dir.path());
+        assert_eq!(j["converged"], false, "{j}");
+        assert!(j["failure"].as_str().unwrap().contains(failure), "{j}");
+    }
+    // With a fixed point, the last line is the analysis's time.
+    let (ok, out, err) = run(&["cycle", "--basin-iterations", "0"], dir.path());
+    assert!(ok, "{err}");
+    assert!(
+        out.lines().last().unwrap().starts_with("analysis took "),
+        "{out}"
+    );
+}

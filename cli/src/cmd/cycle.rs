@@ -156,6 +156,14 @@ pub fn run(a: Args) -> Result<()> {
                 .join(" and ")
         )?;
     }
+    if !run.converged() {
+        // The run is not an error (exit 0, as a fall of the walking commands): the last line
+        // says that it found nothing, as `converged` does in the JSON.
+        outln!(
+            "result: no fixed point found: {}",
+            run.failure.as_deref().unwrap_or("unknown")
+        )?;
+    }
     Ok(())
 }
 
