@@ -98,11 +98,23 @@ pub enum Field {
     Range,
     /// The first arclength step.
     Step,
+    /// Steps walked before an analysis starts.
+    Warmup,
+    /// Newton iterations at most.
+    NewtonIterations,
+    /// Bisection iterations per direction of a basin estimate.
+    BasinIterations,
+    /// Random directions of a basin estimate.
+    BasinRandom,
+    /// Steps within which a perturbed walk has to return.
+    BasinSteps,
+    /// The seed of a random choice.
+    Seed,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 47] = [
+    pub const ALL: [Field; 53] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -150,6 +162,12 @@ impl Field {
         Field::Parameter,
         Field::Range,
         Field::Step,
+        Field::Warmup,
+        Field::NewtonIterations,
+        Field::BasinIterations,
+        Field::BasinRandom,
+        Field::BasinSteps,
+        Field::Seed,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -202,6 +220,12 @@ impl Field {
             Field::Parameter => "parameter",
             Field::Range => "range",
             Field::Step => "step",
+            Field::Warmup => "warmup",
+            Field::NewtonIterations => "newton_iterations",
+            Field::BasinIterations => "basin_iterations",
+            Field::BasinRandom => "basin_random",
+            Field::BasinSteps => "basin_steps",
+            Field::Seed => "seed",
         }
     }
 
@@ -255,6 +279,12 @@ impl Field {
             Field::Parameter => "--parameter",
             Field::Range => "--range",
             Field::Step => "--step",
+            Field::Warmup => "--warmup",
+            Field::NewtonIterations => "--newton-iterations",
+            Field::BasinIterations => "--basin-iterations",
+            Field::BasinRandom => "--basin-random",
+            Field::BasinSteps => "--basin-steps",
+            Field::Seed => "--seed",
         }
     }
 }

@@ -218,4 +218,9 @@ mod parity {
     fn continue_options_are_the_continue_requests_fields() {
         same_options("continue", biped_app::continuation::ContinueRequest::FIELDS);
     }
+
+    #[test]
+    fn cycle_options_are_the_cycle_requests_fields() {
+        same_options("cycle", biped_app::cycle::CycleRequest::FIELDS);
+    }
 }
