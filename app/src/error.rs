@@ -85,6 +85,15 @@ pub enum AppError {
         /// What was wrong.
         error: ModelLookupError,
     },
+    /// A start file's `model` that names no generated model.
+    FileModel {
+        /// The file as the request named it.
+        file: String,
+        /// What was wrong.
+        error: ModelLookupError,
+    },
+    /// A tune's objective that cannot be evaluated (its walk's configuration).
+    Objective(biped_control::tune::ObjectiveError),
     /// A gait library that cannot be read, or whose gaits cannot be built.
     Library {
         /// The field that named it.
@@ -179,6 +188,10 @@ impl AppError {
                 }
             },
             AppError::Model { field, error } => error.message(name(*field).as_ref()),
+            AppError::FileModel { file, error } => {
+                error.message(&format!("key `model` of parameters file {file}"))
+            }
+            AppError::Objective(e) => chain(e),
             AppError::Library { field, error } => library_message(name(*field).as_ref(), error),
             AppError::Schedule {
                 field,

@@ -54,7 +54,8 @@ pub enum Field {
     Horizon,
     /// Control ticks per second.
     Rate,
-    /// Solver iterations per tick.
+    /// Solver iterations per tick (`mpc-walk`), or Nelder–Mead iterations per round of a
+    /// limit-cycle search (`ilqr-tune`).
     Iterations,
     /// Time budget of a tick's solve (ms).
     TimeBudget,
@@ -70,7 +71,8 @@ pub enum Field {
     Interpolation,
     /// The iLQR controller's impact policy.
     Impact,
-    /// The gait library.
+    /// The gait library (`schedule-walk`), or the steps of a limit-cycle search's stages
+    /// (`ilqr-tune`).
     Schedule,
     /// What plays each gait.
     Controller,
@@ -92,11 +94,53 @@ pub enum Field {
     Gaits,
     /// The plant of a model-mismatch walk.
     Mismatch,
+    /// The criterion of one tune.
+    Criterion,
+    /// The target of one tune.
+    Target,
+    /// The criterion of a sweep over a range of targets.
+    Sweep,
+    /// The targets of a sweep.
+    Range,
+    /// A tune's start point (a row or a parameters file); the CLI's `--from`, since `from` is a keyword in Python.
+    Start,
+    /// Nelder–Mead starts.
+    Starts,
+    /// The seed of the random starts.
+    Seed,
+    /// Walks allowed per start.
+    MaxEvals,
+    /// The weight of the criterion's error (eq 35).
+    W1,
+    /// The weight of the cost of transport (eq 35).
+    W2,
+    /// The weight of the first-step limit-cycle residual.
+    CycleWeight,
+    /// Judge a tune by its transient (eq 35) instead of its fixed point.
+    Transient,
+    /// The weight of the step map's spectral radius.
+    RhoWeight,
+    /// The spacing of a continuation's intermediate targets.
+    Continuation,
+    /// The relative error within which a sweep's target counts as reached.
+    Tolerance,
+    /// Worker threads.
+    Threads,
+    /// Rounds of a limit-cycle search's stage.
+    Rounds,
+    /// A steady velocity a limit-cycle search also holds.
+    Velocity,
+    /// The weight of the velocity term.
+    VelocityWeight,
+    /// The weight of the step map's spectral radius in a limit-cycle search.
+    StabilityWeight,
+    /// The weight of the cost of transport in a limit-cycle search.
+    CotWeight,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 44] = [
+    pub const ALL: [Field; 65] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -141,6 +185,27 @@ impl Field {
         Field::Controllers,
         Field::Gaits,
         Field::Mismatch,
+        Field::Criterion,
+        Field::Target,
+        Field::Sweep,
+        Field::Range,
+        Field::Start,
+        Field::Starts,
+        Field::Seed,
+        Field::MaxEvals,
+        Field::W1,
+        Field::W2,
+        Field::CycleWeight,
+        Field::Transient,
+        Field::RhoWeight,
+        Field::Continuation,
+        Field::Tolerance,
+        Field::Threads,
+        Field::Rounds,
+        Field::Velocity,
+        Field::VelocityWeight,
+        Field::StabilityWeight,
+        Field::CotWeight,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -190,10 +255,32 @@ impl Field {
             Field::Controllers => "controllers",
             Field::Gaits => "gaits",
             Field::Mismatch => "mismatch",
+            Field::Criterion => "criterion",
+            Field::Target => "target",
+            Field::Sweep => "sweep",
+            Field::Range => "range",
+            Field::Start => "start",
+            Field::Starts => "starts",
+            Field::Seed => "seed",
+            Field::MaxEvals => "max_evals",
+            Field::W1 => "w1",
+            Field::W2 => "w2",
+            Field::CycleWeight => "cycle_weight",
+            Field::Transient => "transient",
+            Field::RhoWeight => "rho_weight",
+            Field::Continuation => "continuation",
+            Field::Tolerance => "tolerance",
+            Field::Threads => "threads",
+            Field::Rounds => "rounds",
+            Field::Velocity => "velocity",
+            Field::VelocityWeight => "velocity_weight",
+            Field::StabilityWeight => "stability_weight",
+            Field::CotWeight => "cot_weight",
         }
     }
 
-    /// The CLI flag (`--noise-q`).
+    /// The CLI flag (`--noise-q`): the keyword in kebab case, but for [`Field::Start`]
+    /// (`--from`).
     pub fn flag(self) -> &'static str {
         match self {
             Field::Row => "--row",
@@ -240,6 +327,27 @@ impl Field {
             Field::Controllers => "--controllers",
             Field::Gaits => "--gaits",
             Field::Mismatch => "--mismatch",
+            Field::Criterion => "--criterion",
+            Field::Target => "--target",
+            Field::Sweep => "--sweep",
+            Field::Range => "--range",
+            Field::Start => "--from",
+            Field::Starts => "--starts",
+            Field::Seed => "--seed",
+            Field::MaxEvals => "--max-evals",
+            Field::W1 => "--w1",
+            Field::W2 => "--w2",
+            Field::CycleWeight => "--cycle-weight",
+            Field::Transient => "--transient",
+            Field::RhoWeight => "--rho-weight",
+            Field::Continuation => "--continuation",
+            Field::Tolerance => "--tolerance",
+            Field::Threads => "--threads",
+            Field::Rounds => "--rounds",
+            Field::Velocity => "--velocity",
+            Field::VelocityWeight => "--velocity-weight",
+            Field::StabilityWeight => "--stability-weight",
+            Field::CotWeight => "--cot-weight",
         }
     }
 }
@@ -251,7 +359,13 @@ mod tests {
     #[test]
     fn flags_are_the_keywords_in_kebab_case() {
         for f in Field::ALL {
-            assert_eq!(f.flag(), format!("--{}", f.keyword().replace('_', "-")));
+            // `from` is a keyword in Python: the start point is `start` there.
+            let keyword = if f == Field::Start {
+                "from"
+            } else {
+                f.keyword()
+            };
+            assert_eq!(f.flag(), format!("--{}", keyword.replace('_', "-")));
         }
         let mut k: Vec<_> = Field::ALL.iter().map(|f| f.keyword()).collect();
         k.sort();

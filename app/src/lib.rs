@@ -21,7 +21,11 @@
 //! * [`schedule_walk`]: `biped schedule-walk`, gaits planned under hip forces, switched on
 //!   the force a filter estimates;
 //! * [`robustness`]: `biped robustness`, the perturbation tests of report §3.5.1, for the
-//!   matched pairs or the suite of every controller.
+//!   matched pairs or the suite of every controller;
+//! * [`tune`]: `biped tune`, Nelder–Mead tuning of the standard controller (report eq 35),
+//!   one target or a sweep over a range of targets;
+//! * [`ilqr_tune`]: `biped ilqr-tune`, the iLQR controller's limit-cycle search (report
+//!   §3.4) and the walk of what it finds.
 //!
 //! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
 //! checks its options against that list, so that no option exists in one and not the other.
@@ -30,7 +34,9 @@ pub mod catalogue;
 pub mod error;
 pub mod field;
 pub mod gait_design;
+pub mod ilqr_tune;
 pub mod ilqr_walk;
+mod json;
 pub mod model;
 pub mod mpc_walk;
 pub mod perturbations;
@@ -39,6 +45,7 @@ mod progress;
 pub mod robustness;
 pub mod schedule_walk;
 pub mod tracking;
+pub mod tune;
 pub mod walk;
 
 pub use error::{AppError, RequestError};

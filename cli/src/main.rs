@@ -154,7 +154,11 @@ mod parity {
         "--skip",
         "--json",
         "--quiet",
+        "--save",
     ];
+
+    /// A sweep's batch sharding (`biped tune`), which the front end does itself.
+    const BATCH_ONLY: &[&str] = &["--shard", "--merge", "--partial"];
 
     fn options(command: &str) -> Vec<String> {
         let cli = Cli::command();
@@ -163,7 +167,11 @@ mod parity {
             .unwrap_or_else(|| panic!("no subcommand {command}"));
         sub.get_arguments()
             .filter_map(|a| a.get_long().map(|l| format!("--{l}")))
-            .filter(|l| l != "--help" && !OUTPUT_ONLY.contains(&l.as_str()))
+            .filter(|l| {
+                l != "--help"
+                    && !OUTPUT_ONLY.contains(&l.as_str())
+                    && !BATCH_ONLY.contains(&l.as_str())
+            })
             .collect()
     }
 
@@ -209,5 +217,15 @@ mod parity {
             "robustness",
             biped_app::robustness::RobustnessRequest::FIELDS,
         );
+    }
+
+    #[test]
+    fn tune_options_are_the_tune_requests_fields() {
+        same_options("tune", biped_app::tune::TuneRequest::FIELDS);
+    }
+
+    #[test]
+    fn ilqr_tune_options_are_the_ilqr_tune_requests_fields() {
+        same_options("ilqr-tune", biped_app::ilqr_tune::IlqrTuneRequest::FIELDS);
     }
 }

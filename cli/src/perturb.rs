@@ -3,7 +3,7 @@
 //! uneven ground (`--terrain`, `--terrain-seed`); the constant hip force is `--hip-force`
 //! (see [`crate::cmd::walk::OutputArgs`]).
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use biped_app::Perturbations;
 use biped_control::estimator::EkfSettings;
 use biped_sim::disturbance::StateNoise;
@@ -67,15 +67,6 @@ impl PerturbationArgs {
             terrain: self.terrain,
             terrain_seed: self.terrain_seed,
         })
-    }
-}
-
-/// `f` when it is a finite force, else an error naming `flag`.
-pub(crate) fn finite_force(flag: &str, f: f64) -> Result<f64> {
-    if f.is_finite() {
-        Ok(f)
-    } else {
-        bail!("{flag}: must be a finite force in N, got {f}")
     }
 }
 

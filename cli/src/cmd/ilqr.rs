@@ -3,23 +3,20 @@
 
 use crate::cmd::walk::{self, Described, IntegratorArgs, Output, OutputArgs};
 use crate::perturb::{self, EstimatorArgs, PerturbationArgs};
-use anyhow::{bail, Context, Result};
-use biped_app::catalogue::{IlqrResolved, IlqrSource};
-use biped_app::ilqr_walk::{IlqrWalkRequest, PreparedIlqrWalk};
+use anyhow::{Context, Result};
+use biped_app::catalogue::IlqrSource;
+use biped_app::ilqr_tune::{IlqrTuneRequest, SearchUpdate};
+use biped_app::ilqr_walk::{IlqrWalkRequest, IlqrWalkRun};
 use biped_app::Field;
-use biped_control::limit_cycle::{search, SearchProgress, SearchSettings, StageResult};
-use biped_control::limits::MAX_SCHEDULE_STEPS;
+use biped_control::limit_cycle::StageResult;
 use biped_control::ocp::{OcpReport, REPORT_ROW, ROBUST_ROW_NAME};
 use biped_control::walking::{IlqrParams, IlqrStats, ImpactPolicy};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::output::AnimationOptions;
-use biped_sim::WalkConfig;
-use indicatif::ProgressBar;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
 
 pub use biped_app::catalogue::{CYCLE_PRESETS, CYCLE_ROW};
 
@@ -142,75 +139,15 @@ pub struct TuneArgs {
     quiet: bool,
 }
 
-struct Resolved {
-    params: IlqrParams,
-    label: String,
-    is_row: bool,
-    cfg: WalkConfig,
-    out_dir: Option<PathBuf>,
-    anim: AnimationOptions,
-}
-
-fn resolve(c: &Common, command: &str) -> Result<Resolved> {
-    let (params, label, is_row) = match &c.params {
-        Some(path) => {
-            let p =
-                crate::args::ilqr_params("--params", &format!("biped {command} --params"), path)?;
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "params".into());
-            (p, stem, false)
-        }
-        None => {
-            let default = if command == "ilqr-walk" {
-                CYCLE_ROW
-            } else {
-                REPORT_ROW
-            };
-            let name = c.row.as_deref().unwrap_or(default);
-            (row_params("--row", name)?, name.to_string(), true)
-        }
-    };
-    let mut params = params;
-    if let Some(i) = c.interpolation {
-        params.interpolation = Some(i.into());
-    }
-    if let Some(f) = c.plan_force {
-        params.hip_force = crate::perturb::finite_force("--plan-force", f)?;
-    }
-    let steps = walk::steps(&c.steps, params.steps)?;
-    let integrator = walk::integrator(&c.int, None)?;
-    let mut cfg = WalkConfig {
-        steps,
-        integrator,
-        ..WalkConfig::default()
-    };
-    let (out_dir, anim) = c.output.resolve(
-        format!("out/{command}-{label}"),
-        format!("{label} (iLQR, {})", M::NAME),
-        &mut cfg,
-    )?;
-    Ok(Resolved {
-        params,
-        label,
-        is_row,
-        cfg,
-        out_dir,
-        anim,
-    })
-}
-
 /// Plans, walks, and reports the walk as `biped walk` does, plus the plan and the
 /// controller's counters (`extra`: `ilqr-tune`'s search, as `search`).
 fn walk_and_report(
-    prepared: PreparedIlqrWalk,
+    run: IlqrWalkRun,
     extra: serde_json::Value,
     out_dir: Option<&Path>,
     anim: &AnimationOptions,
     json: bool,
 ) -> Result<()> {
-    let run = prepared.run()?;
     let r = &run.prepared;
     let (label, is_row, policy) = (&r.source.label, r.source.is_row, r.policy);
     let (noise, ekf, cfg) = (r.noise, r.ekf, &r.cfg);
@@ -386,7 +323,7 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
         crate::files::probe_dir("--out", dir)?;
     }
     walk_and_report(
-        prepared,
+        prepared.run()?,
         serde_json::Value::Null,
         out_dir.as_deref(),
         &anim,
@@ -394,119 +331,94 @@ pub fn run_walk(a: WalkArgs) -> Result<()> {
     )
 }
 
-/// Steps of `--schedule`.
-fn schedule(text: &str) -> Result<Vec<usize>> {
-    let mut v = Vec::new();
-    for part in text.split(',').map(str::trim) {
-        let n: usize = part
-            .parse()
-            .with_context(|| format!("--schedule: `{part}` is not a whole number"))?;
-        if n == 0 || n > MAX_SCHEDULE_STEPS {
-            bail!("--schedule: step counts must be 1–{MAX_SCHEDULE_STEPS}, got {n}");
-        }
-        v.push(n);
-    }
-    Ok(v)
-}
-
-/// Progress bar and Ctrl-C for the search.
-struct Bar {
-    bar: ProgressBar,
-    stop: Arc<AtomicBool>,
-    stages: usize,
-}
-
-impl SearchProgress for Bar {
-    fn update(&self, stage: usize, steps: usize, evaluations: u64, best: f64) {
-        self.bar.set_prefix(format!(
-            "stage {}/{} ({steps} steps)",
-            stage + 1,
-            self.stages
-        ));
-        self.bar.set_position(evaluations);
-        self.bar.set_message(format!("best f {best:.4e}"));
-    }
-    fn stopped(&self) -> bool {
-        self.stop.load(Ordering::Relaxed)
-    }
+/// Steps of `--schedule` (their range is the request's rule).
+fn schedule(text: &str) -> Result<Vec<u64>> {
+    text.split(',')
+        .map(str::trim)
+        .map(|part| {
+            part.parse()
+                .with_context(|| format!("--schedule: `{part}` is not a whole number"))
+        })
+        .collect()
 }
 
 pub fn run_tune(a: TuneArgs) -> Result<()> {
-    let r = resolve(&a.common, "ilqr-tune")?;
-    let stages = schedule(&a.schedule)?;
+    let c = &a.common;
+    let source = match (&c.params, &c.row) {
+        (Some(path), _) => IlqrSource::File(path.clone()),
+        (None, Some(name)) => IlqrSource::Row(name.clone()),
+        (None, None) => IlqrSource::Row(REPORT_ROW.to_string()),
+    };
+    let label = source.label();
+    let (out_dir, anim) = c.output.files(
+        format!("out/ilqr-tune-{label}"),
+        format!("{label} (iLQR, {})", M::NAME),
+    )?;
+    let request = IlqrTuneRequest {
+        source: Some(source),
+        steps: walk::steps_flag(&c.steps)?,
+        interpolation: c.interpolation.map(Into::into),
+        plan_force: c.plan_force,
+        plant: c.int.request(),
+        hip_force: c.output.hip_force,
+        hip_force_ramp: c.output.hip_force_ramp,
+        sample_dt: out_dir.is_some().then_some(c.output.sample_dt),
+        schedule: schedule(&a.schedule)?,
+        iterations: a.iterations,
+        rounds: a.rounds,
+        velocity: a.velocity,
+        velocity_weight: a.velocity_weight,
+        stability_weight: a.stability_weight,
+        cot_weight: a.cot_weight,
+    };
+    let prepared = request.prepare()?;
+    if let Some(dir) = &out_dir {
+        // Before the search: an unwritable folder would lose it.
+        crate::files::probe_dir("--out", dir)?;
+    }
     if let Some(p) = &a.save {
         // Before the search: an unwritable --save would lose it.
         crate::files::probe_file("--save", p)?;
     }
-    if let Some(v) = a.velocity {
-        walk::positive("--velocity", v)?;
-    }
-    for (flag, w) in [
-        ("--velocity-weight", a.velocity_weight),
-        ("--stability-weight", a.stability_weight),
-        ("--cot-weight", a.cot_weight),
-    ] {
-        if !(w.is_finite() && w >= 0.0) {
-            bail!("{flag}: must be a finite number >= 0, got {w}");
-        }
-    }
-    let settings = SearchSettings {
-        schedule: stages.clone(),
-        iterations: a.iterations,
-        rounds: a.rounds as usize,
-        velocity: a.velocity.map(|v| (v, a.velocity_weight)),
-        stability: a.stability_weight,
-        cot: a.cot_weight,
-        ..SearchSettings::default()
-    };
-    let hidden = a.quiet || a.common.output.json;
+    let json = c.output.json;
     let bar = crate::progress::bar(
-        hidden,
+        a.quiet || json,
         "{spinner} {prefix} [{elapsed_precise}] {pos} evaluations, {msg}",
     );
+    // Ctrl-C / SIGTERM: stop the search (it returns its best so far).
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
     crate::progress::on_interrupt(move || s.swap(true, Ordering::Relaxed));
-    let progress = Bar {
-        bar,
-        stop,
-        stages: stages.len(),
-    };
-    let walk_cfg = WalkConfig {
-        output_period: None,
-        ..r.cfg
-    };
-    let start = Instant::now();
-    let results = search::<M, _>(&r.params, &settings, walk_cfg, &progress)?;
-    let seconds = start.elapsed().as_secs_f64();
-    progress.bar.finish_and_clear();
-    let Some(last) = results.last() else {
-        bail!("--schedule: no stages");
-    };
-    let mut tuned = r.params.with_phi(&last.phi);
-    tuned.description = Some(
-        format!(
-            "limit-cycle search (report §3.4) from {}: stages {:?}, f = {:.4e} with {} of {} steps",
-            r.label, stages, last.best.value, last.best.completed, last.steps
-        )
-        .into(),
+    let search = prepared.search(
+        &|u: SearchUpdate| {
+            bar.set_prefix(format!(
+                "stage {}/{} ({} steps)",
+                u.stage + 1,
+                u.stages,
+                u.steps
+            ));
+            bar.set_position(u.evaluations);
+            bar.set_message(format!("best f {:.4e}", u.best));
+        },
+        &stop,
     );
-    let save = match (&a.save, &r.out_dir) {
+    bar.finish_and_clear();
+    let search = search?;
+    let save = match (&a.save, &out_dir) {
         (Some(p), _) => Some(p.clone()),
         (None, Some(dir)) => Some(dir.join("ilqr_params.toml")),
         (None, None) => None,
     };
     // The result first: a closed or full stdout must not lose it.
     if let Some(p) = &save {
-        tuned
+        search
+            .tuned
             .write(p)
             .context(if a.save.is_some() { "--save" } else { "--out" })?;
     }
-    if !a.common.output.json {
-        print_stages(&results, seconds)?;
-    }
-    if let Some(p) = &save {
-        if !a.common.output.json {
+    if !json {
+        print_stages(&search.stages, search.seconds)?;
+        if let Some(p) = &save {
             outln!(
                 "wrote the tuned parameters to {} (replay: biped ilqr-walk --params {})",
                 p.display(),
@@ -514,29 +426,8 @@ pub fn run_tune(a: TuneArgs) -> Result<()> {
             )?;
         }
     }
-    let extra = json!({
-        "stages": results, "seconds": seconds, "interrupted": progress.stopped(),
-        "start": r.params, "saved": save,
-    });
-    let prepared = PreparedIlqrWalk {
-        source: IlqrResolved {
-            params: tuned,
-            label: r.label.clone(),
-            is_row: r.is_row,
-        },
-        policy: ImpactPolicy::Hold,
-        cfg: r.cfg,
-        noise: None,
-        ekf: None,
-        x_start: None,
-    };
-    walk_and_report(
-        prepared,
-        extra,
-        r.out_dir.as_deref(),
-        &r.anim,
-        a.common.output.json,
-    )
+    let extra = json!(search.report(save));
+    walk_and_report(search.walk()?, extra, out_dir.as_deref(), &anim, json)
 }
 
 fn print_stages(results: &[StageResult], seconds: f64) -> Result<()> {

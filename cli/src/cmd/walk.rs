@@ -9,11 +9,10 @@ use biped_app::plant::{IntegratorKind, PlantRequest};
 use biped_app::walk::{PreparedWalk, Source, WalkRequest};
 use biped_dynamics::{with_model, Model};
 use biped_sim::control::State;
-use biped_sim::limits::{gib, MAX_SAMPLE_BYTES};
 use biped_sim::output::{csv, write_all, AnimationOptions};
 use biped_sim::params::DEFAULT_ROW;
 use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
-use biped_sim::{Integrator, Metrics, Walk, WalkConfig};
+use biped_sim::{Metrics, Walk, WalkConfig};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -143,66 +142,6 @@ impl OutputArgs {
         };
         Ok((out_dir, anim))
     }
-
-    /// Checks the flags; sets the walk's output period and hip force; returns the output
-    /// folder (`default_dir` unless `--out`; none with `--no-files`) and the animation options.
-    pub fn resolve(
-        &self,
-        default_dir: String,
-        title: String,
-        cfg: &mut WalkConfig,
-    ) -> Result<(Option<PathBuf>, AnimationOptions)> {
-        positive("--sample-dt", self.sample_dt)?;
-        positive("--realtime-factor", self.realtime_factor)?;
-        if self.skip < 1 {
-            bail!("--skip: must be at least 1, got {}", self.skip);
-        }
-        if !self.hip_force.is_finite() {
-            bail!(
-                "--hip-force: must be a finite number, got {}",
-                self.hip_force
-            );
-        }
-        if !(self.hip_force_ramp.is_finite() && self.hip_force_ramp >= 0.0) {
-            bail!(
-                "--hip-force-ramp: must be a finite number of seconds >= 0, got {}",
-                self.hip_force_ramp
-            );
-        }
-        cfg.hip_force = self.hip_force;
-        cfg.hip_force_ramp = self.hip_force_ramp;
-        let out_dir = (!self.no_files).then(|| {
-            self.out
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(default_dir))
-        });
-        if out_dir.is_some() {
-            cfg.output_period = Some(cfg.snap_output_period(self.sample_dt));
-            let bytes = cfg.sample_bytes_bound();
-            if bytes > MAX_SAMPLE_BYTES as f64 {
-                bail!(
-                    "--sample-dt: {} s over {} steps (each up to the {} s step timeout) may need \
-                     {} of trajectory samples, more than the {} limit; raise --sample-dt, walk \
-                     fewer --steps or use --no-files",
-                    self.sample_dt,
-                    cfg.steps,
-                    cfg.step_timeout,
-                    gib(bytes),
-                    gib(MAX_SAMPLE_BYTES as f64)
-                );
-            }
-        }
-        if let Some(dir) = &out_dir {
-            // Before the walk: an unwritable folder would lose it.
-            crate::files::probe_dir("--out", dir)?;
-        }
-        let anim = AnimationOptions {
-            title,
-            realtime_factor: self.realtime_factor,
-            skip: self.skip as usize,
-        };
-        Ok((out_dir, anim))
-    }
 }
 
 /// `--integrator`, `--dt`, `--rtol`, `--atol`.
@@ -256,11 +195,6 @@ pub(crate) fn positive(flag: &str, v: f64) -> Result<f64> {
         bail!("{flag}: must be a finite number > 0, got {v}");
     }
     Ok(v)
-}
-
-/// The integrator of `--integrator`, `--dt`, `--rtol`, `--atol` over the parameters file's.
-pub(crate) fn integrator(a: &IntegratorArgs, from_file: Option<Integrator>) -> Result<Integrator> {
-    Ok(a.request().resolve(from_file)?)
 }
 
 /// `--steps` as a number (its range is the request's rule).

@@ -1,6 +1,7 @@
 //! The merge of a sharded sweep's JSON lines.
 
 use super::*;
+use anyhow::Context;
 
 pub(super) fn run_merge(a: &Args) -> Result<()> {
     let mut files = Vec::new();
@@ -29,20 +30,22 @@ pub(super) fn run_merge(a: &Args) -> Result<()> {
         true,
     )?;
     let seconds: f64 = merged.records.iter().map(|r| r.seconds).sum();
-    let mut summary = sweep_summary(
-        &merged.records,
-        crit,
-        range.as_ref(),
-        None,
-        &files_out,
-        seconds,
-        false,
-    );
-    summary["merged_files"] = json!(a.merge);
-    summary["shards"] = json!(first.sweep.shards);
-    summary["missing_shards"] = json!(merged.missing_shards);
-    summary["missing_targets"] = json!(merged.missing_targets);
-    summary["duplicates"] = json!(merged.duplicates);
+    let summary = SweepReport {
+        merged_files: Some(a.merge.clone()),
+        shards: Some(first.sweep.shards),
+        missing_shards: Some(merged.missing_shards.clone()),
+        missing_targets: Some(merged.missing_targets.clone()),
+        duplicates: Some(merged.duplicates),
+        ..SweepReport::new(
+            &merged.records,
+            crit,
+            range.as_ref(),
+            None,
+            &files_out,
+            seconds,
+            false,
+        )
+    };
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
@@ -66,7 +69,7 @@ pub(super) fn run_merge(a: &Args) -> Result<()> {
                 format!(", {} targets missing", merged.missing_targets.len())
             }
         )?;
-        print_sweep_summary(&summary, crit)?;
+        print_sweep_summary(&summary)?;
     }
     Ok(())
 }

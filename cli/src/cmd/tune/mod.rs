@@ -13,30 +13,21 @@ mod sweep;
 mod validate;
 
 use merge::run_merge;
-use single::{resolve_start, run_single};
-use sweep::{print_sweep_summary, run_sweep, sweep_summary, write_sweep_files};
-use validate::{common, criterion, start_of, Common};
+use single::run_single;
+use sweep::{print_sweep_summary, run_sweep, write_sweep_files};
 
-use crate::args;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
+use biped_app::tune::{PreparedTune, SweepReport, TuneRequest, TuneStart};
 use biped_control::tune::output::{
     append_jsonl, merge, read_jsonl, write_csv, write_jsonl, write_svg,
 };
-use biped_control::tune::sweep::{achieved_span, reached_span};
-use biped_control::tune::{
-    best_row, criterion_from_name, report_span, sweep as run_targets, tune_target, Bounds, Monitor,
-    MultistartSettings, NmSettings, ObjectiveSpec, Shard, SweepPlan, SweepRecord, TargetRange,
-    Tuned, CRITERION_NAMES, PHI_NAMES,
-};
-use biped_dynamics::{with_model, Model};
-use biped_sim::params::{row, row_names, Criterion};
-use biped_sim::WalkParams;
+use biped_control::tune::{Monitor, Shard, SweepRecord, TargetRange, CRITERION_NAMES};
+use biped_sim::params::Criterion;
 use indicatif::ProgressBar;
-use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
@@ -210,56 +201,19 @@ pub fn run(a: Args) -> Result<()> {
     if !a.merge.is_empty() {
         return run_merge(&a);
     }
-    let (crit, target) = match (&a.sweep, &a.criterion, &a.target) {
-        (Some(s), _, _) => (criterion(s), None),
-        (None, Some(c), Some(t)) => {
-            let v: f64 = t
-                .trim()
-                .parse()
-                .with_context(|| format!("--target: `{t}` is not a number"))?;
-            if !(v.is_finite() && v > 0.0) {
-                bail!("--target: must be a finite number > 0, got {v}");
-            }
-            (criterion(c), Some(v))
-        }
-        _ => bail!(
+    if a.sweep.is_none() && (a.criterion.is_none() || a.target.is_none()) {
+        bail!(
             "give --criterion NAME --target X (one tune), --sweep NAME (a range of targets) or \
              --merge FILES… (see biped tune --help)"
-        ),
-    };
-    let from = match &a.from {
-        Some(f) => Some(start_of(f)?),
-        None => None,
-    };
-    let model_arg = a
-        .model
-        .as_deref()
-        .or(from.as_ref().and_then(|(p, _)| p.model.as_deref()));
-    let origin = match (&a.model, &a.from) {
-        (None, Some(f)) => format!("key `model` of parameters file {f}"),
-        _ => "--model".to_string(),
-    };
-    let model = args::model_from(&origin, model_arg)?;
-    let c = common(&a, crit, target.unwrap_or(1.0))?;
-    let pool = match c.threads {
-        Some(n) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .context("--threads: cannot start the worker threads")?,
-        ),
-        None => None,
-    };
-    let job = move || -> Result<()> {
-        match target {
-            Some(t) => {
-                with_model!(model, M => run_single::<M>(&a, &c, t, from)).expect("resolved model")
+        );
+    }
+    match validate::request(&a)?.prepare()? {
+        PreparedTune::One(p) => run_single(&a, p),
+        PreparedTune::Sweep(mut p) => {
+            if let Some(s) = &a.shard {
+                p.shard = Shard::parse(s).map_err(|e| anyhow::anyhow!("--shard: {e}"))?;
             }
-            None => with_model!(model, M => run_sweep::<M>(&a, &c, from)).expect("resolved model"),
+            run_sweep(&a, p)
         }
-    };
-    match pool {
-        Some(p) => p.install(job),
-        None => job(),
     }
 }

@@ -3,26 +3,9 @@
 use super::*;
 
 use super::progress::Progress;
-
-/// The start of a tune: `--from`, or the best Table 1 row for `spec`.
-pub(super) fn resolve_start<M: Model>(
-    spec: &ObjectiveSpec,
-    from: Option<(WalkParams, String)>,
-) -> Result<(WalkParams, String)> {
-    match from {
-        Some(f) => Ok(f),
-        None => {
-            let (r, e) = best_row::<M>(spec)?;
-            Ok((
-                r.params(),
-                format!(
-                    "Table 1 row {} (the lowest F of the rows, {:.4})",
-                    r.name, e.value
-                ),
-            ))
-        }
-    }
-}
+use anyhow::Context;
+use biped_app::tune::{PreparedOne, TuneRun};
+use biped_sim::WalkParams;
 
 pub(super) fn fmt_phi(p: &WalkParams) -> String {
     let g = p.controller.standard_gains().to_table();
@@ -32,14 +15,9 @@ pub(super) fn fmt_phi(p: &WalkParams) -> String {
     )
 }
 
-pub(super) fn run_single<M: Model>(
-    a: &Args,
-    c: &Common,
-    target: f64,
-    from: Option<(WalkParams, String)>,
-) -> Result<()> {
-    let spec = c.spec_template;
-    let crit = spec.criterion;
+pub(super) fn run_single(a: &Args, p: PreparedOne) -> Result<()> {
+    let spec = p.settings.spec;
+    let (crit, target) = (spec.criterion, spec.target);
     let out = a
         .out
         .clone()
@@ -47,85 +25,22 @@ pub(super) fn run_single<M: Model>(
     // Before the search: an unwritable --out would lose it.
     crate::files::probe_file("--out", &out)?;
     let monitor = Arc::new(Monitor::new());
-    let ms = &c.multistart;
     // From here on Ctrl-C and SIGTERM stop the search, which still writes its best so far.
     let progress = Progress::start(&monitor, a.json, &format!("{crit} {target}"));
-    let tuned = resolve_start::<M>(&spec, from).and_then(|(start, from_label)| {
-        let t = tune_target::<M>(&spec, &start, &Bounds::default(), ms, &monitor)?;
-        Ok((t, from_label))
-    });
+    let run = p.run(&monitor);
     progress.finish();
-    let (tuned, from_label) = tuned?;
-    tuned.params.write(&out).context("--out")?;
-    let s = single_summary(&spec, &tuned, &from_label, &out, ms);
+    let run = run?;
+    run.tuned.params.write(&out).context("--out")?;
     if a.json {
-        outln!("{}", serde_json::to_string_pretty(&s)?)?;
+        outln!("{}", serde_json::to_string_pretty(&run.report(&out))?)?;
     } else {
-        print_single(&spec, &tuned, &from_label, &out, ms)?;
+        print_single(&run, &out)?;
     }
     Ok(())
 }
 
-pub(super) fn single_summary(
-    spec: &ObjectiveSpec,
-    t: &Tuned,
-    from: &str,
-    out: &Path,
-    ms: &MultistartSettings,
-) -> Value {
-    let e = t.eval();
-    let r = &t.result;
-    let mut j = json!({
-        "criterion": spec.criterion.name(),
-        "target": spec.target,
-        "achieved": e.achieved,
-        "cot": e.cot,
-        "evaluations": t.evaluations,
-        "params_file": out,
-        "unit": spec.criterion.unit(),
-        "relative_error": e.relative_error(spec.target),
-        "objective": e.value,
-        "start_objective": r.runs[0].start_value,
-        "completed": e.completed(),
-        "outcome": e.outcome,
-        "cycle_residual": e.cycle_residual,
-        "fixed_point": spec.fixed_point,
-        "periodicity_residual": e.periodicity_residual,
-        "fixed_point_residual": t.fixed_point.as_ref().map(|f| f.residual),
-        "spectral_radius": (spec.rho_weight > 0.0).then_some(e.spectral_radius),
-        "interrupted": t.interrupted(),
-        "from": from,
-        "steps": spec.steps,
-        "weights": {"w1": spec.w1, "w2": spec.w2, "cycle": spec.cycle_weight, "rho": spec.rho_weight},
-        "seed": ms.seed,
-        "starts": ms.starts,
-        "max_evals_per_start": ms.nm.max_evals,
-        "best_start": r.best_start + 1,
-        "runs": r.runs.iter().enumerate().map(|(i, run)| json!({
-            "start": i + 1, "objective": run.eval.value, "start_objective": run.start_value,
-            "achieved": run.eval.achieved, "evaluations": run.evaluations,
-            "iterations": run.iterations, "restarts": run.restarts, "reanchored": run.reanchored,
-            "stop": run.stop,
-        })).collect::<Vec<_>>(),
-        "seconds": t.seconds,
-        "walks_per_second": t.evaluations as f64 / t.seconds.max(1e-9),
-        "stages": t.stages,
-        "parameters": PHI_NAMES.iter().zip(r.best.phi.iter()).map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
-        "params": t.params,
-    });
-    if spec.hip_force != 0.0 {
-        j["hip_force"] = json!(spec.hip_force);
-    }
-    j
-}
-
-pub(super) fn print_single(
-    spec: &ObjectiveSpec,
-    t: &Tuned,
-    from: &str,
-    out: &Path,
-    ms: &MultistartSettings,
-) -> Result<()> {
+pub(super) fn print_single(run: &TuneRun, out: &Path) -> Result<()> {
+    let (spec, t, from, ms) = (&run.spec, &run.tuned, &run.from, &run.multistart);
     let (c, e, r) = (spec.criterion, t.eval(), &t.result);
     outln!(
         "tuned the standard controller for {} {c} {} {} (F = {}·|ε − ε_d| + {}·CoT{}{}{}, {} steps)",
@@ -179,12 +94,7 @@ pub(super) fn print_single(
             run.eval.achieved,
             run.evaluations,
             run.restarts,
-            match run.stop {
-                biped_control::tune::StopReason::Converged => "converged",
-                biped_control::tune::StopReason::MaxEvaluations => "budget spent",
-                biped_control::tune::StopReason::Interrupted => "interrupted",
-                biped_control::tune::StopReason::Reached => "reached",
-            }
+            biped_app::tune::stop_words(run.stop)
         )?;
     }
     outln!(

@@ -3,23 +3,14 @@
 use super::*;
 
 use super::progress::Progress;
+use anyhow::Context;
+use biped_app::tune::PreparedSweep;
 
-pub(super) fn run_sweep<M: Model>(
-    a: &Args,
-    c: &Common,
-    from: Option<(WalkParams, String)>,
-) -> Result<()> {
-    let crit = c.spec_template.criterion;
-    let range = match &a.range {
-        Some(r) => TargetRange::parse(r).map_err(|e| anyhow::anyhow!("--range: {e}"))?,
-        None => TargetRange::default_for(crit),
-    };
-    let shard = match &a.shard {
-        Some(s) => Shard::parse(s).map_err(|e| anyhow::anyhow!("--shard: {e}"))?,
-        None => Shard::ALL,
-    };
-    let targets = range.targets();
-    let block = shard.block(targets.len());
+pub(super) fn run_sweep(a: &Args, p: PreparedSweep) -> Result<()> {
+    let crit = p.settings.criterion();
+    let (range, shard) = (p.range.clone(), p.shard);
+    let targets = p.targets();
+    let block = p.block();
     let dir = a
         .out
         .clone()
@@ -51,24 +42,10 @@ pub(super) fn run_sweep<M: Model>(
         // the (empty) shard file is there for the merge, which accepts it.
         return empty_shard(a, crit, &range, shard, targets.len(), &jsonl);
     }
-    let mid = targets[(block.start + block.end) / 2];
-    let probe_spec = ObjectiveSpec {
-        target: mid,
-        ..c.spec_template
-    };
-    let (start, from_label) = resolve_start::<M>(&probe_spec, from)?;
-    let plan = SweepPlan {
-        spec: c.spec_template,
-        range,
-        shard,
-        start,
-        from: from_label.clone(),
-        bounds: Bounds::default(),
-        multistart: c.multistart,
-        tolerance: c.tolerance,
-    };
+    let start = p.start()?;
+    let from_label = start.1.clone();
+    let (ms, steps) = (p.settings.multistart, p.settings.spec.steps);
     let monitor = Arc::new(Monitor::new());
-    let ms = &c.multistart;
     let progress = Progress::start(&monitor, a.json, &format!("{crit} sweep"));
     if !a.json {
         let header = progress.println(format!(
@@ -82,7 +59,7 @@ pub(super) fn run_sweep<M: Model>(
             },
             ms.starts,
             ms.nm.max_evals,
-            c.spec_template.steps
+            steps
         )).and_then(|()| progress.println(format!(
             "{:>8} {:>10} {:>9} {:>10} {:>8} {:>7} {:>8}  {}",
             "target", "achieved", "error", "CoT (J/m)", "walks", "time", "reached", "warm start"
@@ -92,11 +69,10 @@ pub(super) fn run_sweep<M: Model>(
             return Err(e.into());
         }
     }
-    let t0 = Instant::now();
     let mut write_err: Option<anyhow::Error> = None;
     let mut stdout_err: Option<crate::out::StdoutError> = None;
     let mut count = 0;
-    let result = run_targets::<M>(&plan, &monitor, |r: &SweepRecord| {
+    let result = p.run(start, &monitor, |r: &SweepRecord| {
         count += 1;
         progress.set_label(format!("{crit} {} ({count}/{})", r.target, block.len()));
         let pfile = params_dir.join(format!("{}-{}.toml", crit.name(), r.target));
@@ -134,39 +110,36 @@ pub(super) fn run_sweep<M: Model>(
         }
     });
     progress.finish();
-    let records = result?;
+    let run = result?;
     if let Some(e) = write_err {
         return Err(e);
     }
-    let seconds = t0.elapsed().as_secs_f64();
     // A stopped run leaves its JSON lines as appended (with any records of an earlier run
     // of the shard, which the merge weighs against these): rewritten with this run's records
     // alone, they could lose targets that only the earlier run reached.
-    let complete = !monitor.stopped();
     let files = write_sweep_files(
         &dir,
         &stem,
-        &records,
+        &run.records,
         &format!("{crit} sweep {}", range.text()),
-        complete,
+        !run.interrupted,
     )?;
     if let Some(e) = stdout_err {
         return Err(e.into());
     }
-    let interrupted = monitor.stopped();
-    let summary = sweep_summary(
-        &records,
+    let summary = SweepReport::new(
+        &run.records,
         crit,
         Some(&range),
         Some(shard),
         &files,
-        seconds,
-        interrupted,
+        run.seconds,
+        run.interrupted,
     );
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
-        print_sweep_summary(&summary, crit)?;
+        print_sweep_summary(&summary)?;
     }
     Ok(())
 }
@@ -183,7 +156,7 @@ fn empty_shard(
 ) -> Result<()> {
     if a.json {
         let files = [jsonl.to_path_buf()];
-        let summary = sweep_summary(&[], crit, Some(range), Some(shard), &files, 0.0, false);
+        let summary = SweepReport::new(&[], crit, Some(range), Some(shard), &files, 0.0, false);
         outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
         outln!(
@@ -220,76 +193,34 @@ pub(super) fn write_sweep_files(
     Ok(files)
 }
 
-pub(super) fn sweep_summary(
-    records: &[SweepRecord],
-    crit: Criterion,
-    range: Option<&TargetRange>,
-    shard: Option<Shard>,
-    files: &[PathBuf],
-    seconds: f64,
-    interrupted: bool,
-) -> Value {
-    let reached = reached_span(records);
-    let achieved = achieved_span(records);
-    let (lo, hi) = report_span(crit);
-    let evaluations: u64 = records.iter().map(|r| r.evaluations).sum();
-    json!({
-        "criterion": crit.name(),
-        "unit": crit.unit(),
-        "range": range.map(|r| r.text()),
-        "shard": shard.map(|s| s.text()),
-        "targets": records.len(),
-        "reached_targets": records.iter().filter(|r| r.reached).count(),
-        "reached_span": reached.map(|(a, b)| [a, b]),
-        "achieved_span": achieved.map(|(a, b)| [a, b]),
-        "report_span": [lo, hi],
-        "unreached": records.iter().filter(|r| !r.reached).map(|r| r.target).collect::<Vec<_>>(),
-        "evaluations": evaluations,
-        "seconds": seconds,
-        "interrupted": interrupted,
-        "files": files,
-        "records": records,
-    })
-}
-
-pub(super) fn print_sweep_summary(s: &Value, crit: Criterion) -> Result<()> {
-    let unit = crit.unit();
-    let span = |v: &Value| match v.as_array() {
-        Some(a) if a.len() == 2 => format!(
-            "{:.4}–{:.4} {unit}",
-            a[0].as_f64().unwrap_or(f64::NAN),
-            a[1].as_f64().unwrap_or(f64::NAN)
-        ),
-        _ => "none".into(),
+pub(super) fn print_sweep_summary(s: &SweepReport) -> Result<()> {
+    let unit = s.unit;
+    let span = |v: Option<[f64; 2]>| match v {
+        Some([lo, hi]) => format!("{lo:.4}–{hi:.4} {unit}"),
+        None => "none".into(),
     };
     outln!(
         "reached {} of {} targets within the tolerance: targets {}; achieved values span {}; the report's Table 1 spans {}",
-        s["reached_targets"],
-        s["targets"],
-        span(&s["reached_span"]),
-        span(&s["achieved_span"]),
-        span(&s["report_span"])
+        s.reached_targets,
+        s.targets,
+        span(s.reached_span),
+        span(s.achieved_span),
+        span(Some(s.report_span))
     )?;
-    let unreached = s["unreached"].as_array().map_or(0, |a| a.len());
-    if unreached > 0 {
-        outln!("not reached: {}", s["unreached"])?;
+    if !s.unreached.is_empty() {
+        outln!("not reached: {}", serde_json::to_string(&s.unreached)?)?;
     }
     outln!(
         "{} walks in {:.1} s{}",
-        s["evaluations"],
-        s["seconds"].as_f64().unwrap_or(0.0),
-        if s["interrupted"].as_bool() == Some(true) {
+        s.evaluations,
+        s.seconds,
+        if s.interrupted {
             " — interrupted: the files hold the targets done"
         } else {
             ""
         }
     )?;
-    if let Some(f) = s["files"].as_array() {
-        let names: Vec<String> = f
-            .iter()
-            .filter_map(|v| v.as_str().map(String::from))
-            .collect();
-        outln!("wrote {}", names.join(", "))?;
-    }
+    let names: Vec<String> = s.files.iter().map(|f| f.display().to_string()).collect();
+    outln!("wrote {}", names.join(", "))?;
     Ok(())
 }
