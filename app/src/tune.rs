@@ -547,7 +547,7 @@ impl PreparedSweep {
         let s = &self.settings;
         let plan = SweepPlan {
             spec: s.spec,
-            range: self.range.clone(),
+            range: self.range,
             shard: self.shard,
             start: start.0,
             from: start.1,

@@ -8,7 +8,7 @@ use biped_app::tune::PreparedSweep;
 
 pub(super) fn run_sweep(a: &Args, p: PreparedSweep) -> Result<()> {
     let crit = p.settings.criterion();
-    let (range, shard) = (p.range.clone(), p.shard);
+    let (range, shard) = (p.range, p.shard);
     let targets = p.targets();
     let block = p.block();
     let dir = a
