@@ -241,10 +241,48 @@ class Tuned:
     def save(self, path: PathLike) -> None:
         """Writes the parameters file (``biped walk --params FILE`` replays it)."""
 
+class TuneSweep:
+    """The result of :func:`tune` for a sweep (``sweep=``)."""
+
+    @property
+    def criterion(self) -> str: ...
+    @property
+    def range(self) -> Optional[str]:
+        """The range swept, ``A:B:STEP``."""
+    @property
+    def records(self) -> List[Dict[str, Any]]:
+        """Every target's record, as the sweep's JSON lines hold them: ``target``,
+        ``achieved``, ``relative_error``, ``reached``, ``cot``, ``objective``,
+        ``evaluations``, ``completed``, ``outcome``, ``warm_start``, ``params``, …"""
+    @property
+    def reached(self) -> List[float]:
+        """The targets reached within the tolerance."""
+    @property
+    def unreached(self) -> List[float]: ...
+    @property
+    def reached_span(self) -> Optional[Tuple[float, float]]: ...
+    @property
+    def achieved_span(self) -> Optional[Tuple[float, float]]:
+        """The span of the achieved values of the walks that completed."""
+    @property
+    def report_span(self) -> Tuple[float, float]:
+        """Table 1's span of the criterion."""
+    @property
+    def evaluations(self) -> int: ...
+    @property
+    def seconds(self) -> float: ...
+    @property
+    def interrupted(self) -> bool:
+        """Whether the sweep was stopped (Ctrl-C) before its last target."""
+    def params(self, target: float) -> Optional[Dict[str, Any]]:
+        """The tuned parameters of ``target`` (None without a record of it)."""
+
 def tune(
-    criterion: str,
-    target: float,
+    criterion: Optional[str] = None,
+    target: Optional[float] = None,
     *,
+    sweep: Optional[str] = None,
+    range: Optional[str] = None,
     start: Union[str, PathLike, Tuned, None] = None,
     starts: int = 4,
     steps: int = 10,
@@ -255,17 +293,24 @@ def tune(
     cycle_weight: float = 0.0,
     transient: bool = False,
     rho_weight: float = 0.0,
+    hip_force: float = 0.0,
     continuation: float = 0.15,
+    tolerance: float = 0.02,
     threads: Optional[int] = None,
     model: Optional[str] = None,
-) -> Tuned:
-    """Tunes the standard controller by Nelder–Mead on eq 35 as ``biped tune --criterion C
-    --target X`` does: ``criterion`` ``velocity`` (m/s), ``frequency`` (Hz) or
-    ``step-length`` (m); ``start`` a Table 1 row or parameters file (``--from``; default:
-    the row of lowest F). Each candidate is judged at its fixed point x* = P(x*) (the file
-    starts at x*), or by its transient as eq 35 does (``transient=True``); ``rho_weight``
-    weighs the step map's spectral radius. The same seed gives the same result on any number
-    of threads.
+) -> Union[Tuned, TuneSweep]:
+    """Tunes the standard controller by Nelder–Mead on eq 35 as ``biped tune`` does: one
+    target (``criterion`` ``velocity`` (m/s), ``frequency`` (Hz) or ``step-length`` (m) and
+    ``target``) gives a :class:`Tuned`; a sweep (``sweep`` a criterion, ``range``
+    ``A:B:STEP``, default the criterion's, ``tolerance`` the relative error of a reached
+    target) tunes every target warm-started from its neighbour's optimum and gives a
+    :class:`TuneSweep`. ``start`` is ``--from``: a Table 1 row, a parameters file or a
+    :class:`Tuned` (default: the row of lowest F). Each candidate is judged at its fixed
+    point x* = P(x*) (the file starts at x*), or by its transient as eq 35 does
+    (``transient=True``); ``rho_weight`` weighs the step map's spectral radius;
+    ``hip_force`` (N) tunes under a constant hip force. The same seed gives the same result on
+    any number of threads. The keywords are ``request_fields("tune")``; a ``ValueError``
+    names the keyword and the rule.
     Ctrl-C stops the search and keeps the best found so far."""
 
 class Ocp:
@@ -532,6 +577,65 @@ def ilqr_walk(
     ``hip_force_ramp``, ``noise_q``, ``noise_dq``, ``noise_seed``, ``push``, ``push_at``,
     ``terrain``, ``terrain_seed``) are those of :func:`walk`. A fall is an outcome; bad input
     raises ValueError naming the keyword."""
+
+class IlqrTuned:
+    """The result of :func:`ilqr_tune`."""
+
+    @property
+    def walk(self) -> IlqrWalk:
+        """The walk of the tuned parameters (impacts: hold)."""
+    @property
+    def stages(self) -> List[Dict[str, Any]]:
+        """Every stage of the search: ``steps``, ``start`` and ``best`` (``value``,
+        ``completed``, ``first_residual``, ``velocity``, ``cot``, ``spectral_radius``, …),
+        ``phi``, ``evaluations``, ``iterations``, ``rounds``, ``polished``."""
+    @property
+    def start(self) -> Dict[str, Any]:
+        """The parameters searched from."""
+    @property
+    def params(self) -> Dict[str, Any]:
+        """The tuned parameters, in the layout of the file."""
+    @property
+    def seconds(self) -> float: ...
+    @property
+    def interrupted(self) -> bool:
+        """Whether the search was stopped (Ctrl-C); the best so far is kept."""
+    def params_toml(self) -> str:
+        """The parameters file ``biped ilqr-tune --save FILE`` writes."""
+    def save(self, path: PathLike) -> None:
+        """Writes the parameters file (``ilqr_walk(params=FILE)`` replays it)."""
+
+def ilqr_tune(
+    row: Optional[str] = None,
+    *,
+    params: Optional[PathLike] = None,
+    steps: Optional[int] = None,
+    interpolation: Optional[str] = None,
+    plan_force: Optional[float] = None,
+    integrator: Optional[str] = None,
+    dt: Optional[float] = None,
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
+    hip_force: float = 0.0,
+    hip_force_ramp: float = 0.0,
+    sample_dt: Optional[float] = 0.002,
+    schedule: List[int] = [1, 2, 4, 8, 16, 30],
+    iterations: int = 200,
+    rounds: int = 4,
+    velocity: Optional[float] = None,
+    velocity_weight: float = 1.0,
+    stability_weight: float = 0.0,
+    cot_weight: float = 0.0,
+) -> IlqrTuned:
+    """Searches a limit cycle of the iLQR controller (report §3.4, eq 45) as ``biped
+    ilqr-tune`` does, from ``row`` (default ``vel-0.877``) or ``params``: Nelder–Mead over
+    the plan's parameters in stages of ``schedule`` steps per evaluation (``iterations`` per
+    round, ``rounds`` per stage), optionally holding ``velocity`` (weight
+    ``velocity_weight``), preferring stable cycles (``stability_weight``) or a low cost of
+    transport (``cot_weight``); then walks the result (``steps``, impacts: hold) on the plant
+    of ``integrator``, ``dt``, ``rtol``, ``atol`` under ``hip_force``. The keywords are
+    ``request_fields("ilqr_tune")``; a ``ValueError`` names the keyword and the rule.
+    Ctrl-C stops the search and keeps the best found so far."""
 
 class MpcWalk(Walk):
     """The result of :func:`mpc_walk`: a :class:`Walk` plus the MPC's plan, settings and

@@ -11,7 +11,8 @@ use crate::params::{path, to_py};
 use crate::request::{choice, plant, row_and_params, vector, PerturbationKeywords};
 use crate::walk::{PyWalk, Walked};
 use biped_app::catalogue::{IlqrSource, CYCLE_PRESETS};
-use biped_app::ilqr_walk::IlqrWalkRequest;
+use biped_app::ilqr_tune::{IlqrTuneRequest, SearchUpdate};
+use biped_app::ilqr_walk::{IlqrWalkRequest, IlqrWalkRun};
 use biped_app::tracking::{ImpactTiming, PlanSummary};
 use biped_app::{Estimator, Field, RequestError};
 use biped_control::ocp::ROBUST_ROW_NAME;
@@ -24,7 +25,9 @@ use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use serde_json::{json, Value};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
+use std::time::Duration;
 
 /// What the label of an iLQR walk names: `preset`, `report §3.5.1 row`, `Table 2 row` or
 /// `parameters file`.
@@ -225,6 +228,11 @@ pub fn ilqr_walk(
     };
     let prepared = request.prepare().map_err(app_error)?;
     let run = py.allow_threads(|| prepared.run()).map_err(app_error)?;
+    walk_result(py, run, request.estimator.name())
+}
+
+/// The `IlqrWalk` of a walk of the application layer (`estimator`: the estimator's name).
+fn walk_result(py: Python<'_>, run: IlqrWalkRun, estimator: &str) -> PyResult<Py<PyIlqrWalk>> {
     let r = &run.prepared;
     let summary = Summary {
         label: r.source.label.clone(),
@@ -241,7 +249,7 @@ pub fn ilqr_walk(
         plan: OnceLock::new(),
         stats: run.stats,
         noise: r.noise,
-        estimator: json!({"kind": request.estimator.name(), "ekf": r.ekf}),
+        estimator: json!({"kind": estimator, "ekf": r.ekf}),
         x_start: r.x_start.map(|x| std::array::from_fn(|i| x[i])),
     };
     let base = PyWalk::from_run(
@@ -367,6 +375,187 @@ impl PyIlqrWalk {
             me.summary.label,
             me.policy,
             slf.as_super().get().outcome_text()
+        )
+    }
+}
+
+/// The result of `biped.ilqr_tune`: the limit-cycle search's stages, the tuned parameters and
+/// their walk with the iLQR controller (impacts: hold).
+#[pyclass(name = "IlqrTuned", module = "biped", frozen)]
+pub struct PyIlqrTuned {
+    tuned: IlqrParams,
+    start: IlqrParams,
+    stages: Vec<biped_control::limit_cycle::StageResult>,
+    seconds: f64,
+    interrupted: bool,
+    walk: Py<PyIlqrWalk>,
+}
+
+/// Searches a limit cycle of the iLQR controller (report §3.4, eq 45) as `biped ilqr-tune`
+/// does (see the stub for the arguments), then walks it: the keywords are the fields of
+/// [`IlqrTuneRequest`], which checks and runs them. Ctrl-C stops the search with its best
+/// so far.
+#[pyfunction]
+#[pyo3(signature = (row = None, *, params = None, steps = None, interpolation = None,
+    plan_force = None, integrator = None, dt = None, rtol = None, atol = None, hip_force = 0.0,
+    hip_force_ramp = 0.0, sample_dt = Some(DEFAULT_OUTPUT_PERIOD),
+    schedule = vec![1, 2, 4, 8, 16, 30], iterations = 200, rounds = 4, velocity = None,
+    velocity_weight = 1.0, stability_weight = 0.0, cot_weight = 0.0))]
+pub fn ilqr_tune(
+    py: Python<'_>,
+    row: Option<&str>,
+    params: Option<&Bound<'_, PyAny>>,
+    steps: Option<i64>,
+    interpolation: Option<&str>,
+    plan_force: Option<f64>,
+    integrator: Option<&str>,
+    dt: Option<f64>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    hip_force: f64,
+    hip_force_ramp: f64,
+    sample_dt: Option<f64>,
+    schedule: Vec<i64>,
+    iterations: i64,
+    rounds: i64,
+    velocity: Option<f64>,
+    velocity_weight: f64,
+    stability_weight: f64,
+    cot_weight: f64,
+) -> PyResult<Py<PyIlqrTuned>> {
+    let source = match (row, params) {
+        (Some(_), Some(_)) => return Err(row_and_params()),
+        (_, Some(p)) => Some(IlqrSource::File(path(p)?)),
+        (r, None) => r.map(|r| IlqrSource::Row(r.to_string())),
+    };
+    let count = |field: Field, v: i64| {
+        u64::try_from(v).map_err(|_| {
+            app_error(RequestError::new(
+                field,
+                format!("must be a whole number >= 1, got {v}"),
+            ))
+        })
+    };
+    let request = IlqrTuneRequest {
+        source,
+        steps,
+        interpolation: interpolation
+            .map(|n| {
+                choice(n, |n| {
+                    n.parse()
+                        .map_err(|e| RequestError::new(Field::Interpolation, format!("{e}")))
+                })
+            })
+            .transpose()?,
+        plan_force,
+        plant: plant(integrator, dt, rtol, atol)?,
+        hip_force,
+        hip_force_ramp,
+        sample_dt,
+        schedule: schedule
+            .into_iter()
+            .map(|n| count(Field::Schedule, n))
+            .collect::<PyResult<_>>()?,
+        iterations: count(Field::Iterations, iterations)?,
+        rounds: count(Field::Rounds, rounds)?,
+        velocity,
+        velocity_weight,
+        stability_weight,
+        cot_weight,
+    };
+    let prepared = request.prepare().map_err(app_error)?;
+    let start = prepared.source.params.clone();
+    // The search runs on a worker thread; this one watches for Ctrl-C (KeyboardInterrupt),
+    // which stops the search as SIGINT stops `biped ilqr-tune`: the best so far is kept.
+    let stop = AtomicBool::new(false);
+    let result = std::thread::scope(|s| {
+        let handle = s.spawn(|| {
+            let search = prepared.search(&|_: SearchUpdate| {}, &stop)?;
+            let walk = search.clone().walk()?;
+            Ok::<_, biped_app::AppError>((search, walk))
+        });
+        while !handle.is_finished() {
+            py.allow_threads(|| std::thread::sleep(Duration::from_millis(20)));
+            if py.check_signals().is_err() {
+                stop.store(true, Ordering::Relaxed);
+            }
+        }
+        handle.join().expect("the search does not panic")
+    });
+    let (search, run) = result.map_err(app_error)?;
+    let walk = walk_result(py, run, "none")?;
+    Py::new(
+        py,
+        PyIlqrTuned {
+            tuned: search.tuned,
+            start,
+            stages: search.stages,
+            seconds: search.seconds,
+            interrupted: search.interrupted,
+            walk,
+        },
+    )
+}
+
+#[pymethods]
+impl PyIlqrTuned {
+    /// The walk of the tuned parameters (an `IlqrWalk`, impacts: hold).
+    #[getter]
+    fn walk(&self, py: Python<'_>) -> Py<PyIlqrWalk> {
+        self.walk.clone_ref(py)
+    }
+
+    /// Every stage of the search, as `biped ilqr-tune --json`'s `search.stages`: `steps`,
+    /// `start` and `best` (`value`, `completed`, `first_residual`, `velocity`, `cot`,
+    /// `spectral_radius`, …), `phi`, `evaluations`, `iterations`, `rounds`, `polished`.
+    #[getter]
+    fn stages(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.stages)
+    }
+
+    /// The parameters the search started from, as a dict in the layout of the file.
+    #[getter]
+    fn start(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.start)
+    }
+
+    /// The tuned parameters, as a dict in the layout of the file.
+    #[getter]
+    fn params(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.tuned)
+    }
+
+    /// Wall-clock time of the search (s).
+    #[getter]
+    fn seconds(&self) -> f64 {
+        self.seconds
+    }
+
+    /// Whether the search was stopped (Ctrl-C): the best so far is kept.
+    #[getter]
+    fn interrupted(&self) -> bool {
+        self.interrupted
+    }
+
+    /// The parameters file's text (what `biped ilqr-tune --save FILE` writes).
+    fn params_toml(&self) -> String {
+        self.tuned.to_toml()
+    }
+
+    /// Writes the parameters file (`biped.ilqr_walk(params=FILE)` replays it).
+    fn save(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let p = crate::params::path(path)?;
+        self.tuned
+            .write(&p)
+            .map_err(|e| crate::error::from_error(Some("path"), &e))
+    }
+
+    fn __repr__(&self) -> String {
+        let last = self.stages.last();
+        format!(
+            "<biped.IlqrTuned {} stages: f = {:.4e}>",
+            self.stages.len(),
+            last.map_or(f64::NAN, |s| s.best.value)
         )
     }
 }

@@ -36,6 +36,8 @@ const REQUESTS: &[(&str, &[biped_app::Field])] = &[
         "robustness",
         biped_app::robustness::RobustnessRequest::FIELDS,
     ),
+    ("tune", biped_app::tune::TuneRequest::FIELDS),
+    ("ilqr_tune", biped_app::ilqr_tune::IlqrTuneRequest::FIELDS),
 ];
 
 /// The keywords of a function served by the application layer: the fields of its request
@@ -72,6 +74,8 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::PyModel>()?;
     m.add_class::<walk::PyWalk>()?;
     m.add_class::<tune::PyTuned>()?;
+    m.add_class::<tune::PyTuneSweep>()?;
+    m.add_class::<ilqr::PyIlqrTuned>()?;
     m.add_class::<ocp::PyOcp>()?;
     m.add_class::<cycle::PyCycle>()?;
     m.add_class::<ilqr::PyIlqrWalk>()?;
@@ -83,6 +87,7 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ocp::ocp, m)?)?;
     m.add_function(wrap_pyfunction!(cycle::cycle, m)?)?;
     m.add_function(wrap_pyfunction!(ilqr::ilqr_walk, m)?)?;
+    m.add_function(wrap_pyfunction!(ilqr::ilqr_tune, m)?)?;
     m.add_function(wrap_pyfunction!(mpc::mpc_walk, m)?)?;
     m.add_function(wrap_pyfunction!(schedule::schedule_walk, m)?)?;
     m.add_function(wrap_pyfunction!(transition::transition, m)?)?;

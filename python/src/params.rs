@@ -1,4 +1,4 @@
-//! The arguments of the commands not yet served by the application layer (`tune`, `ocp`, the
+//! The arguments of the commands not yet served by the application layer (`ocp`, the
 //! schedule walk, `cycle`, `transition`) checked as the `biped` tool checks its flags, with the same
 //! messages: the keyword `steps` is `--steps`, `params` is `--params`, …
 
@@ -24,31 +24,6 @@ pub fn finite(flag: &str, v: f64) -> PyResult<f64> {
         )));
     }
     Ok(v)
-}
-
-/// `v` if it is finite and ≥ 0.
-pub fn nonneg(flag: &str, v: f64) -> PyResult<f64> {
-    if !(v.is_finite() && v >= 0.0) {
-        return Err(value_error(format!(
-            "{flag}: must be a finite number >= 0, got {v}"
-        )));
-    }
-    Ok(v)
-}
-
-/// A whole number ≥ `min` (`biped tune`'s counts).
-pub fn whole(flag: &str, v: i64, min: u64) -> PyResult<u64> {
-    if v < 0 {
-        return Err(value_error(format!(
-            "{flag}: `{v}` is not a whole number >= {min}"
-        )));
-    }
-    if (v as u64) < min {
-        return Err(value_error(format!(
-            "{flag}: must be at least {min}, got {v}"
-        )));
-    }
-    Ok(v as u64)
 }
 
 /// A standard-controller parameters file of `flag` of `command` (`args::standard_params`).
