@@ -701,7 +701,7 @@ impl TuneRun {
             interrupted: t.interrupted(),
             max_evals_per_start: ms.nm.max_evals,
             objective: e.value,
-            outcome: e.outcome.clone(),
+            outcome: e.outcome,
             parameters: PHI_NAMES.iter().copied().zip(r.best.phi).collect(),
             params: t.params.clone(),
             params_file: params_file.to_path_buf(),
