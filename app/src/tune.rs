@@ -846,3 +846,172 @@ pub fn stop_words(s: StopReason) -> &'static str {
         StopReason::Reached => "reached",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one() -> TuneRequest {
+        TuneRequest {
+            criterion: Some(Criterion::Velocity),
+            target: Some(0.5),
+            ..TuneRequest::default()
+        }
+    }
+
+    fn sweep() -> TuneRequest {
+        TuneRequest {
+            sweep: Some(Criterion::Velocity),
+            ..TuneRequest::default()
+        }
+    }
+
+    #[test]
+    fn every_rule_names_its_field() {
+        let cases: Vec<(TuneRequest, Field, &str)> = vec![
+            (TuneRequest::default(), Field::Criterion, "give {criterion}"),
+            (
+                TuneRequest {
+                    target: None,
+                    ..one()
+                },
+                Field::Criterion,
+                "needs {target}",
+            ),
+            (
+                TuneRequest {
+                    sweep: Some(Criterion::Frequency),
+                    ..one()
+                },
+                Field::Criterion,
+                "give one of them",
+            ),
+            (
+                TuneRequest {
+                    target: Some(-1.0),
+                    ..one()
+                },
+                Field::Target,
+                "must be a finite number > 0, got -1",
+            ),
+            (
+                TuneRequest {
+                    range: Some("0.2:0.5:0.1".into()),
+                    ..one()
+                },
+                Field::Range,
+                "needs {sweep}",
+            ),
+            (
+                TuneRequest {
+                    range: Some("0.5:0.2:0.1".into()),
+                    ..sweep()
+                },
+                Field::Range,
+                "below start",
+            ),
+            (
+                TuneRequest { starts: 0, ..one() },
+                Field::Starts,
+                "at least 1, got 0",
+            ),
+            (
+                TuneRequest { steps: 1, ..one() },
+                Field::Steps,
+                "or add {transient}",
+            ),
+            (
+                TuneRequest {
+                    max_evals: 0,
+                    ..one()
+                },
+                Field::MaxEvals,
+                "at least 1",
+            ),
+            (
+                TuneRequest {
+                    threads: Some(0),
+                    ..one()
+                },
+                Field::Threads,
+                "at least 1",
+            ),
+            (
+                TuneRequest {
+                    w2: f64::NAN,
+                    ..one()
+                },
+                Field::W2,
+                ">= 0, got NaN",
+            ),
+            (
+                TuneRequest {
+                    hip_force: f64::INFINITY,
+                    ..one()
+                },
+                Field::HipForce,
+                "finite",
+            ),
+            (
+                TuneRequest {
+                    rho_weight: 1.0,
+                    transient: true,
+                    ..one()
+                },
+                Field::RhoWeight,
+                "not with {transient}",
+            ),
+            (
+                TuneRequest {
+                    tolerance: 0.0,
+                    ..sweep()
+                },
+                Field::Tolerance,
+                "> 0, got 0",
+            ),
+            (
+                TuneRequest {
+                    continuation: -1.0,
+                    ..one()
+                },
+                Field::Continuation,
+                ">= 0, got -1",
+            ),
+            (
+                TuneRequest {
+                    start: Some(TuneStart::Named("velocity-5".into())),
+                    ..one()
+                },
+                Field::Start,
+                "neither a Table 1 row",
+            ),
+        ];
+        for (request, field, rule) in cases {
+            match request.prepare() {
+                Err(AppError::Request(e)) => {
+                    assert_eq!(e.field, field, "{e}");
+                    assert!(e.message.contains(rule), "{field:?}: {}", e.message);
+                }
+                Err(e) => panic!("{field:?}: not a request error: {e}"),
+                Ok(_) => panic!("{field:?}: accepted"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_sweep_keeps_its_range_and_a_tune_its_target() {
+        let Ok(PreparedTune::One(p)) = one().prepare() else {
+            panic!("one target")
+        };
+        assert_eq!(p.settings.spec.target, 0.5);
+        let r = TuneRequest {
+            range: Some("0.5:0.7:0.1".into()),
+            ..sweep()
+        };
+        let Ok(PreparedTune::Sweep(p)) = r.prepare() else {
+            panic!("a sweep")
+        };
+        assert_eq!(p.targets().len(), 3);
+        assert_eq!(p.block(), 0..3);
+    }
+}
