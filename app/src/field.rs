@@ -54,7 +54,8 @@ pub enum Field {
     Horizon,
     /// Control ticks per second.
     Rate,
-    /// Solver iterations per tick.
+    /// Solver iterations per tick (`mpc-walk`), or Nelder–Mead iterations per round of a
+    /// limit-cycle search (`ilqr-tune`).
     Iterations,
     /// Time budget of a tick's solve (ms).
     TimeBudget,
@@ -70,7 +71,8 @@ pub enum Field {
     Interpolation,
     /// The iLQR controller's impact policy.
     Impact,
-    /// The gait library.
+    /// The gait library (`schedule-walk`), or the steps of a limit-cycle search's stages
+    /// (`ilqr-tune`).
     Schedule,
     /// What plays each gait.
     Controller,
@@ -94,7 +96,7 @@ pub enum Field {
     Mismatch,
     /// The continued parameter.
     Parameter,
-    /// The range a branch spans.
+    /// A range of values: the targets of a sweep, or the values a branch spans.
     Range,
     /// The first arclength step.
     Step,
@@ -110,11 +112,49 @@ pub enum Field {
     BasinSteps,
     /// The seed of a random choice.
     Seed,
+    /// The criterion of one tune.
+    Criterion,
+    /// The target of one tune.
+    Target,
+    /// The criterion of a sweep over a range of targets.
+    Sweep,
+    /// A tune's start point (a row or a parameters file); the CLI's `--from`, since `from` is a keyword in Python.
+    Start,
+    /// Nelder–Mead starts.
+    Starts,
+    /// Walks allowed per start.
+    MaxEvals,
+    /// The weight of the criterion's error (eq 35).
+    W1,
+    /// The weight of the cost of transport (eq 35).
+    W2,
+    /// The weight of the first-step limit-cycle residual.
+    CycleWeight,
+    /// Judge a tune by its transient (eq 35) instead of its fixed point.
+    Transient,
+    /// The weight of the step map's spectral radius.
+    RhoWeight,
+    /// The spacing of a continuation's intermediate targets.
+    Continuation,
+    /// The relative error within which a sweep's target counts as reached.
+    Tolerance,
+    /// Worker threads.
+    Threads,
+    /// Rounds of a limit-cycle search's stage.
+    Rounds,
+    /// A steady velocity a limit-cycle search also holds.
+    Velocity,
+    /// The weight of the velocity term.
+    VelocityWeight,
+    /// The weight of the step map's spectral radius in a limit-cycle search.
+    StabilityWeight,
+    /// The weight of the cost of transport in a limit-cycle search.
+    CotWeight,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 53] = [
+    pub const ALL: [Field; 72] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -168,6 +208,25 @@ impl Field {
         Field::BasinRandom,
         Field::BasinSteps,
         Field::Seed,
+        Field::Criterion,
+        Field::Target,
+        Field::Sweep,
+        Field::Start,
+        Field::Starts,
+        Field::MaxEvals,
+        Field::W1,
+        Field::W2,
+        Field::CycleWeight,
+        Field::Transient,
+        Field::RhoWeight,
+        Field::Continuation,
+        Field::Tolerance,
+        Field::Threads,
+        Field::Rounds,
+        Field::Velocity,
+        Field::VelocityWeight,
+        Field::StabilityWeight,
+        Field::CotWeight,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -226,10 +285,30 @@ impl Field {
             Field::BasinRandom => "basin_random",
             Field::BasinSteps => "basin_steps",
             Field::Seed => "seed",
+            Field::Criterion => "criterion",
+            Field::Target => "target",
+            Field::Sweep => "sweep",
+            Field::Start => "start",
+            Field::Starts => "starts",
+            Field::MaxEvals => "max_evals",
+            Field::W1 => "w1",
+            Field::W2 => "w2",
+            Field::CycleWeight => "cycle_weight",
+            Field::Transient => "transient",
+            Field::RhoWeight => "rho_weight",
+            Field::Continuation => "continuation",
+            Field::Tolerance => "tolerance",
+            Field::Threads => "threads",
+            Field::Rounds => "rounds",
+            Field::Velocity => "velocity",
+            Field::VelocityWeight => "velocity_weight",
+            Field::StabilityWeight => "stability_weight",
+            Field::CotWeight => "cot_weight",
         }
     }
 
-    /// The CLI flag (`--noise-q`).
+    /// The CLI flag (`--noise-q`): the keyword in kebab case, but for [`Field::Start`]
+    /// (`--from`).
     pub fn flag(self) -> &'static str {
         match self {
             Field::Row => "--row",
@@ -285,6 +364,25 @@ impl Field {
             Field::BasinRandom => "--basin-random",
             Field::BasinSteps => "--basin-steps",
             Field::Seed => "--seed",
+            Field::Criterion => "--criterion",
+            Field::Target => "--target",
+            Field::Sweep => "--sweep",
+            Field::Start => "--from",
+            Field::Starts => "--starts",
+            Field::MaxEvals => "--max-evals",
+            Field::W1 => "--w1",
+            Field::W2 => "--w2",
+            Field::CycleWeight => "--cycle-weight",
+            Field::Transient => "--transient",
+            Field::RhoWeight => "--rho-weight",
+            Field::Continuation => "--continuation",
+            Field::Tolerance => "--tolerance",
+            Field::Threads => "--threads",
+            Field::Rounds => "--rounds",
+            Field::Velocity => "--velocity",
+            Field::VelocityWeight => "--velocity-weight",
+            Field::StabilityWeight => "--stability-weight",
+            Field::CotWeight => "--cot-weight",
         }
     }
 }
@@ -296,7 +394,13 @@ mod tests {
     #[test]
     fn flags_are_the_keywords_in_kebab_case() {
         for f in Field::ALL {
-            assert_eq!(f.flag(), format!("--{}", f.keyword().replace('_', "-")));
+            // `from` is a keyword in Python: the start point is `start` there.
+            let keyword = if f == Field::Start {
+                "from"
+            } else {
+                f.keyword()
+            };
+            assert_eq!(f.flag(), format!("--{}", keyword.replace('_', "-")));
         }
         let mut k: Vec<_> = Field::ALL.iter().map(|f| f.keyword()).collect();
         k.sort();
