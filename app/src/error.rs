@@ -111,6 +111,17 @@ pub enum AppError {
         /// What was wrong, naming the parameters.
         message: String,
     },
+    /// A setting of a transition search, its hip force or its gait
+    /// ([`crate::transition::message`] names the field).
+    Transition(biped_control::transition::TransitionError),
+    /// A problem the solver refuses, after the request's own checks (`context`: what it was
+    /// solving, as the message names it).
+    Solver {
+        /// What was being solved (a gait's name), if the message names it.
+        context: Option<String>,
+        /// What was wrong.
+        message: String,
+    },
 }
 
 impl From<RequestError> for AppError {
@@ -190,6 +201,11 @@ impl AppError {
             },
             AppError::Walk(e) => chain(e),
             AppError::Unfit { message, .. } => message.clone(),
+            AppError::Transition(e) => crate::transition::message(e, &name),
+            AppError::Solver { context, message } => match context {
+                Some(c) => format!("{c}: {message}"),
+                None => message.clone(),
+            },
         }
     }
 }

@@ -50,11 +50,12 @@ pub enum Field {
     Estimator,
     /// The trajectory's output period.
     SampleDt,
-    /// Horizon of every tick's problem (s).
+    /// A horizon: of every tick's problem, of an optimal-control problem, or the first
+    /// steps' candidates (s).
     Horizon,
     /// Control ticks per second.
     Rate,
-    /// Solver iterations per tick.
+    /// Solver iterations (per tick, per candidate).
     Iterations,
     /// Time budget of a tick's solve (ms).
     TimeBudget,
@@ -92,11 +93,33 @@ pub enum Field {
     Gaits,
     /// The plant of a model-mismatch walk.
     Mismatch,
+    /// The torso angle α of an optimal-control problem, or the first steps' candidates α₁ (rad).
+    Alpha,
+    /// The step target x*_swf,T of an optimal-control problem (m).
+    Step,
+    /// The cost convention of an optimal-control problem.
+    Convention,
+    /// How the swing-foot height reference runs over the nodes.
+    Reference,
+    /// Crocoddyl's box-QP tolerance instead of the tool's.
+    CrocoddylQp,
+    /// The solver's iteration limit.
+    MaxIter,
+    /// The gait of a library, by name.
+    Gait,
+    /// The first steps' candidate step lengths (m).
+    StepLength,
+    /// The lowest swing-foot height the clearance penalty charges nothing for (m).
+    Clearance,
+    /// The weight of the clearance penalty.
+    ClearanceWeight,
+    /// What plays a gait from the first impact on.
+    Then,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 44] = [
+    pub const ALL: [Field; 55] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -141,6 +164,17 @@ impl Field {
         Field::Controllers,
         Field::Gaits,
         Field::Mismatch,
+        Field::Alpha,
+        Field::Step,
+        Field::Convention,
+        Field::Reference,
+        Field::CrocoddylQp,
+        Field::MaxIter,
+        Field::Gait,
+        Field::StepLength,
+        Field::Clearance,
+        Field::ClearanceWeight,
+        Field::Then,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -190,6 +224,17 @@ impl Field {
             Field::Controllers => "controllers",
             Field::Gaits => "gaits",
             Field::Mismatch => "mismatch",
+            Field::Alpha => "alpha",
+            Field::Step => "step",
+            Field::Convention => "convention",
+            Field::Reference => "reference",
+            Field::CrocoddylQp => "crocoddyl_qp",
+            Field::MaxIter => "max_iter",
+            Field::Gait => "gait",
+            Field::StepLength => "step_length",
+            Field::Clearance => "clearance",
+            Field::ClearanceWeight => "clearance_weight",
+            Field::Then => "then",
         }
     }
 
@@ -240,6 +285,17 @@ impl Field {
             Field::Controllers => "--controllers",
             Field::Gaits => "--gaits",
             Field::Mismatch => "--mismatch",
+            Field::Alpha => "--alpha",
+            Field::Step => "--step",
+            Field::Convention => "--convention",
+            Field::Reference => "--reference",
+            Field::CrocoddylQp => "--crocoddyl-qp",
+            Field::MaxIter => "--max-iter",
+            Field::Gait => "--gait",
+            Field::StepLength => "--step-length",
+            Field::Clearance => "--clearance",
+            Field::ClearanceWeight => "--clearance-weight",
+            Field::Then => "--then",
         }
     }
 }

@@ -21,7 +21,10 @@
 //! * [`schedule_walk`]: `biped schedule-walk`, gaits planned under hip forces, switched on
 //!   the force a filter estimates;
 //! * [`robustness`]: `biped robustness`, the perturbation tests of report §3.5.1, for the
-//!   matched pairs or the suite of every controller.
+//!   matched pairs or the suite of every controller;
+//! * [`ocp`]: `biped ocp`, the report's optimal-control problem (§3.3) solved with box-FDDP;
+//! * [`transition`]: `biped transition`, the entry into a gait planned under a hip force
+//!   from another state, the force known from t = 0.
 //!
 //! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
 //! checks its options against that list, so that no option exists in one and not the other.
@@ -33,12 +36,14 @@ pub mod gait_design;
 pub mod ilqr_walk;
 pub mod model;
 pub mod mpc_walk;
+pub mod ocp;
 pub mod perturbations;
 pub mod plant;
 mod progress;
 pub mod robustness;
 pub mod schedule_walk;
 pub mod tracking;
+pub mod transition;
 pub mod walk;
 
 pub use error::{AppError, RequestError};

@@ -154,6 +154,7 @@ mod parity {
         "--skip",
         "--json",
         "--quiet",
+        "--show",
     ];
 
     fn options(command: &str) -> Vec<String> {
@@ -208,6 +209,19 @@ mod parity {
         same_options(
             "robustness",
             biped_app::robustness::RobustnessRequest::FIELDS,
+        );
+    }
+
+    #[test]
+    fn ocp_options_are_the_ocp_requests_fields() {
+        same_options("ocp", biped_app::ocp::OcpRequest::FIELDS);
+    }
+
+    #[test]
+    fn transition_options_are_the_transition_requests_fields() {
+        same_options(
+            "transition",
+            biped_app::transition::TransitionRequest::FIELDS,
         );
     }
 }

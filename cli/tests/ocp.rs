@@ -1,6 +1,9 @@
 //! `biped ocp` and `biped bench ocp`: JSON keys, the report's solve, plots, clear errors.
 
+mod common;
+
 use assert_cmd::Command;
+use common::BadInput;
 use serde_json::Value;
 
 fn biped() -> Command {
@@ -104,4 +107,64 @@ fn bad_flags_are_named() {
     fails_with(&["ocp", "--dt", "0"], "--dt");
     fails_with(&["ocp", "--q0", "1,2"], "--q0");
     fails_with(&["ocp", "--horizon", "-1"], "--horizon");
+}
+
+/// An iLQR parameters file of the report row's Φ.
+const VEL_0877: &str = "q0 = [-0.34, 0.39, 0.35]\ndq0 = [0.78, -1.45, 5.44]\nalpha = 0.34\n\
+                        step = 0.36\nhorizon = 0.421\n";
+
+#[test]
+fn a_parameters_file_is_solved_as_its_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("vel.toml");
+    std::fs::write(&path, VEL_0877).unwrap();
+    let f = json(&["ocp", "--params", path.to_str().unwrap(), "--json"]);
+    let r = json(&["ocp", "--row", "vel-0.877", "--json"]);
+    assert_eq!(f["row"], path.display().to_string());
+    for k in ["iterations", "cost", "foot_landing", "params", "cost_terms"] {
+        assert_eq!(f[k], r[k], "{k}");
+    }
+    // Crocoddyl's solve is the row's, not the file's.
+    assert!(f.get("crocoddyl").is_none() && r.get("crocoddyl").is_some());
+}
+
+#[test]
+fn bad_parameters_files_are_named() {
+    common::fail_table(&[
+        BadInput {
+            label: "a row and a parameters file",
+            files: &[("p.toml", VEL_0877)],
+            args: &["ocp", "--row", "vel-0.877", "--params", "{dir}/p.toml"],
+            needles: &["--row", "--params"],
+        },
+        BadInput {
+            label: "a parameters file that is not there",
+            files: &[],
+            args: &["ocp", "--params", "{dir}/none.toml"],
+            needles: &["--params", "none.toml"],
+        },
+        BadInput {
+            label: "a standard-controller parameters file",
+            files: &[(
+                "std.toml",
+                "q0 = [0.0, 0.0, 0.0]\ndq0 = [0.0, 0.0, 0.0]\n[controller]\nkind = \"standard\"\n\
+                 kp1 = 1.0\nkp2 = 1.0\nkd1 = 1.0\nkd2 = 1.0\nalpha = 0.1\n",
+            )],
+            args: &["ocp", "--params", "{dir}/std.toml"],
+            needles: &[
+                "--params",
+                "standard-controller parameters file",
+                "biped ocp",
+            ],
+        },
+        BadInput {
+            label: "a parameters file without a horizon",
+            files: &[(
+                "p.toml",
+                "q0 = [-0.34, 0.39, 0.35]\ndq0 = [0.78, -1.45, 5.44]\nalpha = 0.34\nstep = 0.36\n",
+            )],
+            args: &["ocp", "--params", "{dir}/p.toml"],
+            needles: &["--params", "horizon"],
+        },
+    ]);
 }

@@ -3,31 +3,29 @@
 
 use crate::args;
 use crate::choice::{Convention, Reference};
-use anyhow::{bail, Context, Result};
-use biped_control::limits::MAX_OCP_NODES;
-use biped_control::ocp::{
-    find_report_row, ocp_settings, BipedOcp, CostConvention, OcpParams, OcpReport,
-    ReferenceInterpolation, REPORT_ROW,
-};
+use anyhow::{Context, Result};
+use biped_app::ocp::{OcpRequest, OcpRun, OcpSource};
+use biped_control::ocp::{BipedOcp, CostConvention, ReferenceInterpolation, REPORT_ROW};
 use biped_dynamics::DefaultModel as M;
-use box_fddp::{FddpSettings, IterationRecord};
 use plotters::prelude::*;
-use serde_json::{json, Value};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Crocoddyl 3.2.1 on the "Vel 0.877" row, measured on this project's machines.
-pub const CROCODDYL: (usize, f64) = (26, 3.1299);
+pub use biped_app::ocp::CROCODDYL;
 
 #[derive(clap::Args)]
 pub struct Args {
     /// A Table 2 row: vel-0.31, vel-0.877, freq-1.7, freq-3.65, step-0.117, step-0.372; or
-    /// robust-0.8, the report's §3.5.1 parameter set.
-    #[arg(long, default_value = REPORT_ROW, value_name = "NAME")]
-    row: String,
-    /// Override the row's initial joint angles q0 (rad).
+    /// robust-0.8, the report's §3.5.1 parameter set [default: vel-0.877].
+    #[arg(long, value_name = "NAME", conflicts_with = "params")]
+    row: Option<String>,
+    /// An iLQR controller parameters file (TOML: q0, dq0, alpha, step, horizon), as
+    /// `biped ilqr-tune` writes it, instead of a row.
+    #[arg(long, value_name = "FILE")]
+    params: Option<PathBuf>,
+    /// Override the row's or file's initial joint angles q0 (rad).
     #[arg(long, allow_hyphen_values = true, value_name = "Q1,Q2,Q3")]
     q0: Option<String>,
-    /// Override the row's initial joint velocities q̇0 (rad/s).
+    /// Override the row's or file's initial joint velocities q̇0 (rad/s).
     #[arg(long, allow_hyphen_values = true, value_name = "D1,D2,D3")]
     dq0: Option<String>,
     /// Override the desired torso angle α (rad).
@@ -63,89 +61,65 @@ pub struct Args {
     json: bool,
 }
 
-/// The problem and settings selected by the shared flags.
-pub fn problem(
-    row: &str,
-    convention: Convention,
-    reference: Reference,
-    crocoddyl_qp: bool,
-) -> Result<(OcpParams, FddpSettings)> {
-    let r = find_report_row(row).map_err(|e| anyhow::anyhow!("--row: {e}"))?;
-    let mut p = r.ocp();
-    p.convention = match convention {
-        Convention::Half => CostConvention::CrocoddylHalf,
-        Convention::Spec => CostConvention::Spec,
-    };
-    p.interpolation = match reference {
-        Reference::Nodes => ReferenceInterpolation::OverRunningNodes,
-        Reference::Intervals => ReferenceInterpolation::OverIntervals,
-    };
-    let settings = if crocoddyl_qp {
-        FddpSettings::default()
-    } else {
-        ocp_settings()
-    };
-    Ok((p, settings))
+impl From<Convention> for CostConvention {
+    fn from(c: Convention) -> Self {
+        match c {
+            Convention::Half => CostConvention::CrocoddylHalf,
+            Convention::Spec => CostConvention::Spec,
+        }
+    }
+}
+
+impl From<Reference> for ReferenceInterpolation {
+    fn from(r: Reference) -> Self {
+        match r {
+            Reference::Nodes => ReferenceInterpolation::OverRunningNodes,
+            Reference::Intervals => ReferenceInterpolation::OverIntervals,
+        }
+    }
+}
+
+/// A `--flag a,b,c` vector of 3 numbers, parsed.
+fn vector3(flag: &str, text: &Option<String>) -> Result<Option<[f64; 3]>> {
+    text.as_deref()
+        .map(|t| args::vector::<3>(flag, t).map(|v| [v[0], v[1], v[2]]))
+        .transpose()
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let (mut p, mut settings) = problem(&a.row, a.convention, a.reference, a.crocoddyl_qp)?;
-    if let Some(q) = &a.q0 {
-        p.q0 = args::vector::<3>("--q0", q)?;
-    }
-    if let Some(q) = &a.dq0 {
-        p.dq0 = args::vector::<3>("--dq0", q)?;
-    }
-    if let Some(v) = a.alpha {
-        p.alpha = finite("--alpha", v)?;
-    }
-    if let Some(v) = a.step {
-        p.step = finite("--step", v)?;
-    }
-    if let Some(v) = a.horizon {
-        if !(v.is_finite() && v > 0.0) {
-            bail!("--horizon: T = {v} must be positive");
-        }
-        p.horizon = v;
-    }
-    if !(a.dt.is_finite() && a.dt > 0.0 && a.dt <= p.horizon) {
-        bail!(
-            "--dt: {} must be positive and at most the horizon T = {} (--horizon)",
-            a.dt,
-            p.horizon
-        );
-    }
-    p.dt = a.dt;
-    if p.nodes() > MAX_OCP_NODES {
-        bail!(
-            "--dt: T/dt = {} nodes, more than {MAX_OCP_NODES} (the solver holds about 4 KiB per \
-             node); raise --dt or shorten --horizon",
-            p.nodes()
-        );
-    }
-    settings.max_iter = a.max_iter as usize;
-    let mut ocp = BipedOcp::<M>::with_settings(p, settings).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let source = match (&a.params, &a.row) {
+        (Some(path), _) => Some(OcpSource::File(path.clone())),
+        (None, Some(row)) => Some(OcpSource::Row(row.clone())),
+        (None, None) => None,
+    };
+    let request = OcpRequest {
+        source,
+        q0: vector3("--q0", &a.q0)?,
+        dq0: vector3("--dq0", &a.dq0)?,
+        alpha: a.alpha,
+        step: a.step,
+        horizon: a.horizon,
+        dt: a.dt,
+        convention: a.convention.into(),
+        reference: a.reference.into(),
+        crocoddyl_qp: a.crocoddyl_qp,
+        max_iter: a.max_iter,
+    };
+    let prepared = request.prepare()?;
     if let Some(dir) = &a.out {
         // Before the solve: an unwritable folder would lose it.
         crate::files::probe_dir("--out", dir)?;
     }
-    let r = ocp.solve();
+    let run = prepared.run();
     let plots = match &a.out {
-        Some(dir) => write_plots(&ocp, dir)?,
+        Some(dir) => write_plots(&run.ocp, dir)?,
         None => Vec::new(),
     };
     if a.json {
-        let mut j = report_json(&a.row, &ocp, &r);
-        j["plots"] = json!(plots);
-        j["records"] = json!(ocp
-            .solver()
-            .records()
-            .iter()
-            .map(record_json)
-            .collect::<Vec<_>>());
+        let j = serde_json::to_value(run.json(plots))?;
         outln!("{}", serde_json::to_string_pretty(&j)?)?;
     } else {
-        print_text(&a.row, &ocp, &r)?;
+        print_text(&run)?;
         for f in &plots {
             outln!("wrote {f}")?;
         }
@@ -153,65 +127,8 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
-fn finite(flag: &str, v: f64) -> Result<f64> {
-    if !v.is_finite() {
-        bail!("{flag}: must be a finite number, got {v}");
-    }
-    Ok(v)
-}
-
-/// The summary of a solve as JSON (shared with `biped bench ocp`).
-pub fn report_json(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) -> Value {
-    let p = ocp.params();
-    let s = &r.summary;
-    let ms = r.solve_time.as_secs_f64() * 1e3;
-    let b = ocp.cost_breakdown();
-    let mut j = json!({
-        "row": row,
-        "model": <M as biped_dynamics::Model>::NAME,
-        "iterations": s.iterations,
-        "crocoddyl_iter": s.iterations.saturating_sub(1),
-        "cost": s.cost,
-        "solve_ms": ms,
-        "ms_per_iteration": ms / s.iterations.max(1) as f64,
-        "foot_landing": [r.foot_landing[0], r.foot_landing[1]],
-        "converged": s.converged,
-        "status": format!("{:?}", s.status),
-        "stop": s.stop,
-        "max_torque": r.max_torque,
-        "nodes": ocp.nodes(),
-        "cost_terms": {
-            "foot_height": b.foot_height, "torso": b.torso, "control": b.control,
-            "terminal_step": b.terminal_step, "terminal_height": b.terminal_height,
-            "terminal_torso": b.terminal_torso,
-        },
-        "params": {
-            "q0": p.q0.as_slice(), "dq0": p.dq0.as_slice(), "alpha": p.alpha, "step": p.step,
-            "ground": p.ground, "horizon": p.horizon, "dt": p.dt, "u_max": p.u_max,
-            "convention": p.convention.name(), "reference": p.interpolation.name(),
-            "qp_th_grad": ocp.solver().settings().qp.th_grad,
-        },
-    });
-    if row == REPORT_ROW {
-        j["crocoddyl"] = json!({
-            "iterations": CROCODDYL.0, "cost": CROCODDYL.1, "foot_landing": [0.363, -0.011],
-        });
-    }
-    j
-}
-
-fn record_json(r: &IterationRecord) -> Value {
-    json!({
-        "iter": r.iter, "cost": r.cost, "stop": r.stop, "d1": r.d1, "d2": r.d2,
-        "steplength": r.steplength, "preg": r.preg, "gap": r.gap_norm,
-        "feasible": r.was_feasible, "accepted": r.accepted,
-        "calc_diff_us": r.t_calc_diff.as_secs_f64() * 1e6,
-        "backward_us": r.t_backward.as_secs_f64() * 1e6,
-        "forward_us": r.t_forward.as_secs_f64() * 1e6,
-    })
-}
-
-fn print_text(row: &str, ocp: &BipedOcp<M>, r: &OcpReport) -> Result<()> {
+fn print_text(run: &OcpRun) -> Result<()> {
+    let (row, ocp, r) = (run.label.as_str(), &run.ocp, &run.report);
     let p = ocp.params();
     let s = &r.summary;
     outln!(

@@ -3,16 +3,12 @@
 //! step over a two-step hybrid horizon with a swing-foot clearance penalty, then walked on
 //! the hybrid simulator (`biped_control::transition`).
 
-use crate::choice::Player;
 use anyhow::{Context, Result};
-use biped_control::transition::{
-    self, FollowUp, TransitionError, TransitionField, TransitionReport, TransitionSettings,
-};
-use biped_dynamics::DefaultModel as M;
-use serde_json::json;
+use biped_app::transition::TransitionRequest;
+use biped_control::transition::FollowUp;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::Instant;
 
+use crate::choice::Player;
 use crate::cmd::walk;
 
 #[derive(clap::Args)]
@@ -102,80 +98,47 @@ fn list(flag: &str, text: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
-/// The flag of a setting of the search.
-fn flag(field: TransitionField) -> &'static str {
-    match field {
-        TransitionField::Alpha => "--alpha",
-        TransitionField::StepLength => "--step-length",
-        TransitionField::Horizon => "--horizon",
-        TransitionField::Grid => "--alpha, --step-length, --horizon",
-        TransitionField::Clearance => "--clearance",
-        TransitionField::ClearanceWeight => "--clearance-weight",
-        TransitionField::HipForce => "--hip-force",
-        TransitionField::Gait => "--gait",
-    }
-}
-
-/// The error naming its flag (a force no band holds points to `--gait`).
-fn flagged(e: TransitionError) -> anyhow::Error {
-    let f = flag(e.field());
-    match e {
-        TransitionError::NoBand { .. } => {
-            anyhow::anyhow!("{f}: {e}; name one with {}", flag(TransitionField::Gait))
-        }
-        _ => anyhow::anyhow!("{f}: {e}"),
-    }
-}
-
 pub fn run(a: Args) -> Result<()> {
-    transition::check_force(a.hip_force).map_err(flagged)?;
-    let settings = TransitionSettings {
-        alphas: list("--alpha", &a.alpha)?,
-        step_lengths: list("--step-length", &a.step_length)?,
-        horizons: list("--horizon", &a.horizon)?,
-        z_min: a.clearance,
-        weight: a.clearance_weight,
-        max_iter: a.iterations as usize,
-        walk_steps: walk::steps(&a.steps, None)?,
-        ..TransitionSettings::default()
+    let x_start = a
+        .x_start
+        .as_deref()
+        .map(|s| walk::x_start("--x-start", s).map(|x| std::array::from_fn(|i| x[i])))
+        .transpose()?;
+    let request = TransitionRequest {
+        schedule: a.schedule.clone(),
+        gait: a.gait.clone(),
+        hip_force: a.hip_force,
+        x_start,
+        alpha: list("--alpha", &a.alpha)?,
+        step_length: list("--step-length", &a.step_length)?,
+        horizon: list("--horizon", &a.horizon)?,
+        clearance: a.clearance,
+        clearance_weight: a.clearance_weight,
+        then: a.then.into(),
+        iterations: a.iterations,
+        steps: walk::steps_flag(&a.steps)?,
     };
-    settings.check().map_err(flagged)?;
-    let n = settings.grid_size();
-    let library = crate::cmd::schedule::load(&a.schedule)?;
-    let gait =
-        transition::target_gait(&library, a.gait.as_deref(), a.hip_force).map_err(flagged)?;
-    let start = match &a.x_start {
-        Some(s) => walk::x_start("--x-start", s)?,
-        None => library.gaits[library.start].params.x0(),
-    };
-
-    let then = match a.then {
-        Player::Mpc => FollowUp::Mpc,
-        Player::Ilqr => FollowUp::Ilqr(gait.impact),
-    };
+    let prepared = request.prepare()?;
+    let n = prepared.settings.grid_size();
     let bar = crate::progress::bar(
         a.quiet || a.json,
         "{spinner} [{elapsed_precise}] candidate {pos}/{len} {msg}",
     );
     bar.set_length(n as u64);
     let done = AtomicUsize::new(0);
-    let clock = Instant::now();
-    let results =
-        transition::search::<M>(&start, a.hip_force, &gait.params, then, &settings, &|| {
-            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-            bar.set_position(k as u64);
-        })
-        .map_err(|e| anyhow::anyhow!("{}: {e}", gait.name))?;
+    let run = prepared.run(&|| {
+        let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+        bar.set_position(k as u64);
+    })?;
     bar.finish_and_clear();
-    let wall = clock.elapsed().as_secs_f64();
-
-    let report = TransitionReport::new(gait, then, a.hip_force, &start, &settings, results);
     if a.json {
-        let mut v = serde_json::to_value(&report)?;
-        v["seconds"] = json!(wall);
+        let v = serde_json::to_value(run.json())?;
         outln!("{}", serde_json::to_string_pretty(&v)?)?;
         return Ok(());
     }
+    let (report, wall) = (&run.report, run.wall);
+    let p = &run.prepared;
+    let (gait, then, settings, start) = (&p.gait, p.then, &p.settings, &p.start);
     let (feasible, plans_walk, walked) = (report.feasible, report.plans_walk, report.walked);
     let order = report.ranked();
     let played = match then {
@@ -186,7 +149,7 @@ pub fn run(a: Args) -> Result<()> {
         "entering {} (planned under {} N, {played}) under {} N from t = 0",
         gait.name,
         gait.params.hip_force,
-        a.hip_force
+        p.hip_force
     )?;
     outln!("  start x = {:?}", start.as_slice())?;
     outln!(

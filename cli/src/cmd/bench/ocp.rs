@@ -2,9 +2,9 @@
 //! infeasible guess; medians over repeats, with the split into derivatives, backward passes
 //! and forward passes (line searches) from the solver's per-iteration records.
 
-use crate::cmd::ocp::{problem, CROCODDYL};
 use anyhow::{bail, Result};
-use biped_control::ocp::{BipedOcp, REPORT_ROW};
+use biped_app::ocp::{problem, CROCODDYL};
+use biped_control::ocp::{BipedOcp, CostConvention, ReferenceInterpolation, REPORT_ROW};
 use biped_dynamics::DefaultModel as M;
 use serde_json::json;
 use std::time::{Duration, Instant};
@@ -57,8 +57,8 @@ fn thread_cpu() -> Duration {
 pub fn run(a: Args) -> Result<()> {
     let (p, settings) = problem(
         &a.row,
-        crate::choice::Convention::Spec,
-        crate::choice::Reference::Intervals,
+        CostConvention::Spec,
+        ReferenceInterpolation::OverIntervals,
         a.crocoddyl_qp,
     )?;
     let n = a.repeats as usize;

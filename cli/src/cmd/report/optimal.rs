@@ -41,7 +41,7 @@ pub fn table2_section() -> Result<Section> {
         let mut ocp = BipedOcp::<M>::from_row(name).map_err(|e| anyhow::anyhow!("{e}"))?;
         let r = ocp.solve();
         let p = *ocp.params();
-        let j = crate::cmd::ocp::report_json(name, &ocp, &r);
+        let j = serde_json::to_value(biped_app::ocp::OcpSummary::of(name, &ocp, &r))?;
         let s = &r.summary;
         t.rows.push(vec![
             Cell::text(name),
