@@ -312,7 +312,10 @@ class Ocp:
     @property
     def params(self) -> Dict[str, Any]: ...
     @property
-    def records(self) -> List[Dict[str, Any]]: ...
+    def records(self) -> List[Dict[str, Any]]:
+        """Every iteration: ``iter``, ``cost``, ``stop``, ``d1``, ``d2``, ``steplength``,
+        ``preg``, ``gap``, ``feasible``, ``accepted`` and the timings ``calc_diff_us``,
+        ``backward_us``, ``forward_us``."""
 
 def ocp(
     row: Optional[str] = None,
@@ -327,11 +330,17 @@ def ocp(
     convention: str = "spec",
     reference: str = "intervals",
     crocoddyl_qp: bool = False,
-    max_iter: int = 100,
+    max_iter: Optional[int] = None,
 ) -> Ocp:
     """Solves the report's optimal-control problem (§3.3) with box-FDDP as ``biped ocp``
-    does: ``row`` a Table 2 row or ``robust-0.8`` (default ``vel-0.877``), or ``params`` an
-    iLQR parameters file (q0, dq0, alpha, step, horizon); the keywords override."""
+    does (the keywords are the fields of its request, ``request_fields("ocp")``): ``row`` a
+    Table 2 row or ``robust-0.8`` (default ``vel-0.877``), or ``params`` an iLQR parameters
+    file (q0, dq0, alpha, step, horizon); ``q0``, ``dq0``, ``alpha``, ``step``, ``horizon``
+    override them; ``dt`` the time step; ``convention`` ``spec`` (w·r²) or ``half``
+    (½·w·r²); ``reference`` ``intervals`` (z*ₜ over t/N) or ``nodes`` (over t/(N−1));
+    ``crocoddyl_qp`` Crocoddyl's box-QP tolerance (1e-5 instead of 1e-9); ``max_iter`` the
+    solver's iteration limit (default 100). Bad input raises ValueError naming the
+    keyword."""
 
 class Cycle:
     """The result of :func:`cycle`."""
@@ -678,6 +687,57 @@ def schedule_walk(
     :func:`walk`; ``sample_dt`` as for :func:`walk`. A fall is an outcome; bad input raises
     ValueError naming the keyword."""
 
+class Transition:
+    """The result of :func:`transition`: the target gait, the search's settings, its counts
+    and its candidates (dicts, as ``biped transition --json`` gives them)."""
+
+    @property
+    def hip_force(self) -> float: ...
+    @property
+    def start(self) -> Array:
+        """The start state, ``(6,)``."""
+    @property
+    def gait(self) -> str: ...
+    @property
+    def gait_plan_force(self) -> float:
+        """The force the gait's plan is made under (N)."""
+    @property
+    def impact(self) -> str:
+        """The gait's impact policy in the library."""
+    @property
+    def then(self) -> str: ...
+    @property
+    def settings(self) -> Dict[str, Any]:
+        """``alphas``, ``step_lengths``, ``horizons``, ``z_min``, ``weight``,
+        ``landing_nodes``, ``max_iter``, ``walk_steps``."""
+    @property
+    def candidates(self) -> int: ...
+    @property
+    def feasible(self) -> int: ...
+    @property
+    def plans_walk(self) -> int:
+        """Plans that keep the foot clear and touch down ahead of the stance foot."""
+    @property
+    def walked(self) -> int:
+        """Walks that completed every step."""
+    @property
+    def best_steps_walked(self) -> int: ...
+    @property
+    def best(self) -> Optional[Dict[str, Any]]:
+        """Most steps walked, then a plan that steps, then the lowest cost."""
+    @property
+    def results(self) -> List[Dict[str, Any]]:
+        """Every candidate in the grid's order: ``alpha``, ``step``, ``horizon``,
+        ``iterations``, ``cost``, ``feasible``, ``z_lowest``, ``landing``, ``touchdown``,
+        ``plan_walks``, ``steps_walked``, ``outcome``, ``x_plus`` (the state after the first
+        impact)."""
+    @property
+    def ranked(self) -> List[Dict[str, Any]]:
+        """The candidates, best first."""
+    @property
+    def seconds(self) -> float:
+        """Wall time of the search."""
+
 def transition(
     hip_force: float = -51.0,
     *,
@@ -689,20 +749,20 @@ def transition(
     horizon: Optional[Sequence[float]] = None,
     clearance: float = -0.008,
     clearance_weight: float = 1e7,
-    iterations: int = 400,
+    iterations: Optional[int] = None,
     steps: Optional[int] = None,
     then: str = "ilqr",
-) -> Dict[str, Any]:
+) -> Transition:
     """Whether a gait of the library ``schedule`` (default: the one whose band holds
     ``hip_force``; or ``gait`` by name) can be walked into from ``x_start`` (default: the x0 of
     the library's gait for 0 N) with the force known from t = 0, as ``biped transition``
     measures it: each first step of the grid ``alpha`` × ``step_length`` × ``horizon``
     (``None``: the tool's defaults) is solved with the gait's step over a two-step hybrid
     horizon that keeps the swing foot above ``clearance`` (penalty weight
-    ``clearance_weight``, at most ``iterations`` solver iterations), then walked ``steps``
-    steps, the gait played after the first impact by ``then`` (``ilqr`` or ``mpc``). Returns
-    ``biped transition --json`` without its ``seconds``: the counts (``plans_walk``,
-    ``walked``, ``best_steps_walked``), ``best`` and every candidate in ``results``."""
+    ``clearance_weight``, at most ``iterations`` solver iterations, default 400), then walked
+    ``steps`` steps (default 30), the gait played after the first impact by ``then``
+    (``ilqr`` or ``mpc``). The keywords are the fields of its request
+    (``request_fields("transition")``); bad input raises ValueError naming the keyword."""
 
 def robustness(
     *,

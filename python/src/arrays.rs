@@ -204,15 +204,3 @@ pub fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f
     v.copy_from_slice(r.data());
     Ok(v)
 }
-
-/// A list or array of `N` finite numbers (`name` in errors).
-pub fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
-    let v = vector::<N>(obj, name)?;
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(value_error(format!(
-            "{name}: value {} is not finite",
-            i + 1
-        )));
-    }
-    Ok(v)
-}

@@ -36,6 +36,11 @@ const REQUESTS: &[(&str, &[biped_app::Field])] = &[
         "robustness",
         biped_app::robustness::RobustnessRequest::FIELDS,
     ),
+    ("ocp", biped_app::ocp::OcpRequest::FIELDS),
+    (
+        "transition",
+        biped_app::transition::TransitionRequest::FIELDS,
+    ),
 ];
 
 /// The keywords of a function served by the application layer: the fields of its request
@@ -77,6 +82,7 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<ilqr::PyIlqrWalk>()?;
     m.add_class::<mpc::PyMpcWalk>()?;
     m.add_class::<schedule::PyScheduleWalk>()?;
+    m.add_class::<transition::PyTransition>()?;
     m.add_function(wrap_pyfunction!(walk::walk, m)?)?;
     m.add_function(wrap_pyfunction!(request_fields, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
