@@ -449,6 +449,36 @@ fn a_planned_first_step_enters_the_minus_30_newton_gait() {
     assert_eq!(j["walked"], 1);
 }
 
+/// `transition --clearance-weight 0` states the weight as a number, `weight 0`.
+#[test]
+fn a_transition_without_its_clearance_penalty_states_weight_0() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, out, err) = common::run(
+        &[
+            "transition",
+            "--hip-force",
+            "-20",
+            "--alpha",
+            "0.4",
+            "--step-length",
+            "0.15",
+            "--horizon",
+            "0.4",
+            "--steps",
+            "2",
+            "--clearance-weight",
+            "0",
+            "--quiet",
+        ],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("in the last 30 nodes, weight 0), then walked 2 steps"),
+        "{out}"
+    );
+}
+
 #[test]
 fn bad_input_is_named() {
     const BAD_HORIZON: &str =

@@ -98,6 +98,16 @@ fn list(flag: &str, text: &str) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// `v` as a person writes it: `0`, `250`, `0.5`; in scientific notation (`1e7`, `2.5e-5`) only
+/// when it is very large or very small.
+fn number(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e4).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 pub fn run(a: Args) -> Result<()> {
     let x_start = a
         .x_start
@@ -154,12 +164,12 @@ pub fn run(a: Args) -> Result<()> {
     outln!("  start x = {:?}", start.as_slice())?;
     outln!(
         "  {n} first step{} (α₁ × step length × T₁), each solved with the gait's step over a two-step horizon \
-         ({} iterations at most; swing foot above {} m but in the last {} nodes, weight {:e}), then walked {} steps",
+         ({} iterations at most; swing foot above {} m but in the last {} nodes, weight {}), then walked {} steps",
         if n == 1 { "" } else { "s" },
         settings.max_iter,
         settings.z_min,
         settings.landing_nodes,
-        settings.weight,
+        number(settings.weight),
         settings.walk_steps
     )?;
     outln!(
@@ -200,4 +210,25 @@ pub fn run(a: Args) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number;
+
+    #[test]
+    fn numbers_read_as_written() {
+        for (v, text) in [
+            (0.0, "0"),
+            (1e7, "1e7"),
+            (2.5e6, "2.5e6"),
+            (1e4, "1e4"),
+            (250.0, "250"),
+            (0.5, "0.5"),
+            (1e-3, "0.001"),
+            (2.5e-5, "2.5e-5"),
+        ] {
+            assert_eq!(number(v), text, "{v}");
+        }
+    }
 }
