@@ -7,7 +7,7 @@ use crate::cmd::walk::{self, Described, Output, OutputArgs};
 use crate::perturb::{self, PerturbationArgs};
 use anyhow::{Context, Result};
 use biped_app::schedule_walk::ScheduleWalkRequest;
-use biped_control::schedule::library::{GaitPlayer, Library};
+use biped_control::schedule::library::GaitPlayer;
 use biped_control::schedule::SwitchAt;
 use biped_dynamics::{DefaultModel as M, Model};
 use serde_json::json;
@@ -66,13 +66,6 @@ pub struct Args {
     #[command(flatten, next_help_heading = PLANT_HEADING)]
     int: walk::IntegratorArgs,
 }
-
-/// Reads the library `spec` (`forced` or a file), naming the file and key of what is wrong.
-pub(crate) fn load(spec: &str) -> Result<Library> {
-    Library::load(spec).map_err(|e| anyhow::anyhow!(library_error("--schedule", &e)))
-}
-
-pub(crate) use biped_app::error::library_message as library_error;
 
 /// The band in words: `[−25, −10) N`, `≥ −10 N`, `< −45.5 N`.
 fn band_text(b: (f64, f64)) -> String {
