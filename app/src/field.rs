@@ -50,12 +50,14 @@ pub enum Field {
     Estimator,
     /// The trajectory's output period.
     SampleDt,
-    /// Horizon of every tick's problem (s).
+    /// A horizon: of every tick's problem, of an optimal-control problem, or the first
+    /// steps' candidates (s).
     Horizon,
     /// Control ticks per second.
     Rate,
     /// Solver iterations per tick (`mpc-walk`), or Nelder–Mead iterations per round of a
     /// limit-cycle search (`ilqr-tune`).
+    /// Solver iterations (per tick, per candidate).
     Iterations,
     /// Time budget of a tick's solve (ms).
     TimeBudget,
@@ -98,7 +100,7 @@ pub enum Field {
     Parameter,
     /// A range of values: the targets of a sweep, or the values a branch spans.
     Range,
-    /// The first arclength step.
+    /// A step: the OCP's step-length target (m), or the first arclength step of a branch.
     Step,
     /// Steps walked before an analysis starts.
     Warmup,
@@ -150,11 +152,31 @@ pub enum Field {
     StabilityWeight,
     /// The weight of the cost of transport in a limit-cycle search.
     CotWeight,
+    /// The torso angle α of an optimal-control problem, or the first steps' candidates α₁ (rad).
+    Alpha,
+    /// The cost convention of an optimal-control problem.
+    Convention,
+    /// How the swing-foot height reference runs over the nodes.
+    Reference,
+    /// Crocoddyl's box-QP tolerance instead of the tool's.
+    CrocoddylQp,
+    /// The solver's iteration limit.
+    MaxIter,
+    /// The gait of a library, by name.
+    Gait,
+    /// The first steps' candidate step lengths (m).
+    StepLength,
+    /// The lowest swing-foot height the clearance penalty charges nothing for (m).
+    Clearance,
+    /// The weight of the clearance penalty.
+    ClearanceWeight,
+    /// What plays a gait from the first impact on.
+    Then,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 72] = [
+    pub const ALL: [Field; 82] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -227,6 +249,16 @@ impl Field {
         Field::VelocityWeight,
         Field::StabilityWeight,
         Field::CotWeight,
+        Field::Alpha,
+        Field::Convention,
+        Field::Reference,
+        Field::CrocoddylQp,
+        Field::MaxIter,
+        Field::Gait,
+        Field::StepLength,
+        Field::Clearance,
+        Field::ClearanceWeight,
+        Field::Then,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -304,6 +336,16 @@ impl Field {
             Field::VelocityWeight => "velocity_weight",
             Field::StabilityWeight => "stability_weight",
             Field::CotWeight => "cot_weight",
+            Field::Alpha => "alpha",
+            Field::Convention => "convention",
+            Field::Reference => "reference",
+            Field::CrocoddylQp => "crocoddyl_qp",
+            Field::MaxIter => "max_iter",
+            Field::Gait => "gait",
+            Field::StepLength => "step_length",
+            Field::Clearance => "clearance",
+            Field::ClearanceWeight => "clearance_weight",
+            Field::Then => "then",
         }
     }
 
@@ -383,6 +425,16 @@ impl Field {
             Field::VelocityWeight => "--velocity-weight",
             Field::StabilityWeight => "--stability-weight",
             Field::CotWeight => "--cot-weight",
+            Field::Alpha => "--alpha",
+            Field::Convention => "--convention",
+            Field::Reference => "--reference",
+            Field::CrocoddylQp => "--crocoddyl-qp",
+            Field::MaxIter => "--max-iter",
+            Field::Gait => "--gait",
+            Field::StepLength => "--step-length",
+            Field::Clearance => "--clearance",
+            Field::ClearanceWeight => "--clearance-weight",
+            Field::Then => "--then",
         }
     }
 }

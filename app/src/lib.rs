@@ -29,7 +29,10 @@
 //! * [`tune`]: `biped tune`, Nelder–Mead tuning of the standard controller (report eq 35),
 //!   one target or a sweep over a range of targets;
 //! * [`ilqr_tune`]: `biped ilqr-tune`, the iLQR controller's limit-cycle search (report
-//!   §3.4) and the walk of what it finds.
+//!   §3.4) and the walk of what it finds;
+//! * [`ocp`]: `biped ocp`, the report's optimal-control problem (§3.3) solved with box-FDDP;
+//! * [`transition`]: `biped transition`, the entry into a gait planned under a hip force
+//!   from another state, the force known from t = 0.
 //!
 //! Every request lists its fields ([`walk::WalkRequest::FIELDS`]); a test of each front end
 //! checks its options against that list, so that no option exists in one and not the other.
@@ -45,6 +48,7 @@ pub mod ilqr_walk;
 mod json;
 pub mod model;
 pub mod mpc_walk;
+pub mod ocp;
 pub mod perturbations;
 pub mod plant;
 mod progress;
@@ -52,6 +56,7 @@ pub mod robustness;
 pub mod schedule_walk;
 pub mod tracking;
 pub mod tune;
+pub mod transition;
 pub mod walk;
 
 pub use error::{AppError, RequestError};

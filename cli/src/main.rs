@@ -158,6 +158,7 @@ mod parity {
         "--json",
         "--quiet",
         "--save",
+        "--show",
     ];
 
     /// A sweep's batch sharding (`biped tune`), which the front end does itself.
@@ -240,5 +241,18 @@ mod parity {
     #[test]
     fn ilqr_tune_options_are_the_ilqr_tune_requests_fields() {
         same_options("ilqr-tune", biped_app::ilqr_tune::IlqrTuneRequest::FIELDS);
+    }
+
+    #[test]
+    fn ocp_options_are_the_ocp_requests_fields() {
+        same_options("ocp", biped_app::ocp::OcpRequest::FIELDS);
+    }
+
+    #[test]
+    fn transition_options_are_the_transition_requests_fields() {
+        same_options(
+            "transition",
+            biped_app::transition::TransitionRequest::FIELDS,
+        );
     }
 }
