@@ -11,7 +11,7 @@ use biped_control::ocp::OcpParams;
 use biped_dynamics::Model;
 use biped_sim::control::{Controller, U_MAX};
 use biped_sim::disturbance::{NoisyController, Push, StateNoise, Terrain};
-use biped_sim::{Integrator, WalkConfig};
+use biped_sim::{Integrator, Walk, WalkConfig};
 
 /// Where a push acts unless the request says: step 5, 0.1 s into it.
 pub const DEFAULT_PUSH_AT: (usize, f64) = (5, 0.1);
@@ -171,9 +171,52 @@ impl Perturbations {
                     format!("step {} is beyond the walk's {} steps", p.step, cfg.steps),
                 ));
             }
+            if p.t >= cfg.step_timeout {
+                return Err(RequestError::new(
+                    Field::PushAt,
+                    format!(
+                        "{} s into a step never comes: a step without impact after {} s ends \
+                         the walk as a failure, so the time into the step must be less",
+                        p.t, cfg.step_timeout
+                    ),
+                ));
+            }
         }
         self.noise()
     }
+}
+
+/// Why `push` never acted in `walk`, or `None` when it did (at least the start of its pulse:
+/// a step that ends during the pulse cuts it short). A push can miss when its step ends
+/// before the push's time into it, or when the walk ends before it.
+pub fn push_missed(push: &Push, walk: &Walk) -> Option<String> {
+    if let Some(s) = walk.steps.get(push.step - 1) {
+        return (s.duration <= push.t).then(|| {
+            format!(
+                "step {} ended at impact {:.3} s into it, before the push's {} s",
+                push.step, s.duration, push.t
+            )
+        });
+    }
+    let walked = walk.steps.len();
+    if walked + 1 < push.step {
+        return Some(format!(
+            "the walk ended in step {}, before step {}",
+            walked + 1,
+            push.step
+        ));
+    }
+    // The walk ended in the push's step.
+    let start = walk.steps.last().map_or(0.0, |s| s.t_start + s.duration);
+    let into = walk.t_end - start;
+    (into <= push.t).then(|| {
+        format!(
+            "the walk ended {:.3} s into step {}, before the push's {} s",
+            into.max(0.0),
+            push.step,
+            push.t
+        )
+    })
 }
 
 /// What stands between the sensors and the controller.

@@ -5,6 +5,7 @@
 use crate::args;
 use crate::perturb::{self, EstimatorArgs, PerturbationArgs};
 use anyhow::{bail, Context, Result};
+use biped_app::perturbations::push_missed;
 use biped_app::plant::{IntegratorKind, PlantRequest};
 use biped_app::walk::{PreparedWalk, Source, WalkRequest};
 use biped_dynamics::{with_model, Model};
@@ -494,6 +495,13 @@ fn summary(
     for (k, v) in &d.fields {
         s[k] = v.clone();
     }
+    if let Some(p) = &o.cfg.push {
+        let missed = push_missed(p, walk);
+        s["push_delivered"] = json!(missed.is_none());
+        if let Some(why) = missed {
+            s["push_missed"] = json!(why);
+        }
+    }
     s
 }
 
@@ -540,6 +548,9 @@ fn print_text(
         )?;
     }
     outln!("outcome: {}", walk.outcome)?;
+    if let Some(why) = o.cfg.push.as_ref().and_then(|p| push_missed(p, walk)) {
+        outln!("push not delivered: {why}")?;
+    }
     if m.steps_walked > 0 {
         let st = &m.steady;
         if !walk.outcome.is_completed() {

@@ -1,0 +1,110 @@
+//! Hostile input on the walking commands, the schedule files and the written files: a push
+//! that cannot act, schedule files that are too large or wrong, derived defaults a valid file
+//! breaks, interrupted and failed writes.
+
+mod common;
+
+use common::{json, run};
+
+/// The walking commands that take a push, with the flags that keep them short.
+const WALKERS: [&[&str]; 4] = [
+    &["walk", "--no-files"],
+    &["ilqr-walk", "--no-files"],
+    &["mpc-walk", "--no-files"],
+    &["schedule-walk", "--no-files"],
+];
+
+fn with(cmd: &[&str], rest: &[&str]) -> Vec<String> {
+    cmd.iter().chain(rest).map(|s| s.to_string()).collect()
+}
+
+#[test]
+fn a_push_time_past_the_step_timeout_is_refused_before_the_walk() {
+    let mut rows = Vec::new();
+    for at in ["2,5", "1,2", "3,2.0", "1,1e9"] {
+        for cmd in WALKERS {
+            rows.push((cmd[0], at));
+        }
+    }
+    let mut failures = Vec::new();
+    let dir = tempfile::tempdir().unwrap();
+    for (cmd, at) in rows {
+        let args = with(
+            &[cmd, "--no-files"],
+            &["--steps", "3", "--push", "-3", "--push-at", at],
+        );
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (ok, out, err) = run(&args, dir.path());
+        if ok || !err.contains("--push-at") || !err.contains("2 s") || !out.is_empty() {
+            failures.push(format!("{args:?}: ok {ok}, stdout {out:?}, stderr {err:?}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_push_that_never_acted_is_reported_as_not_delivered() {
+    let dir = tempfile::tempdir().unwrap();
+    // (extra flags, push step and time, delivered?)
+    let cases: [(&[&str], &str, bool); 4] = [
+        // Every gait's step lasts well under 1.5 s: the walk passes the push's time by.
+        (&["--steps", "2"], "2,1.5", false),
+        (&["--steps", "3"], "2,0.9", false),
+        // Early in the step: delivered.
+        (&["--steps", "2"], "2,0.05", true),
+        (&["--steps", "2"], "1,0", true),
+    ];
+    let mut failures = Vec::new();
+    for cmd in WALKERS {
+        for (extra, at, delivered) in cases {
+            let args = with(cmd, extra);
+            let mut args: Vec<&str> = args.iter().map(String::as_str).collect();
+            args.extend(["--push", "-0.5", "--push-at", at]);
+            let (ok, text, err) = run(&args, dir.path());
+            let said = text.contains("push not delivered:");
+            if !ok || said == delivered {
+                failures.push(format!(
+                    "{args:?}: ok {ok}, text says not delivered: {said}: {err}"
+                ));
+                continue;
+            }
+            args.push("--json");
+            let j = json(&args, dir.path());
+            if j["push_delivered"] != serde_json::json!(delivered)
+                || j["push_missed"].is_string() == delivered
+            {
+                failures.push(format!(
+                    "{args:?}: push_delivered {}, push_missed {}",
+                    j["push_delivered"], j["push_missed"]
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_walk_that_ends_before_the_push_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    // At rest the walker falls back in its first step, long before step 2 or 1.9 s into step 1.
+    for at in ["2,0.1", "1,1.9"] {
+        let args = [
+            "walk",
+            "--no-files",
+            "--steps",
+            "3",
+            "--q0",
+            "0,0,0",
+            "--dq0",
+            "0,0,0",
+            "--push",
+            "1",
+            "--push-at",
+            at,
+        ];
+        let j = json(&[&args[..], &["--json"]].concat(), dir.path());
+        assert_eq!(j["push_delivered"], false, "{at}: {j:#}");
+        let why = j["push_missed"].as_str().unwrap();
+        assert!(why.contains("the walk ended"), "{at}: {why}");
+    }
+}
