@@ -108,3 +108,92 @@ fn a_walk_that_ends_before_the_push_says_so() {
         assert!(why.contains("the walk ended"), "{at}: {why}");
     }
 }
+
+/// Every file under `dir` (relative path → bytes).
+fn files_under(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut files = std::collections::BTreeMap::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                let name = p.strip_prefix(dir).unwrap().display().to_string();
+                files.insert(name, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    files
+}
+
+/// Commands that write files into `out` (the test's folder), small enough to run often.
+const WRITERS: [&[&str]; 6] = [
+    &["walk", "--steps", "3", "--out", "out"],
+    &["ilqr-walk", "--steps", "3", "--out", "out"],
+    &["mpc-walk", "--steps", "2", "--out", "out"],
+    &["schedule-walk", "--steps", "3", "--out", "out"],
+    &["integrators", "--out", "out"],
+    &[
+        "robustness",
+        "--controllers",
+        "standard",
+        "--gaits",
+        "0.88",
+        "--estimator",
+        "none",
+        "--steps",
+        "5",
+        "--seeds",
+        "1",
+        "--iterations",
+        "2",
+        "--out",
+        "out",
+    ],
+];
+
+#[cfg(unix)]
+#[test]
+fn a_full_disk_leaves_no_partial_file_under_a_final_name() {
+    use std::os::unix::process::CommandExt;
+    // No file may grow beyond this: a file written in place would be cut off at exactly this
+    // size under its final name.
+    const LIMIT: u64 = 8000;
+    let mut failures = Vec::new();
+    for args in WRITERS {
+        let dir = tempfile::tempdir().unwrap();
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_biped"));
+        cmd.current_dir(dir.path()).args(args);
+        // SAFETY: only async-signal-safe calls between fork and exec.
+        unsafe {
+            cmd.pre_exec(|| {
+                // Without this the kernel's SIGXFSZ would end the process instead of the
+                // write failing with EFBIG.
+                libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+                let lim = libc::rlimit {
+                    rlim_cur: LIMIT as libc::rlim_t,
+                    rlim_max: LIMIT as libc::rlim_t,
+                };
+                if libc::setrlimit(libc::RLIMIT_FSIZE, &lim) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
+        let out = cmd.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        if out.status.code() != Some(1) || !err.contains("File too large") {
+            failures.push(format!("{args:?}: {:?}: {err}", out.status));
+        }
+        for (name, bytes) in files_under(&dir.path().join("out")) {
+            if bytes.len() as u64 >= LIMIT || name.contains(".tmp-") {
+                failures.push(format!("{args:?}: {name}: {} bytes left", bytes.len()));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -30,7 +30,7 @@ pub(crate) fn run(
     let rows = &rep.results;
     bar.finish_and_clear();
     let path = out.join("robustness.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&j)?)
+    biped_sim::output::write_atomic(&path, serde_json::to_string_pretty(&j)?.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     chart(rows, &out.join("robustness.svg"))?;
     if json {
@@ -206,6 +206,7 @@ fn chart(rows: &[SuiteRow], path: &Path) -> Result<()> {
         }
         root.present().map_err(|x| e(&x))?;
     }
-    std::fs::write(path, svg).with_context(|| format!("writing {}", path.display()))?;
+    biped_sim::output::write_atomic(path, svg.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }

@@ -61,15 +61,21 @@ pub fn json_line(r: &SweepRecord) -> String {
 }
 
 /// Append one record to a JSON-lines file (created if missing) and flush it, so that an
-/// interrupted sweep keeps every finished target.
+/// interrupted sweep keeps every finished target. A line that cannot be written whole (a
+/// full disk) is cut off again: the file keeps its previous lines, none partial.
 pub fn append_jsonl(path: &Path, r: &SweepRecord) -> Result<(), OutputError> {
     let mut f = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(path)
         .map_err(io(path))?;
-    writeln!(f, "{}", json_line(r)).map_err(io(path))?;
-    f.flush().map_err(io(path))
+    let before = f.metadata().map_err(io(path))?.len();
+    let line = json_line(r) + "\n";
+    let written = f.write_all(line.as_bytes()).and_then(|()| f.sync_data());
+    if written.is_err() {
+        let _ = f.set_len(before);
+    }
+    written.map_err(io(path))
 }
 
 /// Write records as JSON lines (replacing the file atomically: it holds either its previous
