@@ -82,6 +82,7 @@ fn main() -> ExitCode {
             };
         }
     };
+    progress::install();
     let result = match cli.command {
         Command::Eval(a) => cmd::eval::run(a),
         Command::Impact(a) => cmd::impact::run(a),

@@ -2,7 +2,9 @@
 //!
 //! A bar draws on stderr only when stderr is a terminal and the command is not `--quiet` or
 //! `--json`. Ctrl-C and SIGTERM (how batch schedulers end a job at its time limit) ask the
-//! work to stop and keep its best result so far; a second one exits at once with 130.
+//! work of a command that can stop early to stop and keep its best result so far; a second
+//! one, or the first for every other command, exits at once with 130, leaving no temporary
+//! file behind.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -22,13 +24,32 @@ pub fn bar(hidden: bool, template: &str) -> ProgressBar {
     bar
 }
 
-/// Installs the Ctrl-C / SIGTERM handler: each signal calls `request_stop`, which asks the
-/// work to stop and returns whether a stop had already been asked for; then the process
-/// exits with 130.
-pub fn on_interrupt<F: Fn() -> bool + Send + 'static>(request_stop: F) {
-    let _ = ctrlc::set_handler(move || {
-        if request_stop() {
+/// What a signal asks of the running command: set by [`on_interrupt`].
+type StopHook = Box<dyn Fn() -> bool + Send>;
+
+static STOP: std::sync::Mutex<Option<StopHook>> = std::sync::Mutex::new(None);
+
+/// Installs the Ctrl-C / SIGTERM handler of every command, first thing in `main`. A signal
+/// calls the command's hook ([`on_interrupt`]) if it set one, which asks the work to stop
+/// and returns whether a stop had already been asked for; without a hook, or when it had,
+/// the temporary files of the writes under way are removed (the final names keep what they
+/// held) and the process exits with 130.
+pub fn install() {
+    let _ = ctrlc::set_handler(|| {
+        let asked_before = match STOP.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+            Some(request_stop) => request_stop(),
+            None => true,
+        };
+        if asked_before {
+            biped_sim::output::remove_temporary_files();
             std::process::exit(130);
         }
     });
+}
+
+/// Lets a signal ask the work to stop: each signal calls `request_stop`, which asks the
+/// work to stop and returns whether a stop had already been asked for; then the process
+/// exits with 130 (see [`install`]).
+pub fn on_interrupt<F: Fn() -> bool + Send + 'static>(request_stop: F) {
+    *STOP.lock().unwrap_or_else(|e| e.into_inner()) = Some(Box::new(request_stop));
 }

@@ -197,3 +197,72 @@ fn a_full_disk_leaves_no_partial_file_under_a_final_name() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+#[cfg(unix)]
+#[test]
+fn sigterm_leaves_no_temporary_file_and_no_partial_file() {
+    use std::time::{Duration, Instant};
+    // A long trajectory: writing it takes long enough to be caught at.
+    let args = [
+        "mpc-walk",
+        "--steps",
+        "6",
+        "--sample-dt",
+        "0.0001",
+        "--out",
+        "out",
+        "--quiet",
+    ];
+    let reference = tempfile::tempdir().unwrap();
+    let (ok, _, err) = run(&args, reference.path());
+    assert!(ok, "{err}");
+    let whole = files_under(&reference.path().join("out"));
+    assert!(whole.len() > 5, "{:?}", whole.keys());
+    // The signal while the k-th temporary file is there, and at moments through the run.
+    let mut moments: Vec<Result<usize, Duration>> = (0..4).map(Ok).collect();
+    moments.extend([50, 300, 700].map(|ms| Err(Duration::from_millis(ms))));
+    let mut failures = Vec::new();
+    for moment in moments {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_biped"))
+            .current_dir(dir.path())
+            .args(args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        let mut seen = std::collections::BTreeSet::new();
+        loop {
+            if child.try_wait().unwrap().is_some() || start.elapsed() > Duration::from_secs(60) {
+                break;
+            }
+            let hit = match moment {
+                Ok(k) => {
+                    for name in files_under(&out).into_keys() {
+                        if name.contains(".tmp-") {
+                            seen.insert(name);
+                        }
+                    }
+                    seen.len() > k
+                }
+                Err(t) => start.elapsed() >= t,
+            };
+            if hit {
+                unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let status = child.wait().unwrap();
+        for (name, bytes) in files_under(&out) {
+            if name.contains(".tmp-") {
+                failures.push(format!("{moment:?}: {name} left ({status:?})"));
+            } else if name != "summary.json" && whole.get(&name) != Some(&bytes) {
+                failures.push(format!("{moment:?}: {name} is not whole ({status:?})"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

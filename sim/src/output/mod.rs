@@ -59,10 +59,19 @@ pub(crate) fn write_file(path: &Path, text: &str) -> Result<(), OutputError> {
     write_atomic(path, text.as_bytes()).map_err(io_err(path))
 }
 
+/// The temporary files of the writes under way (see [`write_atomic`]).
+static IN_FLIGHT: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn in_flight() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    // A writer that panicked leaves a list that is still right.
+    IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// Writes `bytes` to `path` so that `path` never holds a part of them: into `NAME.tmp-PID`
 /// in the same folder first, flushed to the disk, then renamed over `path`. A write that
 /// fails (a full disk) or is interrupted leaves the previous file as it was; the temporary
-/// file is removed on failure.
+/// file is removed on failure, and by [`remove_temporary_files`] when a signal ends the
+/// process during the write.
 ///
 /// Every output file of the project is written this way (walk outputs, parameters files,
 /// sweep files, plots).
@@ -77,17 +86,37 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let mut tmp_name = name.to_os_string();
     tmp_name.push(format!(".tmp-{}", std::process::id()));
     let tmp = path.with_file_name(tmp_name);
-    let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if written.is_err() {
+    // Created and listed at once, so that a signal never finds a temporary file unlisted.
+    let mut f = {
+        let mut live = in_flight();
+        let f = std::fs::File::create(&tmp)?;
+        live.push(tmp.clone());
+        f
+    };
+    let written = f.write_all(bytes).and_then(|()| f.sync_all());
+    drop(f);
+    let mut live = in_flight();
+    let done = written.and_then(|()| std::fs::rename(&tmp, path));
+    if done.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    written
+    if let Some(i) = live.iter().position(|p| *p == tmp) {
+        live.swap_remove(i);
+    }
+    done
+}
+
+/// Removes the temporary files of every [`write_atomic`] under way, for a signal handler
+/// just before the process exits: the final names keep their previous files (or stay
+/// absent). No write starts or finishes after it (they wait for ever), so call it only on
+/// the way out.
+pub fn remove_temporary_files() {
+    let live = in_flight();
+    for p in live.iter() {
+        let _ = std::fs::remove_file(p);
+    }
+    // Held until the process exits: a writer that would create or rename now waits.
+    std::mem::forget(live);
 }
 
 /// Options of the animation.
