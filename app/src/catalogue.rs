@@ -10,22 +10,7 @@ use biped_control::walking::IlqrParams;
 use biped_sim::WalkParams;
 use std::path::{Path, PathBuf};
 
-/// Limit cycles found by `biped ilqr-tune` (name, file under `presets/`, text): from
-/// Table 2's vel-0.877 row with a velocity target (0.880 m/s, step-map spectral radius 1.07:
-/// walks from its own state, not robust), and from freq-1.7 with the stability term
-/// (0.632 m/s, spectral radius 0.09).
-pub const CYCLE_PRESETS: [(&str, &str, &str); 2] = [
-    (
-        "vel-0.877-cycle",
-        "presets/ilqr-vel-0.877-cycle.toml",
-        include_str!("../../presets/ilqr-vel-0.877-cycle.toml"),
-    ),
-    (
-        "freq-1.7-cycle",
-        "presets/ilqr-freq-1.7-cycle.toml",
-        include_str!("../../presets/ilqr-freq-1.7-cycle.toml"),
-    ),
-];
+pub use biped_control::walking::CYCLE_PRESETS;
 
 /// The default of the iLQR and MPC walks.
 pub const CYCLE_ROW: &str = "vel-0.877-cycle";

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{json, run};
+use common::{fail_table, json, run, BadInput};
 
 /// The walking commands that take a push, with the flags that keep them short.
 const WALKERS: [&[&str]; 4] = [
@@ -265,4 +265,225 @@ fn sigterm_leaves_no_temporary_file_and_no_partial_file() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A schedule-walk of the schedule file `sched.toml` in the row's folder.
+const SCHEDULE: &[&str] = &[
+    "schedule-walk",
+    "--schedule",
+    "{dir}/sched.toml",
+    "--steps",
+    "2",
+    "--no-files",
+];
+
+#[test]
+fn a_bad_schedule_file_is_named_with_the_gait_the_key_and_the_line() {
+    fail_table(&[
+        BadInput {
+            label: "params not a string",
+            files: &[("sched.toml", "[[gait]]\nparams = 5\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "`params`", "line 2", "expected a string", "integer"],
+        },
+        BadInput {
+            label: "impact not a string, in the second gait",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nto = -10\n\n[[gait]]\nparams = \"vel-0.877\"\nfrom = -10\nimpact = [1]\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 2", "`impact`", "line 8", "expected a string"],
+        },
+        BadInput {
+            label: "a band end not a number",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nfrom = \"-10\"\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "`from`", "line 3", "force in N"],
+        },
+        BadInput {
+            label: "a band end nan",
+            files: &[("sched.toml", "gait = [{ params = \"robust-0.8\", to = nan }]\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "`to`", "line 1", "nan"],
+        },
+        BadInput {
+            label: "one [gait] table",
+            files: &[("sched.toml", "[gait]\nparams = \"robust-0.8\"\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "`gait`", "line 1", "[[gait]]"],
+        },
+        BadInput {
+            label: "a gait without params",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nto = 0\n[[gait]]\nfrom = 0\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 2", "`params`", "line 4", "missing"],
+        },
+        BadInput {
+            label: "an unknown key in a gait",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nspeed = 1\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "`speed`", "line 3", "unknown"],
+        },
+        BadInput {
+            label: "an unknown key outside the gaits",
+            files: &[("sched.toml", "name = \"x\"\n[[gait]]\nparams = \"robust-0.8\"\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "`name`", "line 1", "unknown"],
+        },
+        BadInput {
+            label: "not TOML",
+            files: &[("sched.toml", "[[gait]]\nparams = = 1\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "line 2, column"],
+        },
+        BadInput {
+            label: "a parameters file that is not there",
+            files: &[("sched.toml", "[[gait]]\nparams = \"none.toml\"\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "`params`", "line 2", "none.toml"],
+        },
+        BadInput {
+            label: "an unknown impact policy",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nimpact = \"bounce\"\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "`impact`", "line 3", "bounce"],
+        },
+        BadInput {
+            label: "a schedule file that is not there",
+            files: &[],
+            args: &["schedule-walk", "--schedule", "{dir}/none/sched.toml"],
+            needles: &["none/sched.toml", "cannot read"],
+        },
+    ]);
+}
+
+#[test]
+fn schedule_files_are_bounded_in_size_and_gaits() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("sched.toml");
+    let d = dir.path().display().to_string();
+    let args = [
+        "schedule-walk",
+        "--schedule",
+        &format!("{d}/sched.toml"),
+        "--steps",
+        "2",
+        "--no-files",
+    ];
+    // (text, what the message names)
+    let gaits = |n: usize| -> String {
+        (0..n)
+            .map(|i| {
+                format!(
+                    "[[gait]]\nparams = \"robust-0.8\"\nfrom = {i}\nto = {}\n",
+                    i + 1
+                )
+            })
+            .collect()
+    };
+    let cases: [(String, &[&str]); 4] = [
+        (
+            format!("{}# {}\n", gaits(1), "x".repeat(1 << 20)),
+            &["sched.toml", "1048576 bytes"],
+        ),
+        (
+            gaits(65),
+            &["sched.toml", "`gait`", "line 1", "65 gaits", "64"],
+        ),
+        (gaits(2000), &["sched.toml", "2000 gaits", "64"]),
+        // Within the bound: read, and refused for its second gait, the first again.
+        (
+            gaits(64),
+            &["sched.toml", "gait 2", "line 6", "gait 1's name"],
+        ),
+    ];
+    for (text, needles) in cases {
+        std::fs::write(&file, &text).unwrap();
+        let t = std::time::Instant::now();
+        let (ok, _, err) = run(&args, dir.path());
+        assert!(!ok, "{} bytes: succeeded", text.len());
+        for n in needles {
+            assert!(err.contains(n), "{} bytes: no `{n}` in {err}", text.len());
+        }
+        assert!(
+            t.elapsed().as_secs() < 10,
+            "{} bytes: {:?}",
+            text.len(),
+            t.elapsed()
+        );
+    }
+}
+
+#[test]
+fn a_gait_is_given_once_and_the_bands_hold_every_force_once() {
+    fail_table(&[
+        BadInput {
+            label: "two gaits of one name",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nto = 0\n[[gait]]\nparams = \"robust-0.8\"\nfrom = 0\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 2", "line 5", "gait 1's name `robust-0.8`"],
+        },
+        BadInput {
+            label: "two gaits of the same parameters under two names",
+            files: &[
+                ("sched.toml", "[[gait]]\nparams = \"a.toml\"\nto = 0\n[[gait]]\nparams = \"b.toml\"\nfrom = 0\n"),
+                ("a.toml", "q0 = [-0.3, 0.4, 0.2]\ndq0 = [0.6, -1.2, 3.8]\nalpha = 0.3\nstep = 0.3\nhorizon = 0.4\n"),
+                ("b.toml", "q0 = [-0.3, 0.4, 0.2]\ndq0 = [0.6, -1.2, 3.8]\nalpha = 0.3\nstep = 0.3\nhorizon = 0.4\n"),
+            ],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 2", "line 5", "gait 1 (`a`)"],
+        },
+        BadInput {
+            label: "overlapping bands",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nto = 1\n[[gait]]\nparams = \"vel-0.877\"\nfrom = 0\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "line 4", "gait 2", "overlaps gait 1"],
+        },
+        BadInput {
+            label: "a gap between bands",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nfrom = 0\n[[gait]]\nparams = \"vel-0.877\"\nto = -1\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "line 1", "gait 1", "[-1, 0) N"],
+        },
+        BadInput {
+            label: "no band below",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nfrom = -5\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "[-inf, -5) N"],
+        },
+        BadInput {
+            label: "no band above",
+            files: &[("sched.toml", "[[gait]]\nparams = \"robust-0.8\"\nto = 5\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "[5, inf) N"],
+        },
+    ]);
+}
+
+#[test]
+fn a_schedule_file_takes_the_presets_that_row_takes() {
+    let dir = tempfile::tempdir().unwrap();
+    for preset in [
+        "vel-0.877-cycle",
+        "freq-1.7-cycle",
+        "robust-0.8",
+        "vel-0.877",
+    ] {
+        std::fs::write(
+            dir.path().join("sched.toml"),
+            format!("[[gait]]\nparams = \"{preset}\"\n"),
+        )
+        .unwrap();
+        let j = json(
+            &[
+                "schedule-walk",
+                "--schedule",
+                "sched.toml",
+                "--steps",
+                "1",
+                "--no-files",
+                "--json",
+            ],
+            dir.path(),
+        );
+        assert_eq!(j["schedule"]["gaits"][0]["name"], preset, "{j:#}");
+    }
 }

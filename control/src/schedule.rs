@@ -109,10 +109,49 @@ pub enum ScheduleError {
     /// No gait serves the zero force the filter starts from.
     #[error("no gait's band holds 0 N, the force the estimate starts from")]
     NoStart,
+    /// Two bands share forces.
+    #[error("gait {gait}: its band [{lo}, {hi}) N overlaps gait {other}'s [{other_lo}, {other_hi}) N: a force has one gait")]
+    Overlap {
+        /// The gait (1-based).
+        gait: usize,
+        /// Its band's lower end (N).
+        lo: f64,
+        /// Its upper end (N).
+        hi: f64,
+        /// The gait it overlaps.
+        other: usize,
+        /// That band's lower end (N).
+        other_lo: f64,
+        /// Its upper end (N).
+        other_hi: f64,
+    },
+    /// Forces no band holds.
+    #[error("gait {gait}: no gait serves the forces in [{lo}, {hi}) N: the bands must meet, and the lowest have no `from` and the highest no `to`")]
+    Gap {
+        /// The gait next to the gap (1-based).
+        gait: usize,
+        /// The gap's lower end (N).
+        lo: f64,
+        /// Its upper end (N).
+        hi: f64,
+    },
 }
 
-/// Checks a library's bands `[lo, hi)` (either end may be infinite) and returns the gait the
-/// schedule starts on: the first whose band holds 0 N, the force the estimate starts from.
+impl ScheduleError {
+    /// The gait at fault (1-based), if one is.
+    pub fn gait(&self) -> Option<usize> {
+        match self {
+            ScheduleError::Band { gait, .. }
+            | ScheduleError::Overlap { gait, .. }
+            | ScheduleError::Gap { gait, .. } => Some(*gait),
+            ScheduleError::Empty | ScheduleError::NoStart => None,
+        }
+    }
+}
+
+/// Checks a library's bands `[lo, hi)` (either end may be infinite; together they hold every
+/// force once) and returns the gait the schedule starts on: the one whose band holds 0 N,
+/// the force the estimate starts from.
 pub fn start_gait(bands: &[(f64, f64)]) -> Result<usize, ScheduleError> {
     if bands.is_empty() {
         return Err(ScheduleError::Empty);
@@ -126,10 +165,57 @@ pub fn start_gait(bands: &[(f64, f64)]) -> Result<usize, ScheduleError> {
             });
         }
     }
-    bands
+    let start = bands
         .iter()
         .position(|&b| band_holds(b, 0.0))
-        .ok_or(ScheduleError::NoStart)
+        .ok_or(ScheduleError::NoStart)?;
+    check_cover(bands)?;
+    Ok(start)
+}
+
+/// Checks that the bands hold every force once: sorted by their lower ends, each band ends
+/// where the next begins, the first from −∞ and the last to +∞.
+fn check_cover(bands: &[(f64, f64)]) -> Result<(), ScheduleError> {
+    let mut order: Vec<usize> = (0..bands.len()).collect();
+    order.sort_by(|&a, &b| bands[a].0.total_cmp(&bands[b].0));
+    let first = order[0];
+    if bands[first].0 > f64::NEG_INFINITY {
+        return Err(ScheduleError::Gap {
+            gait: first + 1,
+            lo: f64::NEG_INFINITY,
+            hi: bands[first].0,
+        });
+    }
+    for w in order.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let ((a_lo, a_hi), (b_lo, b_hi)) = (bands[a], bands[b]);
+        if a_hi > b_lo {
+            return Err(ScheduleError::Overlap {
+                gait: b + 1,
+                lo: b_lo,
+                hi: b_hi,
+                other: a + 1,
+                other_lo: a_lo,
+                other_hi: a_hi,
+            });
+        }
+        if a_hi < b_lo {
+            return Err(ScheduleError::Gap {
+                gait: b + 1,
+                lo: a_hi,
+                hi: b_lo,
+            });
+        }
+    }
+    let last = order[order.len() - 1];
+    if bands[last].1 < f64::INFINITY {
+        return Err(ScheduleError::Gap {
+            gait: last + 1,
+            lo: bands[last].1,
+            hi: f64::INFINITY,
+        });
+    }
+    Ok(())
 }
 
 /// Whether the band `[lo, hi)` holds `force`.

@@ -43,19 +43,19 @@ fn a_bad_schedule_file_is_named_with_the_gait_and_key() {
         (
             "impact.toml",
             "[[gait]]\nparams = \"robust-0.8\"\nimpact = \"sideways\"\n",
-            ": gait 1: impact: `sideways` is not an impact policy (periodic, hold, replan)",
+            ": gait 1, key `impact` (line 3): `sideways` is not an impact policy (periodic, hold, replan)",
             true,
         ),
         (
             "file.toml",
             "[[gait]]\nparams = \"nope.toml\"\n",
-            ": gait 1: params: cannot read",
+            ": gait 1, key `params` (line 2): cannot read",
             false,
         ),
         (
             "zero.toml",
             "[[gait]]\nparams = \"robust-0.8\"\nto = -5.0\n",
-            ": no gait's band holds 0 N, the force the estimate starts from",
+            " (line 1): no gait's band holds 0 N, the force the estimate starts from",
             true,
         ),
         ("empty.toml", "gait = []\n", ": no [[gait]]", true),
