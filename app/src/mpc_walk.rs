@@ -12,7 +12,7 @@ use crate::tracking::{impact_timing, residuals, ImpactTiming, PlanSummary};
 use crate::walk::{configure, start_state, steps};
 use biped_control::estimator::{Ekf, EkfSettings};
 use biped_control::mpc::{
-    MpcController, MpcCost, MpcError, MpcSettings, PlanIndex, TickSummary, DEFAULT_HORIZON_MARGIN,
+    crossing_horizon, MpcController, MpcCost, MpcError, MpcSettings, PlanIndex, TickSummary,
     DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_SUBSTEPS, DEFAULT_TIME_BUDGET, MAX_ITERATIONS,
     MAX_SUBSTEPS,
 };
@@ -33,7 +33,7 @@ pub struct MpcWalkRequest {
     pub source: Option<IlqrSource>,
     /// Steps (impacts) to walk [default: the file's `steps`, else 30].
     pub steps: Option<i64>,
-    /// Horizon of every tick's problem, s [default: the plan's T + 0.03 s].
+    /// Horizon of every tick's problem, s [default: the plan's T + 0.03 s, at most 5 s].
     pub horizon: Option<f64>,
     /// Control ticks per second (a whole number of the problem's nodes per tick).
     pub rate: f64,
@@ -205,9 +205,9 @@ impl MpcWalkRequest {
             .into());
         }
         let settings = MpcSettings {
-            horizon: self
-                .horizon
-                .unwrap_or(params.horizon + DEFAULT_HORIZON_MARGIN),
+            // The default never breaks a valid file: a plan of up to 5 s has a horizon of at
+            // most 5 s.
+            horizon: self.horizon.unwrap_or(crossing_horizon(params.horizon)),
             rate: self.rate,
             iterations: self.iterations as usize,
             time_budget: budget * 1e-3,

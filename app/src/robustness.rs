@@ -10,7 +10,7 @@ use crate::error::{AppError, RequestError};
 use crate::field::Field;
 use biped_control::estimator::{Ekf, EkfSettings};
 use biped_control::mpc::{
-    MpcController, MpcCost, MpcSettings, PlanIndex, DEFAULT_HORIZON_MARGIN, DEFAULT_SUBSTEPS,
+    crossing_horizon, MpcController, MpcCost, MpcSettings, PlanIndex, DEFAULT_SUBSTEPS,
 };
 use biped_control::robustness::{
     limits, suite, Limits, RobustnessSettings, SuiteLimits, SuiteSettings, REPORT_FORCE,
@@ -760,7 +760,7 @@ fn mpc_settings(kind: SuiteController, ilqr: &IlqrParams) -> MpcSettings {
             ..base
         },
         _ => MpcSettings {
-            horizon: ilqr.horizon + DEFAULT_HORIZON_MARGIN,
+            horizon: crossing_horizon(ilqr.horizon),
             ..base
         },
     }

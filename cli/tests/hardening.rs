@@ -487,3 +487,74 @@ fn a_schedule_file_takes_the_presets_that_row_takes() {
         assert_eq!(j["schedule"]["gaits"][0]["name"], preset, "{j:#}");
     }
 }
+
+#[test]
+fn a_valid_file_runs_on_the_derived_defaults() {
+    // Horizons up to the 5 s the iLQR files allow: the MPC's default horizon (T + 0.03 s)
+    // stays within its 5 s limit.
+    let cycle = include_str!("../../presets/ilqr-vel-0.877-cycle.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let mut failures = Vec::new();
+    for t in ["4.99", "4.98", "5.0"] {
+        let text: String = cycle
+            .lines()
+            .map(|l| {
+                if l.starts_with("horizon") {
+                    format!("horizon = {t}\n")
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect();
+        std::fs::write(dir.path().join("long.toml"), text).unwrap();
+        let args = [
+            "mpc-walk",
+            "--params",
+            "long.toml",
+            "--steps",
+            "1",
+            "--iterations",
+            "1",
+            "--no-files",
+        ];
+        let (_, out, err) = run(&args, dir.path());
+        if err.contains("--horizon")
+            || err.contains("longer than 5 s")
+            || !out.contains("horizon 5.000 s")
+        {
+            failures.push(format!("{t} s: {args:?}: {err}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn a_horizon_or_rate_that_cannot_run_is_refused_with_rounded_numbers() {
+    fail_table(&[
+        BadInput {
+            label: "a horizon past 5 s",
+            files: &[],
+            args: &["mpc-walk", "--horizon", "5.02", "--no-files"],
+            needles: &["--horizon", "5.02 s is longer than 5 s"],
+        },
+        BadInput {
+            label: "a tick longer than the horizon",
+            files: &[],
+            args: &["mpc-walk", "--rate", "1", "--no-files"],
+            needles: &["--rate", "1 Hz", "longer than the 0.445 s horizon"],
+        },
+        BadInput {
+            label: "a tick longer than a short horizon",
+            files: &[],
+            args: &[
+                "mpc-walk",
+                "--rate",
+                "10",
+                "--horizon",
+                "0.05",
+                "--no-files",
+            ],
+            needles: &["--rate", "0.100 s", "0.050 s horizon", "20.000 Hz"],
+        },
+    ]);
+}

@@ -37,7 +37,7 @@ pub struct Args {
     steps: Option<String>,
     /// Horizon of every tick's problem, s (whole 1 ms nodes; it crosses the impact when it
     /// reaches past the planned touchdown) [default: the plan's T + 0.03 s, so that it always
-    /// does].
+    /// does, at most 5 s].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     horizon: Option<f64>,
     /// Control ticks per second (the tick must be a whole number of 1 ms nodes: 1000, 500,

@@ -199,14 +199,30 @@ impl Default for MpcSettings {
     }
 }
 
+/// The horizon that crosses the impact of a plan of step duration `T`: `T +`
+/// [`DEFAULT_HORIZON_MARGIN`], at most [`MAX_HORIZON`](crate::limits::MAX_HORIZON) (a plan
+/// of up to 5 s, as the parameters files allow, still has its impact inside).
+pub fn crossing_horizon(step_duration: f64) -> f64 {
+    (step_duration + DEFAULT_HORIZON_MARGIN).min(crate::limits::MAX_HORIZON)
+}
+
+/// `x` rounded to 9 decimals, for messages (`5.02`, not `5.0200000000000005`).
+fn shown(x: f64) -> f64 {
+    if x.is_finite() && x.abs() < 1e9 {
+        (x * 1e9).round() / 1e9
+    } else {
+        x
+    }
+}
+
 impl MpcSettings {
-    /// The default settings with a horizon of `T +` [`DEFAULT_HORIZON_MARGIN`] for a plan of
+    /// The default settings with the horizon [`crossing_horizon`] for a plan of
     /// step duration `T`: the hybrid horizon that crosses the impact at every tick (what
     /// `biped mpc-walk` uses unless `--horizon` is given; it walks plans that are not exact
     /// limit cycles, which the short horizon does not).
     pub fn crossing(step_duration: f64) -> Self {
         Self {
-            horizon: step_duration + DEFAULT_HORIZON_MARGIN,
+            horizon: crossing_horizon(step_duration),
             ..Self::default()
         }
     }
@@ -225,7 +241,7 @@ impl MpcSettings {
                 "horizon",
                 format!(
                     "{} s is longer than {} s",
-                    self.horizon,
+                    shown(self.horizon),
                     crate::limits::MAX_HORIZON
                 ),
             ));
@@ -242,6 +258,19 @@ impl MpcSettings {
                      (e.g. 1000, 500, 250, 200, 100 Hz)",
                     self.rate,
                     dt * 1e3
+                ),
+            ));
+        }
+        if self.tick() > self.horizon + 1e-12 {
+            return Err((
+                "rate",
+                format!(
+                    "{} Hz: its tick of {:.3} s is longer than the {:.3} s horizon, which must \
+                     hold at least one tick (a rate of at least {:.3} Hz)",
+                    self.rate,
+                    self.tick(),
+                    self.horizon,
+                    1.0 / self.horizon
                 ),
             ));
         }

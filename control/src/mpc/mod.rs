@@ -14,7 +14,7 @@ pub mod plan;
 pub mod stats;
 
 pub use controller::{
-    MpcController, MpcCost, MpcError, MpcSettings, PlanIndex, DEFAULT_HORIZON,
+    crossing_horizon, MpcController, MpcCost, MpcError, MpcSettings, PlanIndex, DEFAULT_HORIZON,
     DEFAULT_HORIZON_MARGIN, DEFAULT_ITERATIONS, DEFAULT_RATE, DEFAULT_SUBSTEPS,
     DEFAULT_TIME_BUDGET, MAX_ITERATIONS, MAX_SUBSTEPS, PLAN_TH_STOP,
 };
