@@ -428,6 +428,7 @@ pub(crate) fn report<M: Model>(
     save_params: impl FnOnce(&Path) -> Result<PathBuf>,
 ) -> Result<()> {
     let mut files = Vec::new();
+    let mut params_file = None;
     if let Some(dir) = o.out_dir {
         if walk.samples.is_empty() {
             // The walk ended before its first swing phase (a start that has already fallen):
@@ -437,6 +438,10 @@ pub(crate) fn report<M: Model>(
             files = write_all::<M>(walk, dir, o.anim)?.files;
         }
         files.push(save_params(dir)?);
+        params_file = files
+            .last()
+            .and_then(|f| f.file_name())
+            .map(|n| n.to_string_lossy().into_owned());
     }
     let summary = summary(d, o, walk, metrics, wall, &files);
     if let Some(dir) = o.out_dir {
@@ -451,7 +456,7 @@ pub(crate) fn report<M: Model>(
         s["files"] = json!(files);
         outln!("{}", serde_json::to_string_pretty(&s)?)?;
     } else {
-        print_text(d, o, walk, metrics, wall, &files)?;
+        print_text(d, o, walk, metrics, wall, &files, params_file.as_deref())?;
     }
     Ok(())
 }
@@ -512,6 +517,7 @@ fn print_text(
     m: &Metrics,
     wall: f64,
     files: &[PathBuf],
+    params_file: Option<&str>,
 ) -> Result<()> {
     outln!(
         "walking {} on model {}: {} steps, {}",
@@ -593,9 +599,10 @@ fn print_text(
         outln!(
             "wrote {} files to {}: open animation.svg in a browser; plots angles.svg, velocities.svg, \
              phase_portraits.svg, torques.svg, energy.svg, hip_velocity.svg, steps.svg, gait.svg; \
-             data trajectory.csv, steps.csv, summary.json, params.toml",
+             data trajectory.csv, steps.csv, summary.json, {}",
             files.len(),
-            dir.display()
+            dir.display(),
+            params_file.unwrap_or("params.toml")
         )?;
     }
     Ok(())
