@@ -5,6 +5,7 @@
 use crate::args;
 use crate::perturb::{self, EstimatorArgs, PerturbationArgs};
 use anyhow::{bail, Context, Result};
+use biped_app::perturbations::push_missed;
 use biped_app::plant::{IntegratorKind, PlantRequest};
 use biped_app::walk::{PreparedWalk, Source, WalkRequest};
 use biped_dynamics::{with_model, Model};
@@ -361,6 +362,7 @@ pub(crate) fn report<M: Model>(
     save_params: impl FnOnce(&Path) -> Result<PathBuf>,
 ) -> Result<()> {
     let mut files = Vec::new();
+    let mut params_file = None;
     if let Some(dir) = o.out_dir {
         if walk.samples.is_empty() {
             // The walk ended before its first swing phase (a start that has already fallen):
@@ -370,6 +372,10 @@ pub(crate) fn report<M: Model>(
             files = write_all::<M>(walk, dir, o.anim)?.files;
         }
         files.push(save_params(dir)?);
+        params_file = files
+            .last()
+            .and_then(|f| f.file_name())
+            .map(|n| n.to_string_lossy().into_owned());
     }
     let summary = summary(d, o, walk, metrics, wall, &files);
     if let Some(dir) = o.out_dir {
@@ -384,7 +390,7 @@ pub(crate) fn report<M: Model>(
         s["files"] = json!(files);
         outln!("{}", serde_json::to_string_pretty(&s)?)?;
     } else {
-        print_text(d, o, walk, metrics, wall, &files)?;
+        print_text(d, o, walk, metrics, wall, &files, params_file.as_deref())?;
     }
     Ok(())
 }
@@ -428,6 +434,13 @@ fn summary(
     for (k, v) in &d.fields {
         s[k] = v.clone();
     }
+    if let Some(p) = &o.cfg.push {
+        let missed = push_missed(p, walk);
+        s["push_delivered"] = json!(missed.is_none());
+        if let Some(why) = missed {
+            s["push_missed"] = json!(why);
+        }
+    }
     s
 }
 
@@ -438,6 +451,7 @@ fn print_text(
     m: &Metrics,
     wall: f64,
     files: &[PathBuf],
+    params_file: Option<&str>,
 ) -> Result<()> {
     outln!(
         "walking {} on model {}: {} steps, {}",
@@ -474,6 +488,9 @@ fn print_text(
         )?;
     }
     outln!("outcome: {}", walk.outcome)?;
+    if let Some(why) = o.cfg.push.as_ref().and_then(|p| push_missed(p, walk)) {
+        outln!("push not delivered: {why}")?;
+    }
     if m.steps_walked > 0 {
         let st = &m.steady;
         if !walk.outcome.is_completed() {
@@ -516,9 +533,10 @@ fn print_text(
         outln!(
             "wrote {} files to {}: open animation.svg in a browser; plots angles.svg, velocities.svg, \
              phase_portraits.svg, torques.svg, energy.svg, hip_velocity.svg, steps.svg, gait.svg; \
-             data trajectory.csv, steps.csv, summary.json, params.toml",
+             data trajectory.csv, steps.csv, summary.json, {}",
             files.len(),
-            dir.display()
+            dir.display(),
+            params_file.unwrap_or("params.toml")
         )?;
     }
     Ok(())
