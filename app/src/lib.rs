@@ -55,8 +55,8 @@ mod progress;
 pub mod robustness;
 pub mod schedule_walk;
 pub mod tracking;
-pub mod tune;
 pub mod transition;
+pub mod tune;
 pub mod walk;
 
 pub use error::{AppError, RequestError};

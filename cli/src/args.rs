@@ -1,9 +1,7 @@
 //! Parsing of command-line values shared by the subcommands.
 
 use anyhow::{bail, Context, Result};
-use biped_control::files::KindError;
 use nalgebra::SVector;
-use std::path::Path;
 
 /// Parses `a,b,c` into a vector of N finite numbers; `flag` names the option in errors.
 pub fn vector<const N: usize>(flag: &str, text: &str) -> Result<SVector<f64, N>> {
@@ -38,33 +36,6 @@ pub fn model(arg: Option<&str>) -> Result<&'static str> {
 pub fn model_from(origin: &str, arg: Option<&str>) -> Result<&'static str> {
     biped_app::model::resolve(arg).map_err(|e| anyhow::anyhow!(e.message(origin)))
 }
-
-/// Reads a standard-controller parameters file given to `flag` of `command`; a file of the
-/// iLQR controller's kind is named as such, with the commands that read it.
-pub fn standard_params(flag: &str, command: &str, path: &Path) -> Result<biped_sim::WalkParams> {
-    biped_control::files::read_standard(path).map_err(|e| kind_error(flag, command, e))
-}
-
-/// Reads an iLQR controller parameters file given to `flag` of `command`; a file of the
-/// standard controller's kind is named as such, with the commands that read it.
-pub fn ilqr_params(
-    flag: &str,
-    command: &str,
-    path: &Path,
-) -> Result<biped_control::walking::IlqrParams> {
-    biped_control::files::read_ilqr(path).map_err(|e| kind_error(flag, command, e))
-}
-
-fn kind_error(flag: &str, command: &str, e: KindError) -> anyhow::Error {
-    match e {
-        KindError::Params(e) => anyhow::Error::from(e).context(flag.to_string()),
-        KindError::OtherKind { path, found } => {
-            anyhow::anyhow!(other_kind(flag, command, &path, found))
-        }
-    }
-}
-
-pub use biped_app::error::other_kind;
 
 /// A clap value parser of whole numbers in `min..=max`, whose errors state the rule (clap's
 /// own says only "invalid digit found in string" for `-1`).

@@ -209,11 +209,6 @@ pub(crate) fn steps_flag(flag: &Option<String>) -> Result<Option<i64>> {
         .transpose()
 }
 
-/// `--steps` over the parameters file's `steps`, else 30.
-pub(crate) fn steps(flag: &Option<String>, from_file: Option<usize>) -> Result<usize> {
-    Ok(biped_app::walk::steps(steps_flag(flag)?, from_file)?)
-}
-
 /// A `--flag a,b,c` vector of N numbers, parsed.
 fn listed<const N: usize>(flag: &str, text: &Option<String>) -> Result<Option<[f64; N]>> {
     text.as_deref()
