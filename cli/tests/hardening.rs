@@ -123,7 +123,11 @@ fn files_under(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<
                 todo.push(p);
             } else {
                 let name = p.strip_prefix(dir).unwrap().display().to_string();
-                files.insert(name, std::fs::read(&p).unwrap());
+                // A temporary file can be renamed between the listing and the read, while
+                // the command runs: it is then not there to see.
+                if let Ok(bytes) = std::fs::read(&p) {
+                    files.insert(name, bytes);
+                }
             }
         }
     }

@@ -253,22 +253,28 @@ pub fn check_steps(steps: Option<usize>) -> Result<(), (String, String)> {
 
 /// The text of a parameters file: at most [`MAX_FILE_BYTES`] (1 MiB) of UTF-8.
 pub fn read_file(path: &Path) -> Result<String, ParamsError> {
-    use std::io::Read;
-    let read_err = |source| ParamsError::Read {
+    let bytes = read_bounded(path, "a parameters file").map_err(|source| ParamsError::Read {
         path: path.to_path_buf(),
         source,
-    };
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(read_err)?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(read_err(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("larger than {MAX_FILE_BYTES} bytes, the most a parameters file may hold"),
-        )));
-    }
+    })?;
     text_of(bytes, path)
+}
+
+/// The bytes of the file `path`, at most [`MAX_FILE_BYTES`]: a larger file is an
+/// `InvalidData` error that says what (`a parameters file`) may hold no more.
+pub fn read_bounded(path: &Path, what: &str) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {MAX_FILE_BYTES} bytes, the most {what} may hold"),
+        ));
+    }
+    Ok(bytes)
 }
 
 /// `bytes` as text; an error names `origin` and the line of the first byte that is not UTF-8.

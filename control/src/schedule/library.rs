@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::control::Controller;
-use biped_sim::limits::MAX_FILE_BYTES;
 use biped_sim::params::ParamsError;
 
 use super::{start_gait, ForceScheduled, ScheduleError, ScheduledGait};
@@ -423,23 +422,14 @@ struct GaitEntry {
     to: Option<At<f64>>,
 }
 
-/// The text of the schedule file `path`: at most [`MAX_FILE_BYTES`] (1 MiB) of UTF-8.
+/// The text of the schedule file `path`: at most [`MAX_FILE_BYTES`](biped_sim::limits::MAX_FILE_BYTES) (1 MiB) of UTF-8.
 fn read_bounded(path: &Path) -> Result<String, LibraryError> {
-    use std::io::Read;
-    let read_err = |source| LibraryError::Read {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(read_err)?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(read_err(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("larger than {MAX_FILE_BYTES} bytes, the most a schedule file may hold"),
-        )));
-    }
+    let bytes = biped_sim::params::read_bounded(path, "a schedule file").map_err(|source| {
+        LibraryError::Read {
+            path: path.to_path_buf(),
+            source,
+        }
+    })?;
     biped_sim::params::text_of(bytes, path).map_err(|e| LibraryError::Toml {
         origin: path.to_path_buf(),
         message: match e {
