@@ -88,9 +88,12 @@ def test_bad_input_names_the_keyword(kwargs, starts):
     assert message(e).startswith(starts)
 
 
-def test_a_force_no_band_holds_points_to_the_gait_keyword(tmp_path):
+def test_a_schedule_whose_bands_leave_forces_unserved_is_refused(tmp_path):
+    # Every force has a gait (the bands meet, the lowest has no `from`): a file that leaves
+    # forces below -10 N without one is refused when it is read, naming the keyword and line.
     f = tmp_path / "one.toml"
     f.write_text('[[gait]]\nparams = "robust-0.8"\nimpact = "periodic"\nfrom = -10.0\n')
     with pytest.raises(ValueError) as e:
         biped.transition(-30.0, schedule=str(f))
-    assert message(e).startswith("hip_force: ") and message(e).endswith("; name one with gait")
+    m = message(e)
+    assert m.startswith("schedule ") and "(line 1): gait 1: no gait serves the forces in [-inf, -10) N" in m, m
