@@ -4,15 +4,12 @@
 
 use crate::error::{AppError, RequestError};
 use crate::field::Field;
+use crate::gait_design::{settle, SEED_STEPS};
 use crate::walk::{table_1_row, Source};
 use biped_control::continuation::{continue_branch, Branch, ContinuationSettings, Parameter};
 use biped_control::tune::newton::analysis_config;
 use biped_dynamics::DefaultModel as M;
-use biped_sim::{WalkConfig, WalkParams, Walker};
 use serde::Serialize;
-
-/// Steps walked from the gait's x0 before its post-impact state starts the continuation.
-pub const SETTLE_STEPS: usize = 10;
 
 /// The family of a gait.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -131,15 +128,7 @@ impl ContinueRequest {
                 biped_sim::params::DEFAULT_ROW.to_string(),
             ),
         };
-        let g = params.controller.standard_gains().to_table();
-        let start = match parameter {
-            Parameter::Kp1 => g[0],
-            Parameter::Kp2 => g[1],
-            Parameter::Kd1 => g[2],
-            Parameter::Kd2 => g[3],
-            Parameter::Alpha => g[4],
-            Parameter::HipForce => 0.0,
-        };
+        let start = parameter.value(&params.controller.standard_gains().to_table(), 0.0);
         if !(a..=b).contains(&start) {
             return Err(RequestError::new(
                 Field::Range,
@@ -150,22 +139,14 @@ impl ContinueRequest {
             )
             .into());
         }
-        let walker = Walker::<M>::new(WalkConfig {
-            steps: SETTLE_STEPS,
-            ..WalkConfig::default()
-        })?;
-        let walk = walker.run(&params.x0(), &mut params.controller.build());
-        let Some(last) = walk.steps.last().filter(|_| walk.outcome.is_completed()) else {
-            return Err(AppError::Unfit {
+        let seed = settle::<M>(&params, 0.0)
+            .map_err(|outcome| AppError::Unfit {
                 field: Field::Row,
                 message: format!(
-                    "{label} does not walk {SETTLE_STEPS} steps ({}): a family starts at a gait",
-                    walk.outcome
-                ),
-            });
-        };
-        let x = last.x_plus;
-        let seed = WalkParams::new([x[0], x[1], x[2]], [x[3], x[4], x[5]], params.controller);
+                "{label} does not walk {SEED_STEPS} steps ({outcome}): a family starts at a gait"
+            ),
+            })?
+            .0;
         let settings = ContinuationSettings {
             step,
             ..ContinuationSettings::default()

@@ -53,29 +53,25 @@ pub fn catalogue_seeds() -> Vec<(String, WalkParams)> {
     v
 }
 
-/// The seed walked [`SEED_STEPS`] steps under `hip_force`: its parameters from the last
-/// post-impact state, with its criterion, or `None` when it does not walk them.
-fn settle<M: Model>(
-    p: &WalkParams,
-    criterion: Criterion,
-    hip_force: f64,
-) -> Option<(WalkParams, f64)> {
+/// The gait `p` walked [`SEED_STEPS`] steps under `hip_force`: its parameters from the last
+/// post-impact state (near its cycle), with the walk's metrics; the walk's outcome in words
+/// when it does not complete them.
+pub fn settle<M: Model>(p: &WalkParams, hip_force: f64) -> Result<(WalkParams, Metrics), String> {
     let walker = Walker::<M>::new(WalkConfig {
         steps: SEED_STEPS,
         hip_force,
         ..WalkConfig::default()
     })
-    .ok()?;
+    .map_err(|e| e.to_string())?;
     let walk = walker.run(&p.x0(), &mut p.controller.build());
-    if !walk.outcome.is_completed() {
-        return None;
+    match walk.steps.last() {
+        Some(last) if walk.outcome.is_completed() => {
+            let x = last.x_plus;
+            let settled = WalkParams::new([x[0], x[1], x[2]], [x[3], x[4], x[5]], p.controller);
+            Ok((settled, Metrics::of(&walk)))
+        }
+        _ => Err(walk.outcome.to_string()),
     }
-    let x = walk.steps.last()?.x_plus;
-    let value = criterion.measure(&Metrics::of(&walk));
-    Some((
-        WalkParams::new([x[0], x[1], x[2]], [x[3], x[4], x[5]], p.controller),
-        value,
-    ))
 }
 
 /// Tunes for `criterion = target` from `seeds` (tried nearest-first by their criterion after
@@ -90,7 +86,10 @@ pub fn design<M: Model>(
 ) -> Option<Designed> {
     let mut settled: Vec<(String, Option<(WalkParams, f64)>)> = seeds
         .iter()
-        .map(|(n, p)| (n.clone(), settle::<M>(p, criterion, hip_force)))
+        .map(|(n, p)| {
+            let s = settle::<M>(p, hip_force).ok();
+            (n.clone(), s.map(|(p, m)| (p, criterion.measure(&m))))
+        })
         .collect();
     settled.sort_by(|a, b| {
         let d = |s: &Option<(WalkParams, f64)>| {

@@ -60,6 +60,23 @@ impl Parameter {
         Self::ALL.iter().find(|p| p.0 == n).map(|p| p.1)
     }
 
+    /// The index of the gain in `(k1P, k2P, k1D, k2D, α)`, `None` for the hip force.
+    pub fn gain_index(self) -> Option<usize> {
+        match self {
+            Parameter::Kp1 => Some(0),
+            Parameter::Kp2 => Some(1),
+            Parameter::Kd1 => Some(2),
+            Parameter::Kd2 => Some(3),
+            Parameter::Alpha => Some(4),
+            Parameter::HipForce => None,
+        }
+    }
+
+    /// Its value for the standard controller's `gains` under `hip_force`.
+    pub fn value(self, gains: &[f64; 5], hip_force: f64) -> f64 {
+        self.gain_index().map_or(hip_force, |i| gains[i])
+    }
+
     /// Its name.
     pub fn name(self) -> &'static str {
         Self::ALL.iter().find(|p| p.1 == self).map_or("", |p| p.0)
@@ -162,7 +179,25 @@ struct Problem<M: Model> {
     /// The scale of λ.
     scale: f64,
     walk: Walk,
+    /// The last [`Problem::system`] evaluated, by its `y`: the corrector's last iterate is
+    /// the point, whose tangent and multipliers need the same step and Jacobian.
+    last: Option<(Y, Evaluated)>,
     _model: std::marker::PhantomData<M>,
+}
+
+/// One step from `y` and its Jacobian.
+#[derive(Clone, Copy)]
+struct Evaluated {
+    /// `G(y) = P(x) − x`.
+    g: Vector6<f64>,
+    /// `G_y`.
+    j: SMatrix<f64, 6, N>,
+    /// `∂P/∂x`.
+    a: nalgebra::Matrix6<f64>,
+    /// Step length (m).
+    length: f64,
+    /// Step time (s).
+    duration: f64,
 }
 
 /// The counts of multipliers outside the unit circle: real > 1, real < −1, complex.
@@ -191,15 +226,7 @@ impl<M: Model> Problem<M> {
 
     fn controller(&self, lambda: f64) -> StandardController {
         let mut g = self.base.controller.standard_gains().to_table();
-        let i = match self.parameter {
-            Parameter::Kp1 => Some(0),
-            Parameter::Kp2 => Some(1),
-            Parameter::Kd1 => Some(2),
-            Parameter::Kd2 => Some(3),
-            Parameter::Alpha => Some(4),
-            Parameter::HipForce => None,
-        };
-        if let Some(i) = i {
+        if let Some(i) = self.parameter.gain_index() {
             g[i] = lambda;
         }
         ControllerParams::standard(g).build()
@@ -230,9 +257,14 @@ impl<M: Model> Problem<M> {
         }
     }
 
-    /// `G(y)` and `G_y` (6×7).
-    fn system(&mut self, y: &Y) -> Result<(Vector6<f64>, SMatrix<f64, 6, N>), String> {
-        let (p, _, _) = self.step(y)?;
+    /// `G(y)`, `G_y` (6×7) and the step, evaluated once per `y`.
+    fn system(&mut self, y: &Y) -> Result<Evaluated, String> {
+        if let Some((at, e)) = &self.last {
+            if at == y {
+                return Ok(*e);
+            }
+        }
+        let (p, length, duration) = self.step(y)?;
         let x = Vector6::from_fn(|i, _| y[i]);
         let lambda = self.lambda(y);
         let cfg = self.config(lambda);
@@ -249,29 +281,30 @@ impl<M: Model> Problem<M> {
         let (pp, _, _) = self.step(&yp)?;
         let (pm, _, _) = self.step(&ym)?;
         j.set_column(6, &((pp - pm) / (2.0 * h)));
-        Ok((p - x, j))
+        let e = Evaluated {
+            g: p - x,
+            j,
+            a,
+            length,
+            duration,
+        };
+        self.last = Some((*y, e));
+        Ok(e)
     }
 
     /// The branch point at `y` (on the branch).
     fn point(&mut self, y: &Y) -> Result<BranchPoint, String> {
-        let (p, length, duration) = self.step(y)?;
-        let _ = p;
-        let lambda = self.lambda(y);
-        let cfg = self.config(lambda);
-        let x = Vector6::from_fn(|i, _| y[i]);
-        let (a, _) =
-            analytic_linearisation::<M, StandardController>(&cfg, &mut self.controller(lambda), &x)
-                .map_err(|e| e.to_string())?;
-        let m = multipliers(&a);
+        let e = self.system(y)?;
+        let m = multipliers(&e.a);
         let rho = m.first().map_or(f64::NAN, Multiplier::norm);
         Ok(BranchPoint {
-            lambda,
+            lambda: self.lambda(y),
             x: std::array::from_fn(|i| y[i]),
             multipliers: m,
             spectral_radius: rho,
-            velocity: length / duration,
-            frequency: 1.0 / duration,
-            step_length: length,
+            velocity: e.length / e.duration,
+            frequency: 1.0 / e.duration,
+            step_length: e.length,
         })
     }
 
@@ -280,7 +313,7 @@ impl<M: Model> Problem<M> {
         let pred = *y0;
         let mut y = *y0;
         for _ in 0..12 {
-            let (g, j) = self.system(&y)?;
+            let Evaluated { g, j, .. } = self.system(&y)?;
             let mut f = Y::zeros();
             f.fixed_rows_mut::<6>(0).copy_from(&g);
             f[6] = t.dot(&(y - pred));
@@ -296,8 +329,7 @@ impl<M: Model> Problem<M> {
                 return Err("the corrector diverges".into());
             }
         }
-        let (g, _) = self.system(&y)?;
-        if g.norm() <= tol * 100.0 {
+        if self.system(&y)?.g.norm() <= tol * 100.0 {
             Ok(y)
         } else {
             Err("the corrector does not converge".into())
@@ -306,7 +338,7 @@ impl<M: Model> Problem<M> {
 
     /// The unit tangent at `y`, oriented along `prev`.
     fn tangent(&mut self, y: &Y, prev: &Y) -> Result<Y, String> {
-        let (_, j) = self.system(y)?;
+        let j = self.system(y)?.j;
         // The null vector of the 6×7 G_y: solve [G_y; prevᵀ] t = e₇.
         let mut m = SMatrix::<f64, N, N>::zeros();
         m.fixed_view_mut::<6, N>(0, 0).copy_from(&j);
@@ -335,14 +367,7 @@ pub fn continue_branch<M: Model>(
         ..cfg
     };
     let g = params.controller.standard_gains().to_table();
-    let lambda0 = match parameter {
-        Parameter::Kp1 => g[0],
-        Parameter::Kp2 => g[1],
-        Parameter::Kd1 => g[2],
-        Parameter::Kd2 => g[3],
-        Parameter::Alpha => g[4],
-        Parameter::HipForce => cfg.hip_force,
-    };
+    let lambda0 = parameter.value(&g, cfg.hip_force);
     // λ in units of the range (or of λ₀), so that the arclength steps cover it in tens.
     let scale = lambda0.abs().max((to - lambda0).abs()).max(1e-3);
     let mut p = Problem::<M> {
@@ -351,6 +376,7 @@ pub fn continue_branch<M: Model>(
         parameter,
         scale,
         walk: Walk::with_capacity(&cfg),
+        last: None,
         _model: std::marker::PhantomData,
     };
     let x0 = params.x0();
