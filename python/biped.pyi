@@ -191,8 +191,55 @@ def request_fields(function: str) -> List[str]:
     ``"schedule_walk"``): the fields of its request in the application layer, every one of
     which it takes."""
 
+class FixedPointTune:
+    """The result of :func:`tune` for one target by the direct method (the default): the gait
+    at a fixed point x* = P(x*) of its step map, on target and stable (``outcome``
+    ``reached``), the nearest stable gait found (``nearest-stable``), or none
+    (``no-stable-gait``)."""
+
+    @property
+    def criterion(self) -> str: ...
+    @property
+    def target(self) -> float: ...
+    @property
+    def achieved(self) -> float: ...
+    @property
+    def relative_error(self) -> float: ...
+    @property
+    def reached(self) -> bool: ...
+    @property
+    def spectral_radius(self) -> float: ...
+    @property
+    def stable(self) -> bool: ...
+    @property
+    def max_rho(self) -> float: ...
+    @property
+    def outcome(self) -> str: ...
+    @property
+    def fixed_point_residual(self) -> float: ...
+    @property
+    def cot(self) -> float: ...
+    @property
+    def start(self) -> str: ...
+    @property
+    def seeds(self) -> List[Dict[str, Any]]: ...
+    @property
+    def stop(self) -> str: ...
+    @property
+    def seconds(self) -> float: ...
+    @property
+    def params(self) -> Dict[str, Any]: ...
+    def params_toml(self) -> str: ...
+    def save(self, path: Union[str, PathLike]) -> None: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+
 class Tuned:
-    """The result of :func:`tune`."""
+    """The result of :func:`tune` by Nelder–Mead."""
+
+    @property
+    def spectral_radius(self) -> Optional[float]: ...
+    @property
+    def stable(self) -> Optional[bool]: ...
 
     @property
     def criterion(self) -> str: ...
@@ -283,7 +330,9 @@ def tune(
     *,
     sweep: Optional[str] = None,
     range: Optional[str] = None,
-    start: Union[str, PathLike, Tuned, None] = None,
+    start: Union[str, PathLike, Tuned, FixedPointTune, None] = None,
+    method: Optional[str] = None,
+    max_rho: float = 0.9,
     starts: int = 4,
     steps: int = 10,
     seed: int = 1,
@@ -298,10 +347,14 @@ def tune(
     tolerance: float = 0.02,
     threads: Optional[int] = None,
     model: Optional[str] = None,
-) -> Union[Tuned, TuneSweep]:
-    """Tunes the standard controller by Nelder–Mead on eq 35 as ``biped tune`` does: one
-    target (``criterion`` ``velocity`` (m/s), ``frequency`` (Hz) or ``step-length`` (m) and
-    ``target``) gives a :class:`Tuned`; a sweep (``sweep`` a criterion, ``range``
+) -> Union[FixedPointTune, Tuned, TuneSweep]:
+    """Tunes the standard controller as ``biped tune`` does. One target (``criterion``
+    ``velocity`` (m/s), ``frequency`` (Hz) or ``step-length`` (m) and ``target``) by the
+    direct method (``method="newton"``, the default unless a Nelder–Mead keyword below is
+    given): Newton on P(x*) = x*, ε(x*) = target with the spectral radius ρ ≤ ``max_rho``,
+    then the lowest cost of transport, from ``start`` or the catalogue's gaits nearest the
+    target, gives a :class:`FixedPointTune`. By Nelder–Mead on eq 35
+    (``method="nelder-mead"``) it gives a :class:`Tuned`; a sweep (``sweep`` a criterion, ``range``
     ``A:B:STEP``, default the criterion's, ``tolerance`` the relative error of a reached
     target) tunes every target warm-started from its neighbour's optimum and gives a
     :class:`TuneSweep`. ``start`` is ``--from``: a Table 1 row, a parameters file or a

@@ -136,6 +136,10 @@ pub enum Field {
     Transient,
     /// The weight of the step map's spectral radius.
     RhoWeight,
+    /// How one target is tuned: the direct method or Nelder–Mead.
+    TuneMethod,
+    /// The largest spectral radius of the step map accepted as stable.
+    MaxRho,
     /// The spacing of a continuation's intermediate targets.
     Continuation,
     /// The relative error within which a sweep's target counts as reached.
@@ -176,7 +180,7 @@ pub enum Field {
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 82] = [
+    pub const ALL: [Field; 84] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -241,6 +245,8 @@ impl Field {
         Field::CycleWeight,
         Field::Transient,
         Field::RhoWeight,
+        Field::TuneMethod,
+        Field::MaxRho,
         Field::Continuation,
         Field::Tolerance,
         Field::Threads,
@@ -328,6 +334,8 @@ impl Field {
             Field::CycleWeight => "cycle_weight",
             Field::Transient => "transient",
             Field::RhoWeight => "rho_weight",
+            Field::TuneMethod => "method",
+            Field::MaxRho => "max_rho",
             Field::Continuation => "continuation",
             Field::Tolerance => "tolerance",
             Field::Threads => "threads",
@@ -417,6 +425,8 @@ impl Field {
             Field::CycleWeight => "--cycle-weight",
             Field::Transient => "--transient",
             Field::RhoWeight => "--rho-weight",
+            Field::TuneMethod => "--method",
+            Field::MaxRho => "--max-rho",
             Field::Continuation => "--continuation",
             Field::Tolerance => "--tolerance",
             Field::Threads => "--threads",

@@ -2,6 +2,7 @@
 //! step map with stability as a constraint ([`biped_control::tune::newton`]), from the
 //! seeds a request names or from the catalogue's gaits nearest the target.
 
+use biped_control::poincare::{analytic_linearisation, spectral_radius};
 use biped_control::tune::newton::analysis_config;
 use biped_control::tune::{tune_fixed_point, FixedPointTune, NewtonTuneSettings};
 use biped_dynamics::Model;
@@ -13,6 +14,11 @@ use crate::catalogue::STANDARD_PRESETS;
 
 /// Steps walked from a seed's x0 before its last post-impact state starts the search.
 pub const SEED_STEPS: usize = 10;
+
+/// Walking seeds searched from, nearest first: a target that the nearest few do not reach
+/// with a stable gait is out of reach of the farther ones too, in practice, and each search
+/// that ends short costs its whole continuation.
+pub const MAX_SEEDS: usize = 3;
 
 /// A seed tried, and how it ended.
 #[derive(Debug, Clone, Serialize)]
@@ -74,9 +80,19 @@ pub fn settle<M: Model>(p: &WalkParams, hip_force: f64) -> Result<(WalkParams, M
     }
 }
 
+/// The spectral radius of the step map of `p`'s gains at `p`'s `x0` under `hip_force` (the
+/// analysis's integrator, the analytic linearisation); `None` when the step fails.
+pub fn spectral_radius_at<M: Model>(p: &WalkParams, hip_force: f64) -> Option<f64> {
+    let mut c = p.controller.build();
+    analytic_linearisation::<M, _>(&analysis_config(hip_force), &mut c, &p.x0())
+        .ok()
+        .map(|(a, _)| spectral_radius(&a))
+}
+
 /// Tunes for `criterion = target` from `seeds` (tried nearest-first by their criterion after
 /// [`SEED_STEPS`] steps; the first to reach the target with a stable fixed point ends the
-/// search). `None` when no seed walks.
+/// search; at most [`MAX_SEEDS`] walking seeds are searched from). `None` when no seed
+/// walks.
 pub fn design<M: Model>(
     criterion: Criterion,
     target: f64,
@@ -100,7 +116,11 @@ pub fn design<M: Model>(
     let mut tried = Vec::new();
     let mut best: Option<(FixedPointTune, String)> = None;
     let rank = |t: &FixedPointTune| (!(t.reached && t.stable), !t.stable, t.relative_error.abs());
+    let mut searched = 0;
     for (name, s) in settled {
+        if searched == MAX_SEEDS {
+            break;
+        }
         let Some((p, value)) = s else {
             tried.push(SeedTried {
                 seed: name,
@@ -110,6 +130,7 @@ pub fn design<M: Model>(
             });
             continue;
         };
+        searched += 1;
         let Some(t) =
             tune_fixed_point::<M>(criterion, target, &p, analysis_config(hip_force), settings)
         else {

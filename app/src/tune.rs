@@ -25,6 +25,12 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod direct;
+pub use direct::{
+    DirectOutcome, DirectReport, DirectRun, PreparedDirect, TuneMethod, DEFAULT_MAX_RHO,
+    METHOD_NAMES,
+};
+
 /// Where a tune starts.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TuneStart {
@@ -46,8 +52,15 @@ pub struct TuneRequest {
     pub sweep: Option<Criterion>,
     /// The sweep's targets, `A:B:STEP` [default: the criterion's range].
     pub range: Option<String>,
-    /// The start point [default: the Table 1 row with the lowest objective for the target].
+    /// The start point [default: the Table 1 row with the lowest objective for the target;
+    /// the direct method: the catalogue's gaits nearest the target].
     pub start: Option<TuneStart>,
+    /// How one target is tuned [default: the direct method unless an option of Nelder–Mead's
+    /// is given; a sweep: Nelder–Mead].
+    pub method: Option<TuneMethod>,
+    /// The largest spectral radius of the step map accepted as stable: the direct method's
+    /// constraint, and what a Nelder–Mead tune's report calls stable.
+    pub max_rho: f64,
     /// Nelder–Mead starts (start 1 is the start point, the others random perturbations of it).
     pub starts: u64,
     /// Steps of the objective's walk.
@@ -91,6 +104,8 @@ impl Default for TuneRequest {
             sweep: None,
             range: None,
             start: None,
+            method: None,
+            max_rho: DEFAULT_MAX_RHO,
             starts: 4,
             steps: 10,
             seed: 1,
@@ -139,12 +154,16 @@ pub struct TuneSettings {
     pub model: &'static str,
     /// The start point and its label, when the request names one.
     pub start: Option<(WalkParams, String)>,
+    /// What the report calls stable: `ρ ≤ max_rho`.
+    pub max_rho: f64,
 }
 
-/// A request checked: one tune or a sweep.
+/// A request checked: one tune (by the direct method or Nelder–Mead) or a sweep.
 #[derive(Debug, Clone)]
 pub enum PreparedTune {
-    /// One target.
+    /// One target, by the direct method.
+    Direct(PreparedDirect),
+    /// One target, by Nelder–Mead.
     One(PreparedOne),
     /// A range of targets.
     Sweep(PreparedSweep),
@@ -179,6 +198,12 @@ pub struct TuneRun {
     pub spec: ObjectiveSpec,
     /// The multistart.
     pub multistart: MultistartSettings,
+    /// The spectral radius of the step map at the tuned `x0` when that is the fixed point of
+    /// the tuned gains (judged at the fixed point and its Newton solve converged), else at the
+    /// walk's end when the objective weighed it.
+    pub spectral_radius: Option<f64>,
+    /// What the report calls stable: `ρ ≤ max_rho`.
+    pub max_rho: f64,
 }
 
 /// A sweep that ran.
@@ -248,6 +273,8 @@ impl TuneRequest {
         Field::Sweep,
         Field::Range,
         Field::Start,
+        Field::TuneMethod,
+        Field::MaxRho,
         Field::Starts,
         Field::Steps,
         Field::Seed,
@@ -321,6 +348,61 @@ impl TuneRequest {
             (None, _, Some((p, _))) => model(p.model.as_deref())?,
             (m, _, _) => model(m.as_deref())?,
         };
+        if !(self.max_rho.is_finite() && self.max_rho > 0.0 && self.max_rho < 1.0) {
+            return Err(RequestError::new(
+                Field::MaxRho,
+                format!(
+                    "must be a number in (0, 1) (a spectral radius below 1 is a stable gait), \
+                     got {}",
+                    self.max_rho
+                ),
+            )
+            .into());
+        }
+        let nelder_mead = self.nelder_mead_fields();
+        let method = match (self.method, target) {
+            (Some(TuneMethod::Newton), None) => {
+                return Err(RequestError::new(
+                    Field::TuneMethod,
+                    "the direct method tunes one target ({criterion} and {target}); a {sweep} \
+                     runs Nelder–Mead",
+                )
+                .into())
+            }
+            (Some(m), _) => m,
+            (None, Some(_)) if nelder_mead.is_empty() => TuneMethod::Newton,
+            (None, _) => TuneMethod::NelderMead,
+        };
+        if let (TuneMethod::Newton, Some(target)) = (method, target) {
+            if let Some(field) = nelder_mead.first() {
+                return Err(RequestError::new(
+                    *field,
+                    "is an option of the Nelder–Mead method, not of {method} newton (the \
+                     direct method solves the fixed-point equations from the start or the \
+                     catalogue's gaits, without random starts, walks of a set length or \
+                     weights)",
+                )
+                .into());
+            }
+            if !self.hip_force.is_finite() {
+                return Err(RequestError::new(
+                    Field::HipForce,
+                    format!("must be a finite number, got {}", self.hip_force),
+                )
+                .into());
+            }
+            return Ok(PreparedTune::Direct(PreparedDirect {
+                criterion: crit,
+                target,
+                start,
+                hip_force: self.hip_force,
+                model,
+                settings: biped_control::tune::NewtonTuneSettings {
+                    max_rho: self.max_rho,
+                    ..Default::default()
+                },
+            }));
+        }
         let starts = at_least(Field::Starts, self.starts, 1)?;
         if starts > limits::MAX_STARTS as u64 {
             return Err(RequestError::new(
@@ -414,6 +496,7 @@ impl TuneRequest {
             threads,
             model,
             start,
+            max_rho: self.max_rho,
         };
         if target.is_some() {
             return Ok(PreparedTune::One(PreparedOne { settings }));
@@ -429,6 +512,30 @@ impl TuneRequest {
             range,
             shard: self.shard,
         }))
+    }
+}
+
+impl TuneRequest {
+    /// The options of the Nelder–Mead method given other values than their defaults, in the
+    /// order of [`TuneRequest::FIELDS`].
+    fn nelder_mead_fields(&self) -> Vec<Field> {
+        let d = TuneRequest::default();
+        [
+            (Field::Starts, self.starts != d.starts),
+            (Field::Steps, self.steps != d.steps),
+            (Field::Seed, self.seed != d.seed),
+            (Field::MaxEvals, self.max_evals != d.max_evals),
+            (Field::W1, self.w1 != d.w1),
+            (Field::W2, self.w2 != d.w2),
+            (Field::CycleWeight, self.cycle_weight != d.cycle_weight),
+            (Field::Transient, self.transient != d.transient),
+            (Field::RhoWeight, self.rho_weight != d.rho_weight),
+            (Field::Continuation, self.continuation != d.continuation),
+            (Field::Threads, self.threads.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(f, set)| set.then_some(f))
+        .collect()
     }
 }
 
@@ -494,11 +601,18 @@ impl PreparedOne {
     /// requested on `monitor` ends the search with its best so far.
     pub fn run(self, monitor: &Monitor) -> Result<TuneRun, AppError> {
         let s = &self.settings;
-        let (tuned, from) = s.install(|| {
+        let (tuned, from, rho) = s.install(|| {
             with_model!(s.model, M => {
                 let (start, from) = s.start_on::<M>(&s.spec)?;
                 let t = tune_target::<M>(&s.spec, &start, &Bounds::default(), &s.multistart, monitor)?;
-                Ok((t, from))
+                let at_fixed_point = s.spec.fixed_point
+                    && t.fixed_point.as_ref().is_some_and(|f| f.converged);
+                let rho = if at_fixed_point {
+                    crate::gait_design::spectral_radius_at::<M>(&t.params, s.spec.hip_force)
+                } else {
+                    (s.spec.rho_weight > 0.0).then_some(t.eval().spectral_radius)
+                };
+                Ok((t, from, rho))
             })
             .expect("resolved model")
         })?;
@@ -507,6 +621,8 @@ impl PreparedOne {
             from,
             spec: self.settings.spec,
             multistart: self.settings.multistart,
+            spectral_radius: rho,
+            max_rho: self.settings.max_rho,
         })
     }
 }
@@ -656,8 +772,11 @@ pub struct TuneReport {
     pub seconds: f64,
     /// The starts' seed.
     pub seed: u64,
-    /// The step map's spectral radius at the walk's end (when weighed).
+    /// The step map's spectral radius at the tuned fixed point (else at the walk's end when
+    /// weighed; `None`: neither).
     pub spectral_radius: Option<f64>,
+    /// Whether `spectral_radius ≤ max_rho` (`None` without a spectral radius).
+    pub stable: Option<bool>,
     /// The continuation's stages.
     #[serde(serialize_with = "sorted")]
     pub stages: Vec<Stage>,
@@ -725,7 +844,8 @@ impl TuneRun {
                 .collect(),
             seconds: t.seconds,
             seed: ms.seed,
-            spectral_radius: (spec.rho_weight > 0.0).then_some(e.spectral_radius),
+            spectral_radius: self.spectral_radius,
+            stable: self.spectral_radius.map(|r| r <= self.max_rho),
             stages: t.stages.clone(),
             start_objective: r.runs[0].start_value,
             starts: ms.starts,
@@ -1000,10 +1120,23 @@ mod tests {
 
     #[test]
     fn a_sweep_keeps_its_range_and_a_tune_its_target() {
-        let Ok(PreparedTune::One(p)) = one().prepare() else {
-            panic!("one target")
+        let Ok(PreparedTune::Direct(p)) = one().prepare() else {
+            panic!("one target, by the direct method")
         };
-        assert_eq!(p.settings.spec.target, 0.5);
+        assert_eq!(p.target, 0.5);
+        // Nelder–Mead when asked for, or when one of its options is given.
+        for r in [
+            TuneRequest {
+                method: Some(TuneMethod::NelderMead),
+                ..one()
+            },
+            TuneRequest { starts: 2, ..one() },
+        ] {
+            let Ok(PreparedTune::One(p)) = r.prepare() else {
+                panic!("one target, by Nelder–Mead")
+            };
+            assert_eq!(p.settings.spec.target, 0.5);
+        }
         let r = TuneRequest {
             range: Some("0.5:0.7:0.1".into()),
             ..sweep()

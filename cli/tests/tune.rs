@@ -309,3 +309,76 @@ fn bad_input_names_the_flag_or_file() {
         "{err}"
     );
 }
+
+/// The default for one target is the direct method: on target to 1e-6 with a stable fixed
+/// point, said in the JSON, and the file it writes walks at the target on the ordinary walker.
+#[test]
+fn the_direct_method_reaches_the_target_with_a_stable_gait() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ok, out, err) = run(
+        &[
+            "tune",
+            "--criterion",
+            "frequency",
+            "--target",
+            "1.5",
+            "--json",
+            "--out",
+            "f.toml",
+        ],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["method"], "newton", "{out}");
+    assert_eq!(j["outcome"], "reached", "{out}");
+    assert_eq!(j["stable"], true, "{out}");
+    let rho = j["spectral_radius"].as_f64().unwrap();
+    assert!(rho <= j["max_rho"].as_f64().unwrap(), "{out}");
+    assert!(j["relative_error"].as_f64().unwrap().abs() <= 1e-6, "{out}");
+    let (ok, out, err) = run(
+        &[
+            "walk",
+            "--params",
+            "f.toml",
+            "--steps",
+            "30",
+            "--json",
+            "--no-files",
+        ],
+        dir.path(),
+    );
+    assert!(ok, "{err}");
+    let w: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let f = w["steady"]["frequency"].as_f64().unwrap();
+    assert!((f - 1.5).abs() < 1e-4, "walked {f} Hz");
+}
+
+#[test]
+fn the_methods_options_are_refused_with_the_other_method() {
+    let t = ["tune", "--criterion", "frequency", "--target", "1.5"];
+    for (extra, words) in [
+        (
+            &["--method", "newton", "--starts", "2"][..],
+            &["--starts", "Nelder–Mead", "--method newton"][..],
+        ),
+        (
+            &["--method", "newton", "--w2", "0.01"],
+            &["--w2", "Nelder–Mead"],
+        ),
+        (
+            &["--method", "newton", "--transient"],
+            &["--transient", "Nelder–Mead"],
+        ),
+        (&["--max-rho", "1.2"], &["--max-rho", "(0, 1)"]),
+        (&["--max-rho", "0"], &["--max-rho", "(0, 1)"]),
+        (&["--method", "gauss"], &["--method", "gauss"]),
+    ] {
+        let args: Vec<&str> = t.iter().chain(extra).copied().collect();
+        fails_with(&args, words);
+    }
+    fails_with(
+        &["tune", "--sweep", "velocity", "--method", "newton"],
+        &["--method", "one target"],
+    );
+}

@@ -68,8 +68,8 @@ use biped_dynamics::dynamics::impact_jacobian;
 use biped_dynamics::{Model, Trig};
 use biped_sim::control::{saturate, Controller};
 use biped_sim::impact::guard_gradient;
-use biped_sim::variational::{swing_field, swing_flow};
-use biped_sim::{Integrator, Walk, WalkConfig, WalkError, Walker};
+use biped_sim::variational::{standard_swing_flow, swing_field, swing_flow};
+use biped_sim::{Integrator, StandardController, Walk, WalkConfig, WalkError, Walker};
 use nalgebra::{Matrix2x6, Matrix6, RowVector6, SMatrix, SVector, Vector2, Vector3, Vector6};
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -285,6 +285,47 @@ pub fn analytic_linearisation<M: Model, C: Controller>(
         return Err(StepFailure("the linearisation is not finite".into()));
     }
     Ok((a, c))
+}
+
+/// [`analytic_linearisation`] of the standard controller `ctrl` in the state and its gains:
+/// `(∂P/∂(x, θ), ∂(L, τ)/∂(x, θ))` with `θ = (k1P, k2P, k1D, k2D, α)`, from the variational
+/// equations of the state augmented with θ ([`standard_swing_flow`]) and the same event-time
+/// and impact terms: the columns of `x` are those of [`analytic_linearisation`], those of θ
+/// its sensitivity at a fixed start.
+pub fn standard_linearisation<M: Model>(
+    cfg: &WalkConfig,
+    ctrl: &StandardController,
+    x: &Vector6<f64>,
+) -> Result<(SMatrix<f64, 6, 11>, SMatrix<f64, 2, 11>), StepFailure> {
+    let (rtol, atol) = match cfg.integrator {
+        Integrator::Dopri { rtol, atol } => (rtol, atol),
+        _ => (ANALYSIS_RTOL, ANALYSIS_ATOL),
+    };
+    let flow = standard_swing_flow::<M>(cfg, x, ctrl, rtol, atol)
+        .map_err(|e| StepFailure(e.to_string()))?;
+    let x_minus = Vector6::from_fn(|i, _| flow.x[i]);
+    let mut c = *ctrl;
+    let u_minus = saturate(c.control(flow.t, &x_minus, 0), cfg.u_max);
+    let f_minus = swing_field::<M>(&x_minus, &u_minus, cfg.hip_force);
+    let grad = guard_gradient::<M>(&x_minus);
+    let q_minus = Vector3::new(x_minus[0], x_minus[1], x_minus[2]);
+    let dq_minus = Vector3::new(x_minus[3], x_minus[4], x_minus[5]);
+    let imp = impact_jacobian::<M>(&q_minus, &dq_minus)
+        .ok_or_else(|| StepFailure("singular impact map".into()))?;
+    let phi: SMatrix<f64, 6, 11> = flow.phi.fixed_rows::<6>(0).into_owned();
+    let rate = (grad * f_minus)[0];
+    let dtau: SMatrix<f64, 1, 11> = -(grad * phi) / rate;
+    let dx_minus = phi + f_minus * dtau;
+    let a = imp.jacobian * dx_minus;
+    let j_swf = M::swing_foot_jacobian(&Trig::new(&q_minus));
+    let d_length = RowVector6::new(j_swf[(0, 0)], j_swf[(0, 1)], j_swf[(0, 2)], 0.0, 0.0, 0.0);
+    let mut cm = SMatrix::<f64, 2, 11>::zeros();
+    cm.set_row(0, &(d_length * dx_minus));
+    cm.set_row(1, &dtau);
+    if !a.iter().chain(cm.iter()).all(|v| v.is_finite()) {
+        return Err(StepFailure("the linearisation is not finite".into()));
+    }
+    Ok((a, cm))
 }
 
 /// A finite-difference scheme.

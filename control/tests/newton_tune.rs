@@ -99,3 +99,70 @@ fn a_target_out_of_reach_is_an_outcome_with_the_nearest_fixed_point() {
     assert!(t.fixed_point_residual <= 1e-9, "{t:?}");
     assert!(t.achieved > 0.3 && t.achieved.is_finite(), "{t:?}");
 }
+
+/// One step of the analysis's walker from `x` with the standard controller of `theta`:
+/// `(P(x), L, τ)` as one 8-vector.
+fn step_of(x: &nalgebra::Vector6<f64>, theta: [f64; 5]) -> nalgebra::SVector<f64, 8> {
+    let cfg = WalkConfig {
+        steps: 1,
+        ..analysis_config(0.0)
+    };
+    let walker = Walker::<M>::new(cfg).unwrap();
+    let mut c = biped_sim::ControllerParams::standard(theta).build();
+    let walk = walker.run(x, &mut c);
+    assert!(walk.outcome.is_completed(), "{}", walk.outcome);
+    let s = &walk.steps[0];
+    let mut v = nalgebra::SVector::<f64, 8>::zeros();
+    for i in 0..6 {
+        v[i] = s.x_plus[i];
+    }
+    v[6] = s.length;
+    v[7] = s.duration;
+    v
+}
+
+#[test]
+fn the_gain_sensitivity_of_the_step_map_matches_central_differences() {
+    // ∂P/∂(x, θ) and ∂(L, τ)/∂(x, θ) from the variational equations of the augmented state
+    // against central differences of the simulated step, on two gaits (one whose hip torque
+    // saturates during the swing, one that does not).
+    for name in ["velocity-0.9", "frequency-3.7"] {
+        let p = seed(name);
+        let x = p.x0();
+        let theta = p.controller.standard_gains().to_table();
+        let ctrl = p.controller.build();
+        let (a, c) =
+            biped_control::poincare::standard_linearisation::<M>(&analysis_config(0.0), &ctrl, &x)
+                .unwrap();
+        for col in 0..11 {
+            let h = 1e-6
+                * if col < 6 {
+                    1.0
+                } else {
+                    theta[col - 6].abs().max(1.0)
+                };
+            let (mut xp, mut xm, mut tp, mut tm) = (x, x, theta, theta);
+            if col < 6 {
+                xp[col] += h;
+                xm[col] -= h;
+            } else {
+                tp[col - 6] += h;
+                tm[col - 6] -= h;
+            }
+            let d = (step_of(&xp, tp) - step_of(&xm, tm)) / (2.0 * h);
+            for row in 0..8 {
+                let analytic = if row < 6 {
+                    a[(row, col)]
+                } else {
+                    c[(row - 6, col)]
+                };
+                let tol = 1e-5 * (1.0 + d[row].abs());
+                assert!(
+                    (analytic - d[row]).abs() <= tol,
+                    "{name}: row {row} col {col}: analytic {analytic} against differences {}",
+                    d[row]
+                );
+            }
+        }
+    }
+}

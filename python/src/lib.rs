@@ -80,6 +80,7 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::PyModel>()?;
     m.add_class::<walk::PyWalk>()?;
     m.add_class::<tune::PyTuned>()?;
+    m.add_class::<tune::PyFixedPointTune>()?;
     m.add_class::<tune::PyTuneSweep>()?;
     m.add_class::<ilqr::PyIlqrTuned>()?;
     m.add_class::<ocp::PyOcp>()?;

@@ -5,8 +5,8 @@
 use crate::error::{app_error, from_error};
 use crate::params::{path, to_py};
 use biped_app::tune::{
-    criterion as criterion_of, stop_words, PreparedTune, SweepReport, TuneRequest, TuneRun,
-    TuneStart,
+    criterion as criterion_of, stop_words, DirectRun, PreparedTune, SweepReport, TuneMethod,
+    TuneRequest, TuneRun, TuneStart,
 };
 use biped_app::{AppError, Field, RequestError};
 use biped_control::tune::{Monitor, SweepRecord, PHI_NAMES};
@@ -29,6 +29,13 @@ impl PyTuned {
     }
 }
 
+/// The result of `biped.tune` for one target by the direct method: the gait at a fixed point
+/// of its step map, whether it is stable and on target.
+#[pyclass(name = "FixedPointTune", module = "biped", frozen)]
+pub struct PyFixedPointTune {
+    run: DirectRun,
+}
+
 /// The result of `biped.tune` for a sweep: every target's record and the sweep's summary.
 #[pyclass(name = "TuneSweep", module = "biped", frozen)]
 pub struct PyTuneSweep {
@@ -38,6 +45,12 @@ pub struct PyTuneSweep {
 
 /// The start point of `start`: a Table 1 row or a parameters file, or a previous `Tuned`.
 fn start_of(start: &Bound<'_, PyAny>) -> PyResult<TuneStart> {
+    if let Ok(t) = start.downcast::<PyFixedPointTune>() {
+        return Ok(TuneStart::Given(
+            Box::new(t.get().run.params.clone()),
+            "a previous tune".into(),
+        ));
+    }
     if let Ok(t) = start.downcast::<PyTuned>() {
         return Ok(TuneStart::Given(
             Box::new(t.get().walk_params().clone()),
@@ -86,7 +99,7 @@ fn watched<R: Send>(
 /// keywords are the fields of [`TuneRequest`], which checks and runs them.
 #[pyfunction]
 #[pyo3(signature = (criterion = None, target = None, *, sweep = None, range = None,
-    start = None, starts = 4, steps = 10, seed = 1, max_evals = 2000, w1 = 3.0, w2 = 0.001,
+    start = None, method = None, max_rho = 0.9, starts = 4, steps = 10, seed = 1, max_evals = 2000, w1 = 3.0, w2 = 0.001,
     cycle_weight = 0.0, transient = false, rho_weight = 0.0, hip_force = 0.0,
     continuation = 0.15, tolerance = 0.02, threads = None, model = None))]
 pub fn tune(
@@ -96,6 +109,8 @@ pub fn tune(
     sweep: Option<&str>,
     range: Option<&str>,
     start: Option<&Bound<'_, PyAny>>,
+    method: Option<&str>,
+    max_rho: f64,
     starts: i64,
     steps: i64,
     seed: i64,
@@ -122,6 +137,11 @@ pub fn tune(
         sweep: name(Field::Sweep, sweep)?,
         range: range.map(str::to_string),
         start: start.map(start_of).transpose()?,
+        method: method
+            .map(|m| TuneMethod::parse(Field::TuneMethod, m))
+            .transpose()
+            .map_err(app_error)?,
+        max_rho,
         starts: count(Field::Starts, starts, 1)?,
         steps: count(Field::Steps, steps, 1)?,
         seed: count(Field::Seed, seed, 0)?,
@@ -140,6 +160,10 @@ pub fn tune(
     };
     let monitor = Monitor::new();
     match request.prepare().map_err(app_error)? {
+        PreparedTune::Direct(p) => {
+            let run = py.allow_threads(|| p.run()).map_err(app_error)?;
+            Ok(Py::new(py, PyFixedPointTune { run })?.into_any())
+        }
         PreparedTune::One(p) => {
             let (run, interrupted_by_user) = watched(py, &monitor, || p.run(&monitor))?;
             Ok(Py::new(
@@ -276,7 +300,151 @@ impl PyTuneSweep {
 }
 
 #[pymethods]
+impl PyFixedPointTune {
+    /// The criterion tuned: velocity, frequency or step-length.
+    #[getter]
+    fn criterion(&self) -> &'static str {
+        self.run.prepared.criterion.name()
+    }
+
+    /// The target (m/s, Hz or m).
+    #[getter]
+    fn target(&self) -> f64 {
+        self.run.prepared.target
+    }
+
+    /// The criterion of the step from the fixed point x*.
+    #[getter]
+    fn achieved(&self) -> f64 {
+        self.run.designed.tune.achieved
+    }
+
+    /// (achieved − target) / target.
+    #[getter]
+    fn relative_error(&self) -> f64 {
+        self.run.designed.tune.relative_error
+    }
+
+    /// Whether the target and the fixed point hold to their tolerances (1e-6 relative, 1e-9).
+    #[getter]
+    fn reached(&self) -> bool {
+        self.run.designed.tune.reached
+    }
+
+    /// The spectral radius ρ of the step map's Jacobian at x*.
+    #[getter]
+    fn spectral_radius(&self) -> f64 {
+        self.run.designed.tune.spectral_radius
+    }
+
+    /// Whether ρ ≤ `max_rho`.
+    #[getter]
+    fn stable(&self) -> bool {
+        self.run.designed.tune.stable
+    }
+
+    /// The stability bound asked for.
+    #[getter]
+    fn max_rho(&self) -> f64 {
+        self.run.prepared.settings.max_rho
+    }
+
+    /// How it ended: `reached`, `nearest-stable` (the target is out of reach of stable gaits
+    /// from these seeds: the nearest stable one) or `no-stable-gait`.
+    #[getter]
+    fn outcome(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.run.outcome())
+    }
+
+    /// ‖P(x*) − x*‖.
+    #[getter]
+    fn fixed_point_residual(&self) -> f64 {
+        self.run.designed.tune.fixed_point_residual
+    }
+
+    /// The step's cost of transport (J/m).
+    #[getter]
+    fn cot(&self) -> f64 {
+        self.run.designed.tune.cot
+    }
+
+    /// Where it started ("catalogue gait …", "Table 1 row …", "parameters file …").
+    #[getter]
+    fn start(&self) -> &str {
+        &self.run.from
+    }
+
+    /// Every seed tried, nearest first (`seed`, `start_value`, `reached_stable`, `stop`).
+    #[getter]
+    fn seeds(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.run.designed.tried)
+    }
+
+    /// Why the search stopped, in words.
+    #[getter]
+    fn stop(&self) -> &str {
+        &self.run.designed.tune.stop
+    }
+
+    /// Wall-clock time (s).
+    #[getter]
+    fn seconds(&self) -> f64 {
+        self.run.seconds
+    }
+
+    /// The gait's parameter set as a dict in the layout of the parameters file.
+    #[getter]
+    fn params(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.run.params)
+    }
+
+    /// The parameters file's text (what `biped tune --out FILE` writes for a stable gait).
+    fn params_toml(&self) -> String {
+        self.run.params.to_toml()
+    }
+
+    /// Writes the parameters file (`biped walk --params FILE` replays it), stable or not.
+    fn save(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let p = crate::params::path(path)?;
+        self.run
+            .params
+            .write(&p)
+            .map_err(|e| from_error(Some("path"), &e))
+    }
+
+    /// The report as `biped tune --json` gives it (without `params_file`).
+    fn to_dict(&self, py: Python<'_>) -> PyResult<PyObject> {
+        to_py(py, &self.run.report(None))
+    }
+
+    fn __repr__(&self) -> String {
+        let t = &self.run.designed.tune;
+        format!(
+            "<biped.FixedPointTune {} {} -> {:.6} (ρ = {:.4}, {})>",
+            self.run.prepared.criterion.name(),
+            self.run.prepared.target,
+            t.achieved,
+            t.spectral_radius,
+            if t.stable { "stable" } else { "unstable" }
+        )
+    }
+}
+
+#[pymethods]
 impl PyTuned {
+    /// The spectral radius of the step map at the tuned fixed point (else at the walk's end
+    /// when `rho_weight` weighed it; None: neither).
+    #[getter]
+    fn spectral_radius(&self) -> Option<f64> {
+        self.run.spectral_radius
+    }
+
+    /// Whether `spectral_radius` ≤ `max_rho` (None without a spectral radius).
+    #[getter]
+    fn stable(&self) -> Option<bool> {
+        self.run.spectral_radius.map(|r| r <= self.run.max_rho)
+    }
+
     /// The criterion tuned: velocity, frequency or step-length.
     #[getter]
     fn criterion(&self) -> &'static str {

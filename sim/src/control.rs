@@ -214,6 +214,28 @@ impl StandardController {
     }
 }
 
+impl StandardController {
+    /// `∂u/∂θ` of the saturated law, `θ = (k1P, k2P, k1D, k2D, α)`: `(y1, 0, ẏ1, 0, −k1P)`
+    /// and `(0, y2, 0, ẏ2, 0)` on the rows whose torque is within `±u_max`, zero on a
+    /// saturated row.
+    pub fn gain_jacobian(&self, x: &State) -> nalgebra::Matrix2x5<f64> {
+        let g = &self.gains;
+        let u = self.pd(x);
+        let (y1, y2) = (x[2] - g.alpha, -x[1] - x[0]);
+        let (dy1, dy2) = (x[5], -x[4] - x[3]);
+        let mut j = nalgebra::Matrix2x5::new(
+            y1, 0.0, dy1, 0.0, -g.kp1, //
+            0.0, y2, 0.0, dy2, 0.0,
+        );
+        for i in 0..2 {
+            if u[i].abs() > self.u_max {
+                j.row_mut(i).fill(0.0);
+            }
+        }
+        j
+    }
+}
+
 impl Controller for StandardController {
     #[inline(always)]
     fn control(&mut self, _t: f64, x: &State, _step: usize) -> Vector2<f64> {

@@ -6,7 +6,9 @@
 //!   torques and the constant hip force of the walker, and its partials;
 //! * [`flow_to_guard`]: generic over the dimension — the flow of any `ẋ = f(t, x)` with its
 //!   Jacobian to the first crossing of a guard, on the adaptive Dormand–Prince method;
-//! * [`swing_flow`]: the biped's swing phase under a [`Controller`], as the walker runs it.
+//! * [`swing_flow`]: the biped's swing phase under a [`Controller`], as the walker runs it;
+//! * [`standard_swing_flow`]: the same under the standard controller, with the sensitivity
+//!   to its gains and α too (the state augmented with them, held constant).
 
 use biped_dynamics::dynamics::{actuation, split_state, torque};
 use biped_dynamics::ldlt::Ldlt3;
@@ -14,7 +16,7 @@ use biped_dynamics::model::point;
 use biped_dynamics::{Model, State, Trig};
 use nalgebra::{Matrix3, Matrix6, Matrix6x2, SMatrix, SVector, Vector2, Vector3};
 
-use crate::control::{saturate, Controller};
+use crate::control::{saturate, Controller, StandardController};
 use crate::integrate::{event, Direction, Dopri5, Hooks, Outcome, Stats};
 use crate::walk::WalkConfig;
 
@@ -213,5 +215,63 @@ pub fn swing_flow<M: Model, C: Controller + ?Sized>(
         x0,
         cfg.step_timeout,
         control_phi,
+    )
+}
+
+/// The swing phase of [`swing_flow`] under the standard controller `ctrl`, with the
+/// sensitivity to its `θ = (k1P, k2P, k1D, k2D, α)`: the state is augmented to `z = (x, θ)`
+/// with `θ̇ = 0`, so that the variational equations of the 11 states give
+/// `Φ = ∂z(t)/∂z(0)` whose first six rows are `(∂x/∂x0, ∂x/∂θ)` at fixed time. The field's
+/// Jacobian is `[[A + B S ∂u/∂x, B S ∂u/∂θ], [0, 0]]` (`S` zeroing saturated torques).
+pub fn standard_swing_flow<M: Model>(
+    cfg: &WalkConfig,
+    x0: &State,
+    ctrl: &StandardController,
+    rtol: f64,
+    atol: f64,
+) -> Result<GuardedFlow<11>, FlowError> {
+    let solver = Dopri5::new(rtol, atol)
+        .map_err(|_| FlowError::Integration)?
+        .with_max_evaluations(cfg.phase_evaluations);
+    let (u_max, hip_force, ground) = (cfg.u_max, cfg.hip_force, cfg.ground);
+    let mut c = *ctrl;
+    let field = move |t: f64, z: &SVector<f64, 11>| {
+        let x = State::from_fn(|i, _| z[i]);
+        let (f, a) =
+            closed_loop_jacobian::<M, StandardController>(&mut c, t, &x, 0, u_max, hip_force);
+        let raw = c.pd(&x);
+        let u = saturate(raw, u_max);
+        let (_, _, b) = swing_field_jacobian::<M>(&x, &u, hip_force);
+        let mut du = c.gain_jacobian(&x);
+        for i in 0..2 {
+            if raw[i].abs() > u_max {
+                du.row_mut(i).fill(0.0);
+            }
+        }
+        let mut fz = SVector::<f64, 11>::zeros();
+        fz.fixed_rows_mut::<6>(0).copy_from(&f);
+        let mut j = SMatrix::<f64, 11, 11>::zeros();
+        j.fixed_view_mut::<6, 6>(0, 0).copy_from(&a);
+        j.fixed_view_mut::<6, 5>(0, 6).copy_from(&(b * du));
+        (fz, j)
+    };
+    let guard = move |z: &SVector<f64, 11>| {
+        let q = Vector3::new(z[0], z[1], z[2]);
+        M::swing_foot(&Trig::new(&q))[1] - ground
+    };
+    let g = ctrl.gains.to_table();
+    let mut z0 = SVector::<f64, 11>::zeros();
+    z0.fixed_rows_mut::<6>(0).copy_from(x0);
+    for i in 0..5 {
+        z0[6 + i] = g[i];
+    }
+    flow_to_guard::<11, 132, _, _>(
+        &solver,
+        field,
+        guard,
+        Direction::Falling,
+        &z0,
+        cfg.step_timeout,
+        true,
     )
 }

@@ -18,14 +18,16 @@
 //! 1. **Restoration** (Gauss–Newton, minimum-norm steps): `Δz = −D (J D)⁺ r` with `J = ∂r/∂z`
 //!    and `D` the scale of each unknown (1 for the state, `max(1, |θⱼ|)` for a gain), with a
 //!    backtracking line search on `‖r‖`; a step that falls, walks backwards or scuffs is a
-//!    failed evaluation and is halved. `∂P/∂x` and `∂(L, T)/∂x` are analytic (the
-//!    variational equations and the impact's Jacobian with its event-time term,
-//!    [`analytic_linearisation`]); `∂/∂θ` by central differences of the step map.
+//!    failed evaluation and is halved. `∂P/∂z` and `∂(L, T)/∂z` are analytic: the
+//!    variational equations of the state augmented with θ (held constant), the impact's
+//!    Jacobian and the event-time term ([`standard_linearisation`]).
 //! 2. **Stability**: while `ρ > ρ_max`, a step along `−N ∇ρ` (N the projector onto the null
 //!    space of `J D`: the direction keeps the equations to first order), restored by 1., kept
 //!    when `ρ` drops. `∇ ln ρ` by central differences of the analytic `∂P/∂x`.
 //! 3. **Cost of transport**: the same projected steps along `−∇CoT`, each restored and kept
-//!    only if the cost drops and `ρ ≤ ρ_max` holds.
+//!    only if the cost drops and `ρ ≤ ρ_max` holds; when no such step exists the stability
+//!    constraint is made active (the step also orthogonal to `∇ ln ρ`), and inactive again
+//!    once `ρ` is clear of its bound.
 //!
 //! Each phase stops on its own tolerance or budget; the result says what holds at the end
 //! ([`FixedPointTune::reached`], [`FixedPointTune::stable`]) — a target out of reach of
@@ -37,7 +39,9 @@ use biped_sim::{ControllerParams, StandardController, Walk, WalkConfig, WalkPara
 use nalgebra::{DMatrix, DVector, Matrix6, SVector, Vector6};
 use serde::Serialize;
 
-use crate::poincare::{analytic_linearisation, spectral_radius, ANALYSIS_ATOL, ANALYSIS_RTOL};
+use crate::poincare::{
+    analytic_linearisation, spectral_radius, standard_linearisation, ANALYSIS_ATOL, ANALYSIS_RTOL,
+};
 
 /// Unknowns: the state (6) and the gains and α (5).
 const NZ: usize = 11;
@@ -62,7 +66,7 @@ pub struct NewtonTuneSettings {
     pub rho_iterations: usize,
     /// Projected steps of the cost phase (default 25; 0: no cost phase).
     pub cot_iterations: usize,
-    /// Relative step of the central differences in θ and of `∇ρ` (default 1e-6).
+    /// Relative step of the central differences of `∇ρ` and `∇CoT` (×10; default 1e-6).
     pub rel_step: f64,
     /// The largest projected step in scaled units (default 0.2).
     pub max_step: f64,
@@ -216,13 +220,15 @@ impl<M: Model> Problem<M> {
         self.linearise(z).map(|(a, _)| spectral_radius(&a))
     }
 
-    /// `J = ∂r/∂z` at `z` (7×11).
+    /// `J = ∂r/∂z` at `z` (7×11), analytic: the variational equations of the state
+    /// augmented with θ ([`standard_linearisation`]).
     fn jacobian(&mut self, z: &Z, e: &Eval) -> Option<DMatrix<f64>> {
-        let (a, c) = self.linearise(z)?;
+        self.evaluations += 1;
+        let (a, c) = standard_linearisation::<M>(&self.cfg, &controller(z), &state(z)).ok()?;
         let mut j = DMatrix::<f64>::zeros(NR, NZ);
-        // The state's columns: ∂P/∂x − I and the criterion's row from ∂(L, T)/∂x.
+        // ∂P/∂z − (I 0) and the criterion's row from ∂(L, T)/∂z.
         let (l, t) = (e.length, e.duration);
-        for col in 0..6 {
+        for col in 0..NZ {
             for row in 0..6 {
                 j[(row, col)] = a[(row, col)] - if row == col { 1.0 } else { 0.0 };
             }
@@ -233,19 +239,6 @@ impl<M: Model> Problem<M> {
                 Criterion::StepLength => dl,
             };
             j[(6, col)] = de / self.target;
-        }
-        // The controller's columns by central differences of the step.
-        for col in 6..NZ {
-            let h = self.step_of(col, z);
-            let mut zp = *z;
-            let mut zm = *z;
-            zp[col] += h;
-            zm[col] -= h;
-            let (ep, em) = (self.eval(&zp)?, self.eval(&zm)?);
-            let (rp, rm) = (self.residual(&zp, &ep), self.residual(&zm, &em));
-            for row in 0..NR {
-                j[(row, col)] = (rp[row] - rm[row]) / (2.0 * h);
-            }
         }
         j.iter().all(|v| v.is_finite()).then_some(j)
     }
@@ -305,9 +298,25 @@ impl<M: Model> Problem<M> {
     /// the direction, in unscaled units, that changes the function fastest while keeping the
     /// equations to first order.
     fn projected(&mut self, z: &Z, e: &Eval, g: &Z) -> Option<Z> {
+        self.projected_along(z, e, g, None)
+    }
+
+    /// [`Problem::projected`], also orthogonal to the gradient `active` of an active
+    /// inequality constraint (the direction keeps it to first order too).
+    fn projected_along(&mut self, z: &Z, e: &Eval, g: &Z, active: Option<&Z>) -> Option<Z> {
         let j = self.jacobian(z, e)?;
         let d = Self::scale(z);
         let dm = DMatrix::from_diagonal(&DVector::from_column_slice(d.as_slice()));
+        let j = match active {
+            Some(a) => {
+                let mut ja = j.clone().insert_row(NR, 0.0);
+                for i in 0..NZ {
+                    ja[(NR, i)] = a[i];
+                }
+                ja
+            }
+            None => j,
+        };
         let jd = &j * &dm;
         let gs = DVector::from_iterator(NZ, (0..NZ).map(|i| g[i] * d[i]));
         // N g = g − (JD)ᵀ ((JD)(JD)ᵀ)⁻¹ (JD) g
@@ -462,13 +471,31 @@ pub fn tune_fixed_point<M: Model>(
     // 3. Cost of transport, keeping ρ ≤ ρ_max.
     if p.converged(&r) && rho <= settings.max_rho {
         stop = "the cost of transport's steps reached their budget".into();
-        for _ in 0..settings.cot_iterations {
+        // The stability constraint is made active (the steps keep ρ to first order) when a
+        // step along the family alone would break it.
+        let mut active = false;
+        let mut grad = None;
+        let mut n = 0;
+        while n < settings.cot_iterations {
+            n += 1;
             let cot = e.cot();
-            let Some(grad) = p.gradient(&z, &mut |p, z| p.eval(z).map(|e| e.cot())) else {
+            if grad.is_none() {
+                grad = p.gradient(&z, &mut |p, z| p.eval(z).map(|e| e.cot()));
+            }
+            let Some(g) = grad else {
                 stop = "∇CoT failed (a step of the differences failed)".into();
                 break;
             };
-            let Some(dir) = p.projected(&z, &e, &grad) else {
+            let rho_grad = if active {
+                p.gradient(&z, &mut |p, z| p.rho(z).map(f64::ln))
+            } else {
+                None
+            };
+            if active && rho_grad.is_none() {
+                stop = "∇ρ failed (a step of the differences failed)".into();
+                break;
+            }
+            let Some(dir) = p.projected_along(&z, &e, &g, rho_grad.as_ref()) else {
                 break;
             };
             let max_rho = settings.max_rho;
@@ -477,11 +504,17 @@ pub fn tune_fixed_point<M: Model>(
                     en.cot() < cot * (1.0 - 1e-6) && rho_new <= max_rho
                 })
             else {
+                if !active {
+                    active = true;
+                    continue;
+                }
                 stop = "no step along the stable family lowers the cost of transport".into();
                 break;
             };
             (z, e, r, rho) = (zn, en, rn, rhon);
             kept += 1;
+            grad = None;
+            active = rho > 0.95 * max_rho;
         }
     }
     let reached = p.converged(&r);

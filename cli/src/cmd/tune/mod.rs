@@ -1,11 +1,13 @@
-//! `biped tune`: Nelder–Mead tuning of the standard controller (report §2.6, eq 35): one
-//! target, a sweep over a range of targets (optionally one shard of it), or the merge of a
-//! sharded sweep's JSON lines.
+//! `biped tune`: tuning of the standard controller: one target by the direct method (Newton
+//! on the fixed-point equations with stability as a constraint) or by Nelder–Mead (report
+//! §2.6, eq 35), a sweep over a range of targets by Nelder–Mead (optionally one shard of
+//! it), or the merge of a sharded sweep's JSON lines.
 //!
 //! Files: the arguments and the dispatch (here), [`validate`] (checks of the flags),
-//! [`progress`] (the bar fed by the search monitor), [`single`], [`sweep`] and
-//! [`merge`](mod@merge) (the three modes).
+//! [`progress`] (the bar fed by the search monitor), [`direct`], [`single`], [`sweep`] and
+//! [`merge`](mod@merge) (the four modes).
 
+mod direct;
 mod merge;
 mod progress;
 mod single;
@@ -31,7 +33,8 @@ use std::time::Duration;
 
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
-    biped tune --criterion velocity --target 0.6 --steps 30 --out v06.toml && biped walk --params v06.toml\n  \
+    biped tune --criterion frequency --target 1.5 --out f15.toml && biped walk --params f15.toml\n  \
+    biped tune --criterion velocity --target 0.6 --method nelder-mead --steps 30 --out v06.toml\n  \
     biped tune --sweep frequency --range 0.5:4.5:0.25 --out sweep-f\n  \
     biped tune --sweep velocity --shard 3/8 --out shards   (then: biped tune --merge shards/*.jsonl --out merged)")]
 pub struct Args {
@@ -69,6 +72,23 @@ pub struct Args {
     /// lowest objective for the target].
     #[arg(long, value_name = "ROW|FILE", conflicts_with = "merge")]
     from: Option<String>,
+    /// How one target is tuned: `newton`, the direct method (Newton on the fixed-point
+    /// equations P(x*) = x*, ε(x*) = target with the spectral radius ρ ≤ --max-rho, then the
+    /// lowest cost of transport), or `nelder-mead`, report §2.6's multistart fminsearch on eq 35
+    /// [default: newton for one target unless a Nelder–Mead option below is given; a sweep
+    /// runs Nelder–Mead].
+    #[arg(long, value_name = "NAME", value_parser = biped_app::tune::METHOD_NAMES, conflicts_with = "merge")]
+    method: Option<String>,
+    /// The largest spectral radius of the step map accepted as stable: the direct method's
+    /// constraint, and what a Nelder–Mead tune's report calls stable.
+    #[arg(
+        long,
+        value_name = "R",
+        default_value_t = biped_app::tune::DEFAULT_MAX_RHO,
+        allow_hyphen_values = true,
+        conflicts_with = "merge"
+    )]
+    max_rho: f64,
     /// Nelder–Mead starts (start 1 is the start point, the others random perturbations of it).
     #[arg(
         long,
@@ -208,6 +228,7 @@ pub fn run(a: Args) -> Result<()> {
         );
     }
     match validate::request(&a)?.prepare()? {
+        PreparedTune::Direct(p) => direct::run_direct(&a, p),
         PreparedTune::One(p) => run_single(&a, p),
         PreparedTune::Sweep(mut p) => {
             if let Some(s) = &a.shard {

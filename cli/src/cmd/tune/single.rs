@@ -120,10 +120,14 @@ pub(super) fn print_single(run: &TuneRun, out: &Path) -> Result<()> {
             Some(f) if f.converged => outln!(
                 "  q0, dq0 are the fixed point x* = P(x*) of these gains (Newton: ||P(x*) - x*|| = {:.1e}){}",
                 f.residual,
-                if spec.rho_weight > 0.0 {
-                    format!("; ρ at the walk's end {:.4}", e.spectral_radius)
-                } else {
-                    String::new()
+                match run.spectral_radius {
+                    Some(rho) if rho <= run.max_rho =>
+                        format!("; spectral radius ρ = {rho:.4}: stable (≤ {})", run.max_rho),
+                    Some(rho) => format!(
+                        "; spectral radius ρ = {rho:.4}: UNSTABLE (> {}), walks from it drift away",
+                        run.max_rho
+                    ),
+                    None => String::new(),
                 }
             )?,
             Some(f) => outln!(

@@ -36,6 +36,12 @@ pub(super) fn request(a: &Args) -> Result<TuneRequest> {
         sweep: a.sweep.as_deref().map(criterion).transpose()?,
         range: a.range.clone(),
         start: a.from.clone().map(TuneStart::Named),
+        method: a
+            .method
+            .as_deref()
+            .map(|m| biped_app::tune::TuneMethod::parse(biped_app::Field::TuneMethod, m))
+            .transpose()?,
+        max_rho: a.max_rho,
         starts: whole("--starts", &a.starts, 1)?,
         steps: whole("--steps", &a.steps, 1)?,
         seed: a
