@@ -43,6 +43,7 @@
 pub mod continuation;
 pub mod estimator;
 pub mod files;
+pub mod gait;
 pub mod limit_cycle;
 pub mod limits;
 pub mod mpc;

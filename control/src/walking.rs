@@ -36,7 +36,10 @@ use nalgebra::{Matrix2x6, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::limits::{MAX_HORIZON, MIN_HORIZON};
-use crate::ocp::{find_report_row, BipedOcp, Control, Gain, OcpError, OcpParams, OcpReport, State};
+use crate::ocp::{
+    find_report_row, BipedOcp, Control, CostWeights, Gain, OcpError, OcpParams, OcpReport, State,
+    TerminalPull,
+};
 use crate::periodic::{periodic_gains, PeriodicError, PeriodicGains, PeriodicWeights};
 
 /// What the controller does at an impact.
@@ -153,6 +156,24 @@ pub struct IlqrParams {
     /// controller's model of the perturbation of report §3.5.1 (default 0).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub hip_force: f64,
+    /// The plan's own problem when it is not the report's (written by `biped gait`): its
+    /// time step, weights and terminal pull (default: the report's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan: Option<PlanSpec>,
+}
+
+/// A plan's problem other than the report's (a periodic gait's, `biped gait`): the `[plan]`
+/// table of an iLQR parameters file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanSpec {
+    /// Time step `dt` (s); the horizon is a whole number of them.
+    pub dt: f64,
+    /// The cost weights.
+    pub weights: CostWeights,
+    /// The terminal pull.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terminal: Option<TerminalPull>,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -236,6 +257,7 @@ impl IlqrParams {
             impact: None,
             interpolation: None,
             hip_force: p.hip_force,
+            plan: None,
         }
     }
 
@@ -246,7 +268,7 @@ impl IlqrParams {
 
     /// The optimal-control problem of these parameters (the report's weights, dt and box).
     pub fn ocp(&self) -> OcpParams {
-        OcpParams {
+        let mut p = OcpParams {
             hip_force: self.hip_force,
             ..OcpParams::new(
                 Vector3::from(self.q0),
@@ -255,7 +277,13 @@ impl IlqrParams {
                 self.step,
                 self.horizon,
             )
+        };
+        if let Some(plan) = &self.plan {
+            p.dt = plan.dt;
+            p.weights = plan.weights;
+            p.terminal = plan.terminal;
         }
+        p
     }
 
     /// The initial state `x0`.
@@ -321,6 +349,14 @@ impl IlqrParams {
                     self.horizon
                 ),
             ));
+        }
+        if let Some(plan) = &self.plan {
+            if !(plan.dt.is_finite() && plan.dt > 0.0) {
+                return Err(("plan.dt".into(), format!("{} s must be positive", plan.dt)));
+            }
+            if let Err(e) = self.ocp().validate() {
+                return Err(("plan".into(), e.to_string()));
+            }
         }
         // The same bound as `--steps` and a standard controller's file.
         params::check_steps(self.steps)

@@ -3,6 +3,7 @@
 
 mod bounds;
 mod continuation;
+mod gait;
 mod newton_tune;
 mod params_fuzz;
 mod periodic;

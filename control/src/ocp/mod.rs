@@ -57,7 +57,9 @@ pub use models::{
     BipedTerminal, OCP_QP_TH_GRAD,
 };
 pub use numerics::DynamicsCache;
-pub use params::{CostConvention, CostWeights, OcpError, OcpParams, ReferenceInterpolation};
+pub use params::{
+    CostConvention, CostWeights, OcpError, OcpParams, ReferenceInterpolation, TerminalPull,
+};
 pub use table2::{
     find_report_row, find_table2_row, report_row, table2_row, REPORT_ROW, REPORT_ROW_NAMES,
     ROBUST_ROW, ROBUST_ROW_NAME, TABLE2, TABLE2_NAMES,

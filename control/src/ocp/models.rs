@@ -11,7 +11,7 @@ use box_fddp::problem::ShootingProblem;
 use nalgebra::Vector3;
 
 use super::numerics::DynamicsCache;
-use super::params::{reference, OcpError, OcpParams};
+use super::params::{reference, OcpError, OcpParams, TerminalPull};
 use super::{Control, State, NU, NX};
 use crate::Matrix;
 
@@ -234,6 +234,8 @@ pub struct BipedTerminal<M: Model = DefaultModel> {
     pub w_height: f64,
     /// Coefficient of `(q3 − α)²`.
     pub w_torso: f64,
+    /// A terminal pull ([`TerminalPull`]; `None`: the report's terminal cost).
+    pub pull: Option<TerminalPull>,
     _model: PhantomData<M>,
 }
 
@@ -248,8 +250,17 @@ impl<M: Model> BipedTerminal<M> {
             w_step: s * p.weights.terminal_step,
             w_height: s * p.weights.terminal_height,
             w_torso: s * p.weights.torso,
+            pull: p.terminal,
             _model: PhantomData,
         }
+    }
+
+    /// The pull's cost at `x` (0 without one).
+    pub fn pull_cost(&self, x: &State) -> f64 {
+        self.pull.map_or(0.0, |p| {
+            let e = x - State::from(p.state);
+            State::from(p.gradient).dot(&e) + 0.5 * p.weight * e.norm_squared()
+        })
     }
 
     /// The terminal cost terms at `x`: step length, height, torso.
@@ -270,7 +281,7 @@ impl<M: Model> TerminalModel<NX> for BipedTerminal<M> {
     fn create_extra(&self) {}
 
     fn calc(&self, d: &mut TerminalData<NX, ()>, x: &State) {
-        d.cost = self.cost_terms(x).iter().sum();
+        d.cost = self.cost_terms(x).iter().sum::<f64>() + self.pull_cost(x);
     }
 
     fn calc_diff(&self, d: &mut TerminalData<NX, ()>, x: &State) {
@@ -291,16 +302,23 @@ impl<M: Model> TerminalModel<NX> for BipedTerminal<M> {
         }
         lx[2] += gt * rt;
         lxx[(2, 2)] += gt;
+        if let Some(p) = &self.pull {
+            lx += State::from(p.gradient) + (x - State::from(p.state)) * p.weight;
+            for i in 0..NX {
+                lxx[(i, i)] += p.weight;
+            }
+        }
         d.lx = lx;
         d.lxx = lxx;
     }
 
-    /// Weighted squares with non-negative weights.
+    /// Weighted squares with non-negative weights (a pull's linear term can be negative).
     #[inline]
     fn cost_is_nonnegative(&self) -> bool {
-        [self.w_step, self.w_height, self.w_torso]
-            .iter()
-            .all(|&w| w >= 0.0)
+        self.pull.is_none()
+            && [self.w_step, self.w_height, self.w_torso]
+                .iter()
+                .all(|&w| w >= 0.0)
     }
 }
 

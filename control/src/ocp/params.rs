@@ -64,7 +64,8 @@ impl ReferenceInterpolation {
 }
 
 /// Weights of the report's eq 44 (as coefficients of the squared residuals).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CostWeights {
     /// Running swing-foot height tracking `W_t[1,1]` (10⁴).
     pub foot_height: f64,
@@ -87,6 +88,33 @@ impl Default for CostWeights {
             terminal_step: 1e4,
             terminal_height: 1e5,
         }
+    }
+}
+
+/// A terminal term `gᵀ(x − x̄) + ½ w ‖x − x̄‖²` added to the terminal cost: the pull towards
+/// the end `x̄` of a periodic gait's step (`biped gait`), with `g` the gradient there of the
+/// constraints' augmented-Lagrangian terms, so that the one-step problem from the gait's
+/// `x0` is stationary on the gait's own trajectory.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerminalPull {
+    /// The end of the step `x̄` (rad, rad/s).
+    pub state: [f64; 6],
+    /// The gradient `g` at `x̄`.
+    pub gradient: [f64; 6],
+    /// The weight `w` of the quadratic pull.
+    pub weight: f64,
+}
+
+impl TerminalPull {
+    /// Whether every number is finite and the weight non-negative.
+    pub fn is_valid(&self) -> bool {
+        self.state
+            .iter()
+            .chain(self.gradient.iter())
+            .all(|v| v.is_finite())
+            && self.weight.is_finite()
+            && self.weight >= 0.0
     }
 }
 
@@ -119,6 +147,8 @@ pub struct OcpParams {
     /// A constant horizontal force on the hip (N, + forwards) in the dynamics, `τ_ext =
     /// J_hip,xᵀ F` (report §3.5.1's perturbation, known to the planner; 0: none).
     pub hip_force: f64,
+    /// A terminal pull added to the terminal cost (`None`: the report's problem).
+    pub terminal: Option<TerminalPull>,
 }
 
 impl Default for OcpParams {
@@ -151,6 +181,9 @@ pub enum OcpError {
     /// More nodes than [`MAX_OCP_NODES`].
     #[error("T/dt = {0} nodes is too many: at most {max} (about 4 KiB each)", max = MAX_OCP_NODES)]
     TooManyNodes(usize),
+    /// The terminal pull has a non-finite number or a negative weight.
+    #[error("the terminal pull must be finite with a non-negative weight")]
+    TerminalPull,
     /// The torque limit (N·m) is not positive.
     #[error("u_max = {0} must be positive")]
     UMax(f64),
@@ -198,6 +231,7 @@ impl OcpParams {
             convention: CostConvention::default(),
             interpolation: ReferenceInterpolation::default(),
             hip_force: 0.0,
+            terminal: None,
         }
     }
 
@@ -253,6 +287,9 @@ impl OcpParams {
             || w.control <= 0.0
         {
             return Err(OcpError::Weights);
+        }
+        if self.terminal.is_some_and(|t| !t.is_valid()) {
+            return Err(OcpError::TerminalPull);
         }
         Ok(())
     }

@@ -28,6 +28,7 @@ const fn row(
         impact: None,
         interpolation: None,
         hip_force: 0.0,
+        plan: None,
     }
 }
 
