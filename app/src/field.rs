@@ -172,11 +172,15 @@ pub enum Field {
     ClearanceWeight,
     /// What plays a gait from the first impact on.
     Then,
+    /// A step frequency to reach (Hz).
+    Frequency,
+    /// What a gait minimises.
+    Minimize,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 82] = [
+    pub const ALL: [Field; 84] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -259,6 +263,8 @@ impl Field {
         Field::Clearance,
         Field::ClearanceWeight,
         Field::Then,
+        Field::Frequency,
+        Field::Minimize,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -332,6 +338,8 @@ impl Field {
             Field::Tolerance => "tolerance",
             Field::Threads => "threads",
             Field::Rounds => "rounds",
+            Field::Frequency => "frequency",
+            Field::Minimize => "minimize",
             Field::Velocity => "velocity",
             Field::VelocityWeight => "velocity_weight",
             Field::StabilityWeight => "stability_weight",
@@ -421,6 +429,8 @@ impl Field {
             Field::Tolerance => "--tolerance",
             Field::Threads => "--threads",
             Field::Rounds => "--rounds",
+            Field::Frequency => "--frequency",
+            Field::Minimize => "--minimize",
             Field::Velocity => "--velocity",
             Field::VelocityWeight => "--velocity-weight",
             Field::StabilityWeight => "--stability-weight",

@@ -42,6 +42,7 @@ pub mod continuation;
 pub mod cycle;
 pub mod error;
 pub mod field;
+pub mod gait;
 pub mod gait_design;
 pub mod ilqr_tune;
 pub mod ilqr_walk;

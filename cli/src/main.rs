@@ -59,6 +59,8 @@ enum Command {
     Cycle(cmd::cycle::Args),
     /// A gait's family in one parameter (a gain, α or the hip force): its fixed point continued by pseudo-arclength, with the folds, period doublings and Neimark–Sacker points it crosses.
     Continue(cmd::continuation::Args),
+    /// The periodic free-time optimal-control problem of one step for a velocity, a frequency or a step length (box-FDDP, augmented Lagrangian), and its iLQR controller's limit cycle, written as an iLQR parameters file.
+    Gait(cmd::gait::Args),
     /// The report reproduced: runs its experiments and writes one self-contained web page (report/index.html) and its numbers (report.json).
     Report(cmd::report::Args),
     /// Tune the standard controller with Nelder–Mead (report §2.6, eq 35): one target, a sweep of targets (sharded), or a merge of shards.
@@ -101,6 +103,7 @@ fn main() -> ExitCode {
         Command::Robustness(a) => cmd::robustness::run(a),
         Command::Cycle(a) => cmd::cycle::run(a),
         Command::Continue(a) => cmd::continuation::run(a),
+        Command::Gait(a) => cmd::gait::run(a),
         Command::Report(a) => cmd::report::run(a),
     };
     let result = result.and_then(|()| Ok(out::flush()?));
@@ -227,6 +230,11 @@ mod parity {
     #[test]
     fn continue_options_are_the_continue_requests_fields() {
         same_options("continue", biped_app::continuation::ContinueRequest::FIELDS);
+    }
+
+    #[test]
+    fn gait_options_are_the_gait_requests_fields() {
+        same_options("gait", biped_app::gait::GaitRequest::FIELDS);
     }
 
     #[test]

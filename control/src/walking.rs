@@ -162,6 +162,17 @@ pub struct IlqrParams {
     pub plan: Option<PlanSpec>,
 }
 
+/// The solver settings of a plan with a [`PlanSpec`]: [`crate::ocp::ocp_settings`] solved to
+/// `|d₁ + ½d₂| < 1e-10` (at most 200 iterations; about 35 from the cold start), so that the plan, and the closed loop's
+/// step map through it, are smooth in `x0` to far below the simulator's tolerance (a periodic
+/// gait's fixed point is found by Newton's method on that map).
+pub fn plan_spec_settings() -> box_fddp::fddp::FddpSettings {
+    let mut s = crate::ocp::ocp_settings();
+    s.th_stop = 1e-10;
+    s.max_iter = 200;
+    s
+}
+
 /// A plan's problem other than the report's (a periodic gait's, `biped gait`): the `[plan]`
 /// table of an iLQR parameters file.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -431,7 +442,10 @@ impl<M: Model> IlqrController<M> {
     pub fn new(p: &IlqrParams, policy: ImpactPolicy) -> Result<Self, OcpError> {
         let params = p.ocp();
         params.validate()?;
-        let mut ocp = BipedOcp::<M>::new(params)?;
+        let mut ocp = match p.plan {
+            Some(_) => BipedOcp::<M>::with_settings(params, plan_spec_settings())?,
+            None => BipedOcp::<M>::new(params)?,
+        };
         let first = ocp.solve();
         let n = params.nodes();
         let periodic = Self::periodic_for(policy, &ocp);

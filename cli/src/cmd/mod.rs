@@ -4,6 +4,7 @@ pub mod bench;
 pub mod continuation;
 pub mod cycle;
 pub mod eval;
+pub mod gait;
 pub mod ilqr;
 pub mod impact;
 pub mod integrators;

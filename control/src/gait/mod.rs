@@ -9,7 +9,8 @@
 //! dynamics); a first *selector* node chooses `(x0, h)` with its control
 //! (`z₁ = (r + δx0, h + δh, r + δx0)`), so the free initial state and duration need no change
 //! to the solver. The terminal equalities `c = (Δ(x_N) − r, z_swf(x_N) − ground, target)`
-//! and the clearance inequalities `z_swf(x_k) ≥ ground` are augmented-Lagrangian terms; an
+//! and the inequalities `z_swf(x_k) ≥ ground` (clearance) and `x_swf(x_N) ≥`
+//! [`models::MIN_STEP`] (a step forwards) are augmented-Lagrangian terms; an
 //! outer loop ([`solve`]) updates their multipliers (`λ ← λ + ρ c`, `λ ← max(0, λ + ρ c)`)
 //! and raises the penalty ten-fold whenever the violation did not fall by four, each inner
 //! solve warm-started from the last.
@@ -33,7 +34,7 @@ pub mod models;
 use std::time::Instant;
 
 use biped_dynamics::{Model, Trig};
-use biped_sim::{Integrator, WalkConfig};
+use biped_sim::{Integrator, WalkConfig, Walker};
 use box_fddp::fddp::{BoxFddp, FddpSettings};
 use box_fddp::problem::ShootingProblem;
 use nalgebra::{Vector3, Vector6};
@@ -297,6 +298,7 @@ pub fn solve<M: Model>(
     let mut rho = settings.rho_init;
     let mut lambda = [0.0; NC];
     let mut clear = vec![0.0; n + 1];
+    let mut forward = 0.0;
     let mut prev = f64::INFINITY;
     let mut inner_iterations = 0;
     let mut outer = 0;
@@ -322,6 +324,10 @@ pub fn solve<M: Model>(
             let tm = pb.terminal_model_mut();
             tm.lambda = lambda;
             tm.rho = rho;
+            tm.forward = Penalty {
+                lambda: forward,
+                rho,
+            };
         }
         let summary = solver.solve(&xs, &us, feasible);
         inner_iterations += summary.iterations;
@@ -336,7 +342,8 @@ pub fn solve<M: Model>(
         let Some((c, _)) = pb.terminal_model().constraints(&xs[n + 1]) else {
             break;
         };
-        let mut viol = c.amax();
+        let cf = pb.terminal_model().forward_residual(&xs[n + 1]);
+        let mut viol = c.amax().max(cf.max(0.0));
         let mut cr = vec![0.0; n + 1];
         for t in 2..=n {
             cr[t] = pb.running_models()[t].clearance_residual(&xs[t]);
@@ -383,6 +390,7 @@ pub fn solve<M: Model>(
         for t in 2..=n {
             clear[t] = (clear[t] + rho * cr[t]).max(0.0);
         }
+        forward = (forward + rho * cf).max(0.0);
         if viol > 0.25 * prev {
             rho = (rho * settings.rho_growth).min(settings.rho_max);
         }
@@ -406,7 +414,8 @@ pub fn solve<M: Model>(
     ))
 }
 
-/// `g = ∂/∂x_N [λᵀc + ½ρ‖c‖²]` at `z`, the gradient the written plan's pull carries.
+/// `g = ∂/∂x_N [λᵀc + ½ρ‖c‖²]` at `z` (with the forward-step term), the gradient the
+/// written plan's pull carries.
 fn pull_gradient<M: Model>(
     terminal: &GaitTerminal<M>,
     z: &GaitState,
@@ -417,7 +426,8 @@ fn pull_gradient<M: Model>(
         Some((c, j)) => {
             let m = nalgebra::SVector::<f64, NC>::from_fn(|i, _| lambda[i] + rho * c[i]);
             let g = j.transpose() * m;
-            State::from_fn(|i, _| g[i])
+            let (mf, jx) = terminal.forward_multiplier(z);
+            State::from_fn(|i, _| g[i] - if i < 3 { mf * jx[i] } else { 0.0 })
         }
         None => State::from_element(f64::NAN),
     }
@@ -530,6 +540,8 @@ pub struct ClosedLoop {
     pub spectral_radius: f64,
     /// The step from the fixed point.
     pub step: Step,
+    /// Its cost of transport, positive motor work / step length (J/m).
+    pub cot: f64,
     /// Why Newton's method stopped, in words.
     pub stop: String,
 }
@@ -597,7 +609,14 @@ pub fn close_loop<M: Model>(
     )
     .map_err(|e| StepFailure(e.to_string()))?;
     let lin = held.jacobian(&fp.x, poincare::REL_STEP)?;
+    let mut c = IlqrController::<M>::new(&out, ImpactPolicy::Periodic)
+        .map_err(|e| StepFailure(e.to_string()))?;
+    let walk = Walker::<M>::new(WalkConfig { steps: 1, ..*cfg })
+        .map_err(|e| StepFailure(e.to_string()))?
+        .run(&out.x0(), &mut c);
+    let cot = walk.steps.first().map_or(f64::NAN, |s| s.work / s.length);
     Ok(ClosedLoop {
+        cot,
         params: out,
         start_residual: fp.start_residual,
         residual: fp.residual,
@@ -610,6 +629,10 @@ pub fn close_loop<M: Model>(
 
 /// Cost of the step's plan as the controller solves it from `params` (its problem's cost).
 pub fn plan_cost<M: Model>(params: &IlqrParams) -> Result<f64, OcpError> {
-    let mut ocp = BipedOcp::<M>::new(params.ocp())?;
+    let settings = match params.plan {
+        Some(_) => crate::walking::plan_spec_settings(),
+        None => crate::ocp::ocp_settings(),
+    };
+    let mut ocp = BipedOcp::<M>::with_settings(params.ocp(), settings)?;
     Ok(ocp.solve().summary.cost)
 }

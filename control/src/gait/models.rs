@@ -20,6 +20,9 @@ pub const GU: usize = 7;
 /// Number of terminal equality constraints: periodicity (6), touchdown (1), target (1).
 pub const NC: usize = 8;
 
+/// The shortest step of a gait (m): it walks forwards.
+pub const MIN_STEP: f64 = 0.05;
+
 /// Index of the time step `h` in `z`.
 pub const H: usize = NX;
 /// Index of the first component of `r = x0` in `z`.
@@ -320,6 +323,11 @@ pub struct GaitTerminal<M: Model = DefaultModel> {
     pub lambda: [f64; NC],
     /// Penalty ρ.
     pub rho: f64,
+    /// The shortest step `L_min` (m): the inequality `x_swf(x_N) ≥ L_min` (the walker steps
+    /// forwards), by the Powell–Hestenes–Rockafellar term with `forward`.
+    pub min_step: f64,
+    /// Multiplier and penalty of the forward-step inequality.
+    pub forward: Penalty,
     _model: PhantomData<M>,
 }
 
@@ -334,8 +342,29 @@ impl<M: Model> GaitTerminal<M> {
             w_torso,
             lambda: [0.0; NC],
             rho: 0.0,
+            min_step: MIN_STEP,
+            forward: Penalty::default(),
             _model: PhantomData,
         }
+    }
+
+    /// The forward-step residual `L_min − x_swf(x_N)` (≤ 0 when the step is long enough).
+    pub fn forward_residual(&self, z: &GaitState) -> f64 {
+        let tr = Trig::new(&Vector3::new(z[0], z[1], z[2]));
+        self.min_step - M::swing_foot(&tr)[0]
+    }
+
+    /// The forward-step term's multiplier `max(0, λ + ρ (L_min − x_swf))` at `z` (0 without
+    /// the term) and `∂x_swf/∂q`.
+    pub fn forward_multiplier(&self, z: &GaitState) -> (f64, [f64; 3]) {
+        let tr = Trig::new(&Vector3::new(z[0], z[1], z[2]));
+        let j = M::swing_foot_jacobian(&tr);
+        let m = if self.forward.rho > 0.0 {
+            (self.forward.lambda + self.forward.rho * self.forward_residual(z)).max(0.0)
+        } else {
+            0.0
+        };
+        (m, [j[(0, 0)], j[(0, 1)], j[(0, 2)]])
     }
 
     /// `c(z)` and `∂c/∂z`; `None` when the impact map is singular.
@@ -404,6 +433,10 @@ impl<M: Model> TerminalModel<GX> for GaitTerminal<M> {
                     .sum(),
                 None => f64::NAN,
             };
+        let (m, _) = self.forward_multiplier(z);
+        if m > 0.0 {
+            d.cost += m * m / (2.0 * self.forward.rho);
+        }
     }
 
     fn calc_diff(&self, d: &mut TerminalData<GX, ()>, z: &GaitState) {
@@ -416,6 +449,15 @@ impl<M: Model> TerminalModel<GX> for GaitTerminal<M> {
         }
         lx[2] += 2.0 * self.w_torso * (z[2] - self.alpha);
         lxx[(2, 2)] += 2.0 * self.w_torso;
+        let (m, jx) = self.forward_multiplier(z);
+        if m > 0.0 {
+            for i in 0..3 {
+                lx[i] -= m * jx[i];
+                for k in 0..3 {
+                    lxx[(i, k)] += self.forward.rho * jx[i] * jx[k];
+                }
+            }
+        }
         d.lx = lx;
         d.lxx = lxx;
     }
