@@ -1,5 +1,6 @@
 //! `biped bench …`: timings as JSON, medians over repeated measured loops.
 
+pub mod gait;
 pub mod dynamics;
 pub mod mpc;
 pub mod ocp;
@@ -25,6 +26,9 @@ enum What {
     Mpc(mpc::Args),
     /// The 30-step walk of Table 1's velocity-0.9 row (dopri, rtol 1e-8): ms and real-time factor.
     Walk(walk::Args),
+    /// Gait design for one velocity by each method side by side: tune (direct, Nelder–Mead),
+    /// gait, and ilqr-tune with --ilqr-tune: ms, target error, ρ, CoT.
+    Gait(gait::Args),
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -33,6 +37,7 @@ pub fn run(a: Args) -> Result<()> {
         What::Ocp(a) => ocp::run(a),
         What::Mpc(a) => mpc::run(a),
         What::Walk(a) => walk::run(a),
+        What::Gait(a) => gait::run(a),
     }
 }
 
