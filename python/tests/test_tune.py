@@ -153,3 +153,29 @@ def test_an_ilqr_file_is_the_other_kind():
         biped.tune("velocity", 0.5, start=f)
     m = message(e)
     assert m.startswith(f"start: {f} is an iLQR controller parameters file"), m
+
+
+def test_the_direct_method_is_the_default_for_one_target():
+    t = biped.tune("frequency", 1.5)
+    assert isinstance(t, biped.FixedPointTune)
+    assert t.outcome == "reached" and t.stable and t.reached
+    assert t.spectral_radius <= t.max_rho == 0.9
+    assert abs(t.relative_error) <= 1e-6 and abs(t.achieved - 1.5) <= 1.5e-6
+    assert t.fixed_point_residual <= 1e-9
+    assert t.seeds and t.seeds[-1]["reached_stable"]
+    assert t.to_dict()["method"] == "newton"
+    # A Nelder–Mead option asks for Nelder–Mead, whose result says whether it is stable.
+    nm = biped.tune("frequency", 1.5, start="velocity-0.9", starts=1, max_evals=60, steps=4)
+    assert isinstance(nm, biped.Tuned)
+    assert nm.stable is None or nm.stable == (nm.spectral_radius <= 0.9)
+
+
+@pytest.mark.parametrize("kwargs, word", [
+    ({"method": "newton", "starts": 2}, "starts"),
+    ({"method": "newton", "transient": True}, "transient"),
+    ({"max_rho": 1.5}, "max_rho"),
+    ({"method": "gauss"}, "method"),
+])
+def test_the_direct_methods_bad_keywords_are_named(kwargs, word):
+    with pytest.raises(ValueError, match=word):
+        biped.tune("frequency", 1.5, **kwargs)
