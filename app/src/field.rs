@@ -176,6 +176,10 @@ pub enum Field {
     ClearanceWeight,
     /// What plays a gait from the first impact on.
     Then,
+    /// A step frequency to reach (Hz).
+    Frequency,
+    /// What a gait minimises.
+    Minimize,
 }
 
 impl Field {
@@ -265,6 +269,8 @@ impl Field {
         Field::Clearance,
         Field::ClearanceWeight,
         Field::Then,
+        Field::Frequency,
+        Field::Minimize,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -340,6 +346,8 @@ impl Field {
             Field::Tolerance => "tolerance",
             Field::Threads => "threads",
             Field::Rounds => "rounds",
+            Field::Frequency => "frequency",
+            Field::Minimize => "minimize",
             Field::Velocity => "velocity",
             Field::VelocityWeight => "velocity_weight",
             Field::StabilityWeight => "stability_weight",
@@ -431,6 +439,8 @@ impl Field {
             Field::Tolerance => "--tolerance",
             Field::Threads => "--threads",
             Field::Rounds => "--rounds",
+            Field::Frequency => "--frequency",
+            Field::Minimize => "--minimize",
             Field::Velocity => "--velocity",
             Field::VelocityWeight => "--velocity-weight",
             Field::StabilityWeight => "--stability-weight",
