@@ -106,6 +106,12 @@ class Walk:
     @property
     def failed_step(self) -> Optional[int]: ...
     @property
+    def push_delivered(self) -> Optional[bool]:
+        """Whether the push acted (None without a push)."""
+    @property
+    def push_missed(self) -> Optional[str]:
+        """Why the push never acted: its step, or the walk, ended before its time (None when it acted)."""
+    @property
     def steps(self) -> Dict[str, np.ndarray]:
         """The per-step table as columns: ``step``, ``t_start``, ``duration``, ``length``,
         ``velocity``, ``frequency``, ``r0``, ``work``, ``ke_minus``, ``ke_plus``,
@@ -856,7 +862,7 @@ def schedule_walk(
 
     ``controller``: ``ilqr`` (each gait's impact policy) or ``mpc`` (the tracking MPC);
     ``switch``: at any ``tick`` (at least ``dwell`` ms apart, default 50) or at a
-    ``touchdown``; ``band_sigmas``: how many standard deviations of the estimate, besides 2 N,
+    ``touchdown`` (``dwell`` is refused there); ``band_sigmas``: how many standard deviations of the estimate, besides 2 N,
     it must leave the active gait's band by; ``steps`` (default 30), ``x_start`` (default the
     first gait's x0). The plant: semi-implicit Euler at 0.1 ms, or ``integrator`` (``dt``,
     ``rtol``, ``atol`` as for :func:`walk`), the control held between 1 ms ticks. The

@@ -42,7 +42,7 @@ pub fn plan_force(f: f64) -> Result<f64, RequestError> {
             format!("must be a finite force in N, got {f}"),
         ));
     }
-    Ok(f)
+    crate::perturbations::within(Field::PlanForce, &biped_sim::limits::HIP_FORCE, f)
 }
 
 /// Where an iLQR controller's parameters come from.
@@ -146,6 +146,23 @@ pub const STANDARD_PRESETS: [(&str, &str, &str); 3] = [
         include_str!("../../presets/standard-matched-0.8.toml"),
     ),
 ];
+
+/// Refuses a `spec` of `field` that is both a built-in name (`built_in`: the library `forced`,
+/// a row, a preset) and a file of the current folder: the rule is that a bare name is the
+/// built-in one, so a file of that name would be silently passed over; a path (`./forced`)
+/// names the file.
+pub fn unambiguous(field: Field, spec: &str, built_in: bool) -> Result<(), RequestError> {
+    if built_in && !spec.contains(std::path::is_separator) && Path::new(spec).exists() {
+        return Err(RequestError::new(
+            field,
+            format!(
+                "`{spec}` is both a built-in name and a file in the current folder; a bare \
+                 name is the built-in one: write `./{spec}` for the file, or rename it"
+            ),
+        ));
+    }
+    Ok(())
+}
 
 /// Whether `spec` names a file: one that exists, or a `.toml` name (whose absence is then
 /// reported as a file that cannot be read).

@@ -215,17 +215,23 @@ impl OcpRequest {
         };
         p.convention = self.convention;
         p.interpolation = self.reference;
+        use crate::perturbations::{within, within_each};
+        use biped_sim::limits;
         if let Some(q) = self.q0 {
-            p.q0 = Vector3::from(crate::walk::finite(Field::Q0, q)?);
+            let q = crate::walk::finite(Field::Q0, q)?;
+            within_each(Field::Q0, &limits::ANGLE, &q)?;
+            p.q0 = Vector3::from(q);
         }
         if let Some(q) = self.dq0 {
-            p.dq0 = Vector3::from(crate::walk::finite(Field::Dq0, q)?);
+            let q = crate::walk::finite(Field::Dq0, q)?;
+            within_each(Field::Dq0, &limits::ANGULAR_VELOCITY, &q)?;
+            p.dq0 = Vector3::from(q);
         }
         if let Some(v) = self.alpha {
-            p.alpha = finite(Field::Alpha, v)?;
+            p.alpha = within(Field::Alpha, &limits::ANGLE, finite(Field::Alpha, v)?)?;
         }
         if let Some(v) = self.step {
-            p.step = finite(Field::Step, v)?;
+            p.step = within(Field::Step, &limits::STEP_LENGTH, finite(Field::Step, v)?)?;
         }
         if let Some(v) = self.horizon {
             if !(v.is_finite() && v > 0.0) {

@@ -11,6 +11,7 @@ use biped_control::ocp::OcpParams;
 use biped_dynamics::Model;
 use biped_sim::control::{Controller, U_MAX};
 use biped_sim::disturbance::{NoisyController, Push, StateNoise, Terrain};
+use biped_sim::limits::{self, Limit};
 use biped_sim::{Integrator, Walk, WalkConfig};
 
 /// Where a push acts unless the request says: step 5, 0.1 s into it.
@@ -40,6 +41,26 @@ pub struct Perturbations {
     pub terrain_seed: u64,
 }
 
+/// `v` of `field` when it lies within `limit`, else the error naming the field and the range.
+pub fn within(field: Field, limit: &Limit, v: f64) -> Result<f64, RequestError> {
+    limit.check(v).map_err(|m| RequestError::new(field, m))
+}
+
+/// Every value of `v` of `field` within `limit`, else the error naming the field, the
+/// value's place (1-based) and the range.
+pub fn within_each<const N: usize>(
+    field: Field,
+    limit: &Limit,
+    v: &[f64; N],
+) -> Result<(), RequestError> {
+    for (i, x) in v.iter().enumerate() {
+        limit
+            .check(*x)
+            .map_err(|m| RequestError::new(field, format!("value {}: {m}", i + 1)))?;
+    }
+    Ok(())
+}
+
 /// `a,b,c` of a vector, as the messages give it.
 fn listed(v: &[f64]) -> String {
     v.iter()
@@ -66,6 +87,12 @@ impl Perturbations {
                 ),
             ));
         }
+        within(Field::HipForce, &limits::HIP_FORCE, self.hip_force)?;
+        within(
+            Field::HipForceRamp,
+            &limits::HIP_FORCE_RAMP,
+            self.hip_force_ramp,
+        )?;
         cfg.hip_force = self.hip_force;
         cfg.hip_force_ramp = self.hip_force_ramp;
         Ok(())
@@ -74,6 +101,11 @@ impl Perturbations {
     /// The measurement noise (none without `noise_q` and `noise_dq`).
     pub fn noise(&self) -> Result<Option<StateNoise>, RequestError> {
         let sigma = |field: Field, v: Option<[f64; 3]>| -> Result<[f64; 3], RequestError> {
+            let limit = if field == Field::NoiseQ {
+                &limits::NOISE_Q
+            } else {
+                &limits::NOISE_DQ
+            };
             let Some(v) = v else {
                 return Ok([0.0; 3]);
             };
@@ -89,6 +121,7 @@ impl Perturbations {
                     format!("standard deviations must be >= 0, got {}", listed(&v)),
                 ));
             }
+            within_each(field, limit, &v)?;
             Ok(v)
         };
         if self.noise_q.is_none() && self.noise_dq.is_none() {
@@ -121,6 +154,7 @@ impl Perturbations {
                 format!("must be a finite impulse in N·s, got {impulse}"),
             ));
         }
+        within(Field::Push, &limits::PUSH, impulse)?;
         let (step, t) = match self.push_at {
             None => DEFAULT_PUSH_AT,
             Some(v) => {
@@ -153,6 +187,7 @@ impl Perturbations {
                 format!("must be a finite height >= 0 in m, got {amplitude}"),
             ));
         }
+        within(Field::Terrain, &limits::TERRAIN, amplitude)?;
         Ok(Some(Terrain {
             amplitude,
             seed: self.terrain_seed,

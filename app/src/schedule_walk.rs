@@ -4,18 +4,22 @@
 
 use crate::error::{AppError, RequestError};
 use crate::field::Field;
-use crate::perturbations::Perturbations;
+use crate::perturbations::{within, Perturbations};
 use crate::plant::PlantRequest;
 use crate::progress::OnImpact;
 use crate::walk::{configure, start_state, steps};
 use biped_control::estimator::{EkfSettings, FILTERED_PLANT_DT};
-use biped_control::schedule::library::{GaitPlayer, Library};
+use biped_control::schedule::library::{GaitPlayer, Library, FORCED};
 use biped_control::schedule::{ForceScheduled, ScheduleSettings, SwitchAt};
 use biped_dynamics::DefaultModel as M;
 use biped_sim::control::{Controller, State, U_MAX};
 use biped_sim::disturbance::{NoisyController, StateNoise};
+use biped_sim::limits;
 use biped_sim::{Integrator, Metrics, Walk, WalkConfig, Walker};
 use std::time::Instant;
+
+/// The shortest time between two switches at [`SwitchAt::Tick`] unless the request says (ms).
+pub const DEFAULT_DWELL_MS: u64 = 50;
 
 /// A walk with a force schedule.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,8 +30,9 @@ pub struct ScheduleWalkRequest {
     pub controller: GaitPlayer,
     /// When another gait may take over.
     pub switch: SwitchAt,
-    /// With [`SwitchAt::Tick`], the shortest time between two switches, ms (1 to 10000).
-    pub dwell_ms: u64,
+    /// With [`SwitchAt::Tick`], the shortest time between two switches, ms (1 to 10000)
+    /// [default: [`DEFAULT_DWELL_MS`]]; refused with [`SwitchAt::Touchdown`], which has none.
+    pub dwell_ms: Option<u64>,
     /// Standard deviations of the force estimate, besides 2 N, that leave the active band.
     pub band_sigmas: f64,
     /// Steps (impacts) to walk [default: 30].
@@ -48,7 +53,7 @@ impl Default for ScheduleWalkRequest {
             schedule: "forced".into(),
             controller: GaitPlayer::Ilqr,
             switch: SwitchAt::Tick,
-            dwell_ms: 50,
+            dwell_ms: None,
             band_sigmas: 1.0,
             steps: None,
             x_start: None,
@@ -131,16 +136,25 @@ impl ScheduleWalkRequest {
             )
             .into());
         }
-        if !(1..=10_000).contains(&self.dwell_ms) {
+        within(Field::BandSigmas, &limits::BAND_SIGMAS, self.band_sigmas)?;
+        let dwell_ms = self.dwell_ms.unwrap_or(DEFAULT_DWELL_MS);
+        if !(1..=10_000).contains(&dwell_ms) {
             return Err(RequestError::new(
                 Field::Dwell,
-                format!(
-                    "must be a whole number from 1 to 10000, got {}",
-                    self.dwell_ms
-                ),
+                format!("must be a whole number from 1 to 10000, got {dwell_ms}"),
             )
             .into());
         }
+        if self.dwell_ms.is_some() && self.switch == SwitchAt::Touchdown {
+            return Err(RequestError::pair(
+                Field::Dwell,
+                Field::Switch,
+                "the shortest time between switches applies to {switch} tick; at a touchdown \
+                 every switch waits for the next impact (leave out {dwell})",
+            )
+            .into());
+        }
+        crate::catalogue::unambiguous(Field::Schedule, &self.schedule, self.schedule == FORCED)?;
         let library = Library::load(&self.schedule).map_err(|error| AppError::Library {
             field: Field::Schedule,
             error,
@@ -153,7 +167,7 @@ impl ScheduleWalkRequest {
         let (sq, sdq) = noise.map_or(([0.0; 3], [0.0; 3]), |n| (n.sigma_q, n.sigma_dq));
         let settings = ScheduleSettings {
             switch_at: self.switch,
-            dwell_ticks: self.dwell_ms as usize,
+            dwell_ticks: dwell_ms as usize,
             sigmas: self.band_sigmas,
             ..ScheduleSettings::new(EkfSettings::for_sensors(sq, sdq, U_MAX))
         };

@@ -6,7 +6,7 @@
 use crate::error::{AppError, RequestError};
 use crate::field::Field;
 use crate::walk::{start_state, steps};
-use biped_control::schedule::library::{GaitPlayer, GaitSpec, Library};
+use biped_control::schedule::library::{GaitPlayer, GaitSpec, Library, FORCED};
 use biped_control::transition::{
     check_force, search, target_gait, FollowUp, TransitionError, TransitionField, TransitionReport,
     TransitionSettings,
@@ -180,6 +180,7 @@ impl TransitionRequest {
             ..TransitionSettings::default()
         };
         settings.check().map_err(AppError::Transition)?;
+        crate::catalogue::unambiguous(Field::Schedule, &self.schedule, self.schedule == FORCED)?;
         let library = Library::load(&self.schedule).map_err(|error| AppError::Library {
             field: Field::Schedule,
             error,

@@ -4,13 +4,13 @@
 
 use crate::error::{AppError, RequestError};
 use crate::field::Field;
-use crate::perturbations::{sensed, Estimator, Perturbations};
+use crate::perturbations::{sensed, within_each, Estimator, Perturbations};
 use crate::plant::PlantRequest;
 use biped_control::estimator::EkfSettings;
 use biped_dynamics::{with_model, Model};
 use biped_sim::control::State;
 use biped_sim::disturbance::StateNoise;
-use biped_sim::limits::{gib, MAX_SAMPLE_BYTES, MAX_STEPS};
+use biped_sim::limits::{self, gib, MAX_SAMPLE_BYTES, MAX_STEPS};
 use biped_sim::params::{row, row_names, ControllerParams, Row, DEFAULT_ROW};
 use biped_sim::{Metrics, Walk, WalkConfig, WalkParams, Walker};
 use serde::Serialize;
@@ -119,10 +119,24 @@ pub fn finite<const N: usize>(field: Field, v: [f64; N]) -> Result<[f64; N], Req
 
 /// The start state of `x_start` (none: the parameters' x0).
 pub fn start_state(x_start: Option<[f64; 6]>) -> Result<Option<State>, RequestError> {
-    Ok(x_start
-        .map(|x| finite(Field::XStart, x))
-        .transpose()?
-        .map(|x| State::from_column_slice(&x)))
+    let Some(x) = x_start else {
+        return Ok(None);
+    };
+    let x = finite(Field::XStart, x)?;
+    state_within(Field::XStart, &x)?;
+    Ok(Some(State::from_column_slice(&x)))
+}
+
+/// The angles (the first three values) and the velocities (the last three) of the state `x`
+/// of `field` within their [`limits`](biped_sim::limits).
+pub fn state_within(field: Field, x: &[f64; 6]) -> Result<(), RequestError> {
+    within_each(field, &limits::ANGLE, &[x[0], x[1], x[2]])?;
+    for (i, v) in x[3..].iter().enumerate() {
+        limits::ANGULAR_VELOCITY
+            .check(*v)
+            .map_err(|m| RequestError::new(field, format!("value {}: {m}", i + 4)))?;
+    }
+    Ok(())
 }
 
 /// A file's label in the outputs: its stem.
@@ -264,12 +278,19 @@ impl WalkRequest {
         };
         if let Some(q) = self.q0 {
             params.q0 = finite(Field::Q0, q)?;
+            within_each(Field::Q0, &limits::ANGLE, &params.q0)?;
         }
         if let Some(d) = self.dq0 {
             params.dq0 = finite(Field::Dq0, d)?;
+            within_each(Field::Dq0, &limits::ANGULAR_VELOCITY, &params.dq0)?;
         }
         if let Some(g) = self.gains {
-            params.controller = ControllerParams::standard(finite(Field::Gains, g)?);
+            let g = finite(Field::Gains, g)?;
+            within_each(Field::Gains, &limits::GAIN, &[g[0], g[1], g[2], g[3]])?;
+            limits::ANGLE
+                .check(g[4])
+                .map_err(|m| RequestError::new(Field::Gains, format!("value 5 (α): {m}")))?;
+            params.controller = ControllerParams::standard(g);
         }
         let model = match (&self.model, &params.model, &file) {
             (None, Some(name), Some(file)) => {

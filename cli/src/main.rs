@@ -87,6 +87,7 @@ fn main() -> ExitCode {
         }
     };
     progress::install();
+    progress::watch_stdout();
     let result = match cli.command {
         Command::Eval(a) => cmd::eval::run(a),
         Command::Impact(a) => cmd::impact::run(a),

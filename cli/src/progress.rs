@@ -4,7 +4,8 @@
 //! `--json`. Ctrl-C and SIGTERM (how batch schedulers end a job at its time limit) ask the
 //! work of a command that can stop early to stop and keep its best result so far; a second
 //! one, or the first for every other command, exits at once with 130, leaving no temporary
-//! file behind.
+//! file behind. A command whose stdout is a pipe that its reader closed (`biped transition |
+//! head -3`) stops as soon as the reader goes, not when it next prints ([`watch_stdout`]).
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -53,3 +54,42 @@ pub fn install() {
 pub fn on_interrupt<F: Fn() -> bool + Send + 'static>(request_stop: F) {
     *STOP.lock().unwrap_or_else(|e| e.into_inner()) = Some(Box::new(request_stop));
 }
+
+/// Watches stdout from a thread of its own: when it is a pipe whose reader went away (or a
+/// socket that hung up), the command stops at once — whatever it was computing would only be
+/// printed into the closed pipe — with what a write to the closed pipe ends with: quietly,
+/// exit 0; the temporary files of the writes under way are removed, and the files not yet
+/// written are not written. A stdout that is a file, a terminal or closed (no descriptor) is
+/// left to the writes.
+#[cfg(unix)]
+pub fn watch_stdout() {
+    let _ = std::thread::Builder::new()
+        .name("stdout-watch".into())
+        .spawn(|| loop {
+            let mut fd = libc::pollfd {
+                fd: libc::STDOUT_FILENO,
+                // No events asked for: poll reports only POLLERR, POLLHUP and POLLNVAL.
+                events: 0,
+                revents: 0,
+            };
+            // SAFETY: one valid pollfd, for the call's duration.
+            let n = unsafe { libc::poll(&mut fd, 1, -1) };
+            if n < 0 {
+                if std::io::Error::last_os_error().kind() == std::io::ErrorKind::Interrupted {
+                    continue;
+                }
+                return;
+            }
+            if fd.revents & libc::POLLNVAL != 0 {
+                return;
+            }
+            if fd.revents & (libc::POLLERR | libc::POLLHUP) != 0 {
+                biped_sim::output::remove_temporary_files();
+                std::process::exit(0);
+            }
+        });
+}
+
+/// Nothing to watch where poll(2) is not.
+#[cfg(not(unix))]
+pub fn watch_stdout() {}

@@ -19,10 +19,10 @@
 pub use biped_sim::limits::MAX_STEPS;
 
 /// Shortest horizon `T` of an iLQR parameters file (s).
-pub const MIN_HORIZON: f64 = 0.01;
+pub const MIN_HORIZON: f64 = biped_sim::limits::ILQR_HORIZON.min;
 
 /// Longest horizon `T` of an iLQR parameters file (s).
-pub const MAX_HORIZON: f64 = 5.0;
+pub const MAX_HORIZON: f64 = biped_sim::limits::ILQR_HORIZON.max;
 
 /// Most nodes `T/dt` of the optimal-control problem.
 pub const MAX_OCP_NODES: usize = 1_000_000;

@@ -17,6 +17,7 @@
 use biped_dynamics::dynamics::swing_foot;
 use biped_dynamics::{DefaultModel, Model, Trig};
 use biped_sim::control::Controller;
+use biped_sim::limits;
 use biped_sim::{Integrator, Outcome, WalkConfig, WalkError, Walker};
 use box_fddp::action::{RunningData, RunningModel};
 use box_fddp::fddp::{BoxFddp, SolveSummary};
@@ -200,6 +201,11 @@ pub struct TransitionResult {
     /// The closed loop's state just after its first impact, where a next transition would
     /// start (`None`: no impact).
     pub x_plus: Option<[f64; 6]>,
+    /// The numbers of the solution that are not finite (`cost`, `z_lowest`, `landing`), if
+    /// any: the JSON gives them as null, and such a candidate ranks after every finite one
+    /// of as many steps.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub not_finite: Vec<&'static str>,
 }
 
 /// Solves candidate `c` from `start` under `force` into the gait `target`.
@@ -422,6 +428,15 @@ pub fn search<M: Model>(
             let mut ctrl = TransitionController::new(p, gait.dt(), u_max, next);
             let walk = walker.run(start, &mut ctrl);
             done();
+            let not_finite = [
+                ("cost", summary.cost.is_finite()),
+                ("z_lowest", z_lowest.is_finite()),
+                ("landing", landing.iter().all(|v| v.is_finite())),
+            ]
+            .into_iter()
+            .filter(|(_, finite)| !finite)
+            .map(|(name, _)| name)
+            .collect();
             Ok(TransitionResult {
                 candidate: *c,
                 iterations: summary.iterations,
@@ -434,6 +449,7 @@ pub fn search<M: Model>(
                 steps_walked: walk.steps.len(),
                 outcome: walk.outcome,
                 x_plus: walk.steps.first().map(|r| r.x_plus),
+                not_finite,
             })
         })
         .collect()
@@ -479,11 +495,16 @@ pub enum TransitionField {
 }
 
 /// The ranges the settings' values must lie in: `(field, lowest, highest, unit)`.
-pub const RANGES: [(TransitionField, f64, f64, &str); 3] = [
-    (TransitionField::Alpha, -1.5, 1.5, "rad"),
-    (TransitionField::StepLength, 0.01, 1.0, "m"),
-    (TransitionField::Horizon, 0.05, 2.0, "s"),
-];
+pub const RANGES: [(TransitionField, f64, f64, &str); 3] = {
+    use biped_sim::limits::{
+        FIRST_STEP_ALPHA as A, FIRST_STEP_HORIZON as T, FIRST_STEP_LENGTH as L,
+    };
+    [
+        (TransitionField::Alpha, A.min, A.max, A.unit),
+        (TransitionField::StepLength, L.min, L.max, L.unit),
+        (TransitionField::Horizon, T.min, T.max, T.unit),
+    ]
+};
 
 /// Settings, a force or a gait the search cannot take; [`TransitionError::field`] is the
 /// setting at fault (the text does not name it).
@@ -496,7 +517,7 @@ pub enum TransitionError {
         field: TransitionField,
     },
     /// A value of a list outside its range ([`RANGES`]).
-    #[error("{value} is outside [{lo}, {hi}] {unit}")]
+    #[error("{value} is outside [{lo}, {hi}] {unit}", value = biped_sim::limits::number(*value))]
     OutOfRange {
         /// The list.
         field: TransitionField,
@@ -512,15 +533,15 @@ pub enum TransitionError {
     /// More than [`MAX_CANDIDATES`] candidates.
     #[error("{0} candidates, at most {max}", max = MAX_CANDIDATES)]
     TooManyCandidates(usize),
-    /// A clearance outside [−0.01, 0.1] m.
-    #[error("must be a height in [-0.01, 0.1] m, got {0}")]
-    Clearance(f64),
-    /// A clearance weight that is not a finite number ≥ 0.
-    #[error("must be a finite number >= 0, got {0}")]
-    ClearanceWeight(f64),
-    /// A hip force that is not finite or beyond ±10 kN.
-    #[error("must be a finite force within ±10000 N, got {0}")]
-    HipForce(f64),
+    /// A clearance outside its range ([`limits::CLEARANCE`]): the rule and the value.
+    #[error("{0}")]
+    Clearance(String),
+    /// A clearance weight outside its range ([`limits::CLEARANCE_WEIGHT`]).
+    #[error("{0}")]
+    ClearanceWeight(String),
+    /// A hip force outside its range ([`limits::HIP_FORCE`]).
+    #[error("{0}")]
+    HipForce(String),
     /// A gait name the library does not hold.
     #[error("`{name}` is not a gait of the library `{library}` ({gaits})", gaits = gaits.join(", "))]
     UnknownGait {
@@ -582,11 +603,11 @@ impl TransitionSettings {
         if n > MAX_CANDIDATES {
             return Err(TransitionError::TooManyCandidates(n));
         }
-        if !(self.z_min.is_finite() && (-0.01..=0.1).contains(&self.z_min)) {
-            return Err(TransitionError::Clearance(self.z_min));
+        if let Err(e) = limits::CLEARANCE.check(self.z_min) {
+            return Err(TransitionError::Clearance(e));
         }
-        if !(self.weight.is_finite() && self.weight >= 0.0) {
-            return Err(TransitionError::ClearanceWeight(self.weight));
+        if let Err(e) = limits::CLEARANCE_WEIGHT.check(self.weight) {
+            return Err(TransitionError::ClearanceWeight(e));
         }
         Ok(())
     }
@@ -597,12 +618,12 @@ impl TransitionSettings {
     }
 }
 
-/// The hip force's check: finite and within ±10 kN.
+/// The hip force's check: finite and within [`limits::HIP_FORCE`] (±10 kN).
 pub fn check_force(force: f64) -> Result<(), TransitionError> {
-    if !force.is_finite() || force.abs() > 1e4 {
-        return Err(TransitionError::HipForce(force));
-    }
-    Ok(())
+    limits::HIP_FORCE
+        .check(force)
+        .map(|_| ())
+        .map_err(TransitionError::HipForce)
 }
 
 /// The target gait of `library`: the one named `name`, else the one whose band holds `force`
@@ -699,11 +720,12 @@ impl TransitionReport {
     }
 
     /// The order of the candidates, best first: most steps walked, then a plan that steps,
-    /// then the lowest cost.
+    /// then a solution of finite numbers, then the lowest cost.
     pub fn rank(a: &TransitionResult, b: &TransitionResult) -> std::cmp::Ordering {
         b.steps_walked
             .cmp(&a.steps_walked)
             .then(b.plan_walks.cmp(&a.plan_walks))
+            .then(b.not_finite.is_empty().cmp(&a.not_finite.is_empty()))
             .then(a.cost.total_cmp(&b.cost))
     }
 

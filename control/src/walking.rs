@@ -31,6 +31,7 @@ use std::str::FromStr;
 
 use biped_dynamics::{DefaultModel, Model};
 use biped_sim::control::{Controller, State as SimState};
+use biped_sim::limits;
 use biped_sim::params::{self, ParamsError};
 use nalgebra::{Matrix2x6, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -332,7 +333,7 @@ impl IlqrParams {
     }
 
     /// Check the values; `Err((key, message))` names the offending key. Every number is
-    /// finite, the horizon within [`MIN_HORIZON`]…[`MAX_HORIZON`] and `steps` within the
+    /// finite and within its quantity's range ([`biped_sim::limits::LIMITS`]), the horizon within [`MIN_HORIZON`]…[`MAX_HORIZON`] and `steps` within the
     /// bounds of `--steps` (1 … [`MAX_STEPS`](crate::limits::MAX_STEPS)).
     pub fn check(&self) -> Result<(), (String, String)> {
         let named = [
@@ -351,6 +352,17 @@ impl IlqrParams {
             if !v.is_finite() {
                 return Err((k.into(), format!("{v} is not finite")));
             }
+        }
+        // The ranges of the quantities, as for the flags that give them.
+        for (k, v) in named {
+            let limit = match k {
+                "alpha" | "q0[0]" | "q0[1]" | "q0[2]" => limits::ANGLE,
+                "step" => limits::STEP_LENGTH,
+                "hip_force" => limits::HIP_FORCE,
+                "horizon" => continue,
+                _ => limits::ANGULAR_VELOCITY,
+            };
+            limit.check(v).map_err(|m| (k.to_string(), m))?;
         }
         if !(MIN_HORIZON..=MAX_HORIZON).contains(&self.horizon) {
             return Err((

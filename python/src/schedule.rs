@@ -88,10 +88,7 @@ pub fn schedule_walk(
         schedule: schedule.to_string(),
         controller: choice(controller, player)?,
         switch: choice(switch, switch_at)?,
-        dwell_ms: dwell
-            .map(|d| whole(d, Field::Dwell, 0))
-            .transpose()?
-            .unwrap_or(ScheduleWalkRequest::default().dwell_ms),
+        dwell_ms: dwell.map(|d| whole(d, Field::Dwell, 0)).transpose()?,
         band_sigmas,
         steps,
         x_start: vector::<6>(x_start, Field::XStart)?,

@@ -204,6 +204,27 @@ impl PyWalk {
         to_py(py, &self.walk.outcome)
     }
 
+    /// Whether the push acted (None without a push), as `biped walk --json`'s
+    /// `push_delivered`: a push misses when its step ends, or the walk ends, before its time
+    /// into the step.
+    #[getter]
+    fn push_delivered(&self) -> Option<bool> {
+        self.cfg
+            .push
+            .as_ref()
+            .map(|p| biped_app::perturbations::push_missed(p, &self.walk).is_none())
+    }
+
+    /// Why the push never acted (None when it did, or without a push), as `biped walk
+    /// --json`'s `push_missed`.
+    #[getter]
+    fn push_missed(&self) -> Option<String> {
+        self.cfg
+            .push
+            .as_ref()
+            .and_then(|p| biped_app::perturbations::push_missed(p, &self.walk))
+    }
+
     /// `True` if every requested step was walked.
     #[getter]
     fn completed(&self) -> bool {

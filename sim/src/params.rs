@@ -24,8 +24,9 @@
 //! atol = 1e-10
 //! ```
 //!
-//! Unknown keys are errors; every number must be finite; `1 ≤ steps ≤ 1,000,000` and
-//! `1e-5 s ≤ dt ≤ 0.1 s`, the bounds of the `--steps` and `--dt` flags ([`crate::limits`]);
+//! Unknown keys are errors; every number must be finite and within the range of its flag
+//! ([`crate::limits::LIMITS`]: the angles, the velocities, the gains); `1 ≤ steps ≤
+//! 1,000,000` and `1e-5 s ≤ dt ≤ 0.1 s`, the bounds of the `--steps` and `--dt` flags;
 //! a file is at most 1 MiB of UTF-8 text. Errors name the file and the key (or the line).
 
 use std::fmt;
@@ -34,7 +35,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{StandardController, StandardGains, State};
-use crate::limits::{MAX_FILE_BYTES, MAX_STEPS};
+use crate::limits::{self, MAX_FILE_BYTES, MAX_STEPS};
 use crate::metrics::Metrics;
 use crate::walk::{Integrator, WalkError};
 
@@ -184,6 +185,25 @@ impl WalkParams {
             if !v.is_finite() {
                 return Err((k.to_string(), format!("{v} is not finite")));
             }
+        }
+        // The ranges of the flags that give the same quantities (`--q0`, `--dq0`, `--gains`).
+        for (i, v) in self.q0.iter().enumerate() {
+            limits::ANGLE
+                .check(*v)
+                .map_err(|m| (format!("q0[{i}]"), m))?;
+        }
+        for (i, v) in self.dq0.iter().enumerate() {
+            limits::ANGULAR_VELOCITY
+                .check(*v)
+                .map_err(|m| (format!("dq0[{i}]"), m))?;
+        }
+        for (k, v) in self.controller.numbers() {
+            let limit = if k.ends_with("alpha") {
+                limits::ANGLE
+            } else {
+                limits::GAIN
+            };
+            limit.check(v).map_err(|m| (k.to_string(), m))?;
         }
         check_steps(self.steps)?;
         if let Some(i) = &self.integrator {

@@ -36,9 +36,9 @@ pub struct Args {
     /// at any `tick` (the plans are read by phase), at most one neighbouring gait per switch.
     #[arg(long, value_enum, default_value = "tick")]
     switch: Switch,
-    /// With --switch tick, the shortest time between two switches, ms.
-    #[arg(long, value_name = "MS", default_value_t = 50, value_parser = crate::args::whole_in(1, 10_000), allow_hyphen_values = true)]
-    dwell: u64,
+    /// With --switch tick, the shortest time between two switches, ms [default: 50].
+    #[arg(long, value_name = "MS", value_parser = crate::args::whole_in(1, 10_000), allow_hyphen_values = true)]
+    dwell: Option<u64>,
     /// How many standard deviations of the force estimate, besides 2 N, it must leave the
     /// active gait's band by before another gait takes over.
     #[arg(

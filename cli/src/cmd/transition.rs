@@ -197,14 +197,35 @@ pub fn run(a: Args) -> Result<()> {
         let (t, x) = r.touchdown.map_or(("-".into(), "-".into()), |[t, x]| {
             (format!("{t:.3}"), format!("{x:.3}"))
         });
+        // A number that is not finite is said so, never printed as `inf` or `NaN`.
+        let shown = |v: f64, digits: usize| {
+            if v.is_finite() {
+                format!("{v:.digits$}")
+            } else {
+                "-".into()
+            }
+        };
+        let flagged = if r.not_finite.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; the solution's {} not finite",
+                r.not_finite.join(", ")
+                    + if r.not_finite.len() == 1 {
+                        " is"
+                    } else {
+                        " are"
+                    }
+            )
+        };
         outln!(
-            "{:>6.2} {:>6.2} {:>6.2} {:>5} {:>9.2} {:>9.4} {t:>8} {x:>8}  {:>5}  {}",
+            "{:>6.2} {:>6.2} {:>6.2} {:>5} {:>9} {:>9} {t:>8} {x:>8}  {:>5}  {}{flagged}",
             c.alpha,
             c.step,
             c.horizon,
             r.iterations,
-            r.cost,
-            r.z_lowest,
+            shown(r.cost, 2),
+            shown(r.z_lowest, 4),
             r.steps_walked,
             r.outcome
         )?;

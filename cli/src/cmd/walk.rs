@@ -128,6 +128,9 @@ impl OutputArgs {
     ) -> Result<(Option<PathBuf>, AnimationOptions)> {
         positive("--sample-dt", self.sample_dt)?;
         positive("--realtime-factor", self.realtime_factor)?;
+        if let Err(m) = biped_sim::limits::REALTIME_FACTOR.check(self.realtime_factor) {
+            bail!("--realtime-factor: {m}");
+        }
         if self.skip < 1 {
             bail!("--skip: must be at least 1, got {}", self.skip);
         }

@@ -242,6 +242,27 @@ impl Library {
                 )
             };
             let at_params = at("params", g.params.1);
+            // A bare name is the built-in one; a file of that name beside the schedule file
+            // would be passed over silently, so the two together are refused.
+            let named = &g.params.0;
+            let built_in =
+                CYCLE_PRESETS.iter().any(|p| p.0 == named) || IlqrParams::row(named).is_ok();
+            if !builtin
+                && built_in
+                && !named.contains(std::path::is_separator)
+                && dir.join(named).exists()
+            {
+                return Err(LibraryError::Invalid {
+                    origin,
+                    place: format!("gait {}, key `params`", i + 1),
+                    line: g.params.1,
+                    message: format!(
+                        "`{named}` is both a built-in name (a report row or a preset) and a file \
+                         beside the schedule file; a bare name is the built-in one: write \
+                         `./{named}` for the file, or rename it"
+                    ),
+                });
+            }
             let params =
                 if let Some((_, file, text)) = CYCLE_PRESETS.iter().find(|p| p.0 == g.params.0) {
                     IlqrParams::from_toml(text, Path::new(file)).map_err(|source| {
@@ -621,6 +642,13 @@ fn parse_schedule(text: &str, origin: &Path) -> Result<Vec<GaitEntry>, LibraryEr
                             at,
                             "expected a force in N, got nan".into(),
                         ));
+                    }
+                    // ±inf is an open end, as no key is; a finite end lies within the range
+                    // of `--hip-force`.
+                    if x.is_finite() {
+                        if let Err(m) = biped_sim::limits::HIP_FORCE.check(x) {
+                            return Err(invalid(place(key), at, m));
+                        }
                     }
                     if key == "from" {
                         entry.from = Some((x, at));
