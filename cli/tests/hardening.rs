@@ -562,3 +562,439 @@ fn a_horizon_or_rate_that_cannot_run_is_refused_with_rounded_numbers() {
         },
     ]);
 }
+
+// --- Absurd magnitudes: every physical quantity has a range (the README's Limits). ---
+
+#[test]
+fn absurd_magnitudes_in_flags_are_refused_naming_the_flag_and_the_range() {
+    const SHORT: &[&str] = &["--steps", "1", "--no-files"];
+    const SHORT_PUSH: &[&str] = &["--steps", "1", "--no-files", "--push-at", "1,0"];
+    let cases: &[(&str, &[&str], &str, &str, &str)] = &[
+        // (command, its extra flags, flag, value, the range's unit)
+        ("transition", &[], "--x-start", "1e308,0,0,0,0,0", "rad"),
+        ("transition", &[], "--x-start", "0,0,0,0,0,-1e308", "rad/s"),
+        ("transition", &[], "--clearance-weight", "1.7e308", "1e12"),
+        ("walk", SHORT, "--x-start", "0,20,0,0,0,0", "rad"),
+        ("walk", SHORT, "--q0", "0,0,1e308", "rad"),
+        ("walk", SHORT, "--dq0", "1e5,0,0", "rad/s"),
+        (
+            "walk",
+            SHORT,
+            "--gains",
+            "1e308,179,80,4.65,0.194",
+            "N·m/rad",
+        ),
+        ("walk", SHORT, "--gains", "352,179,80,4.65,1e3", "rad"),
+        ("walk", SHORT, "--hip-force", "1e308", "N"),
+        ("walk", SHORT, "--hip-force-ramp", "1e308", "s"),
+        ("walk", SHORT, "--noise-q", "1e308,0,0", "rad"),
+        ("walk", SHORT, "--noise-dq", "0,0,1e308", "rad/s"),
+        ("walk", SHORT_PUSH, "--push", "1e308", "N·s"),
+        ("walk", SHORT, "--terrain", "1e308", "m"),
+        ("walk", SHORT, "--terrain", "5", "m"),
+        (
+            "walk",
+            &["--steps", "1"],
+            "--realtime-factor",
+            "1e300",
+            "1000",
+        ),
+        ("ilqr-walk", SHORT, "--plan-force", "1e308", "N"),
+        ("ilqr-walk", SHORT, "--hip-force", "-2e4", "N"),
+        ("ilqr-walk", SHORT, "--x-start", "0,0,0,1e308,0,0", "rad/s"),
+        ("mpc-walk", SHORT, "--plan-force", "1e308", "N"),
+        ("mpc-walk", SHORT, "--hip-force", "1e308", "N"),
+        ("mpc-walk", SHORT, "--noise-q", "0,1e308,0", "rad"),
+        ("schedule-walk", SHORT, "--hip-force", "1e308", "N"),
+        ("schedule-walk", SHORT, "--band-sigmas", "1e308", "σ"),
+        (
+            "schedule-walk",
+            SHORT,
+            "--x-start",
+            "1e308,0,0,0,0,0",
+            "rad",
+        ),
+        ("ocp", &["--max-iter", "1"], "--step", "1e308", "m"),
+        ("ocp", &["--max-iter", "1"], "--alpha", "1e3", "rad"),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let mut failures = Vec::new();
+    for (cmd, extra, flag, value, unit) in cases {
+        let mut args = vec![*cmd];
+        args.extend(*extra);
+        args.extend([*flag, *value]);
+        let (ok, out, err) = run(&args, dir.path());
+        let named =
+            err.contains(&format!("{flag}:")) && err.contains("range") && err.contains(unit);
+        // Numbers as written: no 309-digit renderings of 1e308.
+        if ok || !named || err.contains("00000000000") || !out.is_empty() {
+            failures.push(format!("{args:?}: ok {ok}: {}", err.trim()));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// An iLQR parameters file's valid keys (vel-0.877-cycle's values, rounded).
+const ILQR_KEYS: [(&str, &str); 5] = [
+    ("q0", "[-0.347, 0.402, 0.376]"),
+    ("dq0", "[0.714, -1.606, 5.751]"),
+    ("alpha", "0.379"),
+    ("step", "0.365"),
+    ("horizon", "0.415"),
+];
+
+/// The iLQR file of [`ILQR_KEYS`] with `key` set to `value` (added when it is not one).
+fn ilqr_file(key: &str, value: &str) -> String {
+    let mut text = String::new();
+    let mut set = false;
+    for (k, v) in ILQR_KEYS {
+        if k == key {
+            text.push_str(&format!("{k} = {value}\n"));
+            set = true;
+        } else {
+            text.push_str(&format!("{k} = {v}\n"));
+        }
+    }
+    if !set {
+        text.push_str(&format!("{key} = {value}\n"));
+    }
+    text
+}
+
+/// A standard-controller parameters file (velocity-0.9's) with `key` set to `value`.
+fn standard_file(key: &str, value: &str) -> String {
+    let mut text = String::new();
+    for line in [
+        "q0 = [-0.371, 0.382, 0.129]",
+        "dq0 = [0.607, -1.162, 3.857]",
+        "[controller]",
+        "kind = \"standard\"",
+        "kp1 = 352.0",
+        "kp2 = 179.0",
+        "kd1 = 80.0",
+        "kd2 = 4.65",
+        "alpha = 0.194",
+    ] {
+        match line.split_once(" = ") {
+            Some((k, _)) if k == key => text.push_str(&format!("{k} = {value}\n")),
+            _ => text.push_str(&format!("{line}\n")),
+        }
+    }
+    text
+}
+
+#[test]
+fn absurd_magnitudes_in_files_are_refused_naming_the_file_the_key_and_the_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // (file text, command, the key as the error names it, the range's unit)
+    let mut cases: Vec<(String, &[&str], &str, &str)> = Vec::new();
+    let ilqr: &[&str] = &[
+        "ilqr-walk",
+        "--params",
+        "f.toml",
+        "--steps",
+        "1",
+        "--no-files",
+    ];
+    let mpc: &[&str] = &[
+        "mpc-walk",
+        "--params",
+        "f.toml",
+        "--steps",
+        "1",
+        "--no-files",
+    ];
+    let std: &[&str] = &["walk", "--params", "f.toml", "--steps", "1", "--no-files"];
+    let sched: &[&str] = &[
+        "schedule-walk",
+        "--schedule",
+        "f.toml",
+        "--steps",
+        "1",
+        "--no-files",
+    ];
+    for cmd in [ilqr, mpc] {
+        cases.push((ilqr_file("step", "1e308"), cmd, "`step`", "m"));
+        cases.push((ilqr_file("hip_force", "1e308"), cmd, "`hip_force`", "N"));
+        cases.push((ilqr_file("dq0", "[1e308, 0, 0]"), cmd, "`dq0[0]`", "rad/s"));
+        cases.push((ilqr_file("q0", "[0, 0, -50]"), cmd, "`q0[2]`", "rad"));
+        cases.push((ilqr_file("alpha", "1e3"), cmd, "`alpha`", "rad"));
+    }
+    cases.push((
+        standard_file("dq0", "[0, 1e308, 0]"),
+        std,
+        "`dq0[1]`",
+        "rad/s",
+    ));
+    cases.push((standard_file("q0", "[1e3, 0, 0]"), std, "`q0[0]`", "rad"));
+    cases.push((
+        standard_file("kd1", "1e308"),
+        std,
+        "`controller.kd1`",
+        "N·m/rad",
+    ));
+    cases.push((
+        standard_file("alpha", "-1e9"),
+        std,
+        "`controller.alpha`",
+        "rad",
+    ));
+    // Bands that meet, at a force no real use comes near.
+    for x in ["1e308", "2e4", "-1e5"] {
+        let text = format!(
+            "[[gait]]\nparams = \"robust-0.8\"\nto = {x}\n\n[[gait]]\nparams = \"vel-0.877\"\nfrom = {x}\n"
+        );
+        cases.push((text, sched, "gait 1, key `to`", "N"));
+    }
+    let mut failures = Vec::new();
+    for (text, args, key, unit) in &cases {
+        std::fs::write(d.join("f.toml"), text).unwrap();
+        let (ok, _, err) = run(args, d);
+        if ok
+            || !err.contains("f.toml")
+            || !err.contains(key)
+            || !err.contains("range")
+            || !err.contains(unit)
+            || err.contains("00000000000")
+        {
+            failures.push(format!("{args:?} with {text:?}: ok {ok}: {}", err.trim()));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn an_open_band_end_may_be_infinite_and_a_file_at_the_limits_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("open.toml"),
+        "[[gait]]\nparams = \"robust-0.8\"\nfrom = -inf\nto = inf\n",
+    )
+    .unwrap();
+    let (ok, _, err) = run(
+        &[
+            "schedule-walk",
+            "--schedule",
+            "open.toml",
+            "--steps",
+            "1",
+            "--no-files",
+        ],
+        d,
+    );
+    assert!(ok, "{err}");
+    // The ends of the ranges are allowed.
+    for args in [
+        &[
+            "walk",
+            "--no-files",
+            "--steps",
+            "1",
+            "--hip-force",
+            "-10000",
+        ][..],
+        &[
+            "walk",
+            "--no-files",
+            "--steps",
+            "1",
+            "--terrain",
+            "1",
+            "--push",
+            "1000",
+            "--push-at",
+            "1,0",
+        ],
+        &[
+            "walk",
+            "--no-files",
+            "--steps",
+            "1",
+            "--x-start",
+            "-10,10,0,1000,-1000,0",
+        ],
+    ] {
+        let (ok, _, err) = run(args, d);
+        assert!(ok, "{args:?}: {err}");
+    }
+}
+
+// --- Built-in names and files of the same name. ---
+
+#[test]
+fn a_built_in_name_beside_a_file_of_that_name_is_refused_as_ambiguous() {
+    const GAIT: &str = "[[gait]]\nparams = \"robust-0.8\"\n";
+    fail_table(&[
+        BadInput {
+            label: "schedule-walk: forced and ./forced",
+            files: &[("forced", GAIT)],
+            args: &["schedule-walk", "--steps", "1", "--no-files"],
+            needles: &["--schedule", "`forced`", "./forced"],
+        },
+        BadInput {
+            label: "schedule-walk --schedule forced and ./forced",
+            files: &[("forced", GAIT)],
+            args: &[
+                "schedule-walk",
+                "--schedule",
+                "forced",
+                "--steps",
+                "1",
+                "--no-files",
+            ],
+            needles: &["--schedule", "./forced"],
+        },
+        BadInput {
+            label: "transition: forced and ./forced",
+            files: &[("forced", GAIT)],
+            args: &["transition", "--steps", "1", "--iterations", "1"],
+            needles: &["--schedule", "./forced"],
+        },
+        BadInput {
+            label: "a schedule file's row beside a file of its name",
+            files: &[("sched.toml", GAIT), ("robust-0.8", "alpha = 1\n")],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "`params`", "line 2", "./robust-0.8"],
+        },
+        BadInput {
+            label: "a schedule file's preset beside a file of its name",
+            files: &[
+                ("sched.toml", "[[gait]]\nparams = \"vel-0.877-cycle\"\n"),
+                ("vel-0.877-cycle", ""),
+            ],
+            args: SCHEDULE,
+            needles: &["sched.toml", "gait 1", "./vel-0.877-cycle"],
+        },
+    ]);
+    // A path names the file.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("forced"), GAIT).unwrap();
+    let j = json(
+        &[
+            "schedule-walk",
+            "--schedule",
+            "./forced",
+            "--steps",
+            "1",
+            "--no-files",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(j["schedule"]["gaits"].as_array().unwrap().len(), 1, "{j:#}");
+}
+
+#[test]
+fn dwell_is_refused_with_switch_touchdown() {
+    fail_table(&[
+        BadInput {
+            label: "--dwell with --switch touchdown",
+            files: &[],
+            args: &[
+                "schedule-walk",
+                "--switch",
+                "touchdown",
+                "--dwell",
+                "20",
+                "--steps",
+                "1",
+                "--no-files",
+            ],
+            needles: &["--dwell", "--switch", "tick"],
+        },
+        BadInput {
+            label: "--dwell 50 (its default) with --switch touchdown",
+            files: &[],
+            args: &[
+                "schedule-walk",
+                "--dwell",
+                "50",
+                "--switch",
+                "touchdown",
+                "--steps",
+                "1",
+                "--no-files",
+            ],
+            needles: &["--dwell", "--switch"],
+        },
+    ]);
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &[
+            "schedule-walk",
+            "--switch",
+            "touchdown",
+            "--steps",
+            "1",
+            "--no-files",
+        ][..],
+        &[
+            "schedule-walk",
+            "--switch",
+            "tick",
+            "--dwell",
+            "20",
+            "--steps",
+            "1",
+            "--no-files",
+        ],
+    ] {
+        let (ok, _, err) = run(args, dir.path());
+        assert!(ok, "{args:?}: {err}");
+    }
+}
+
+// --- A closed stdout stops the work. ---
+
+#[cfg(unix)]
+#[test]
+fn a_command_whose_stdout_reader_goes_away_stops_at_once() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    // Each computes for well over 10 s before it prints its first line.
+    let cases: &[&[&str]] = &[
+        &["transition", "--quiet"],
+        &["schedule-walk", "--steps", "20000", "--no-files", "--quiet"],
+        &["mpc-walk", "--steps", "300", "--no-files", "--quiet"],
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    let mut failures = Vec::new();
+    for args in cases {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_biped"))
+            .current_dir(dir.path())
+            .args(*args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let clock = Instant::now();
+        // The reader goes away at once.
+        drop(child.stdout.take());
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break Some(s);
+            }
+            if clock.elapsed() > Duration::from_secs(5) {
+                let _ = child.kill();
+                let _ = child.wait();
+                break None;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let mut err = String::new();
+        if let Some(mut e) = child.stderr.take() {
+            use std::io::Read;
+            let _ = e.read_to_string(&mut err);
+        }
+        match status {
+            Some(s) if s.success() && err.trim().is_empty() => {}
+            other => failures.push(format!(
+                "{args:?}: {other:?} after {:?}: {err}",
+                clock.elapsed()
+            )),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

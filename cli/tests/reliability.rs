@@ -903,6 +903,22 @@ const fn flag(flag: &'static str, kind: Kind, base: &'static [&'static str]) -> 
     Flag { flag, kind, base }
 }
 
+const MPC_WALK: &[&str] = &["mpc-walk", "--no-files", "--steps", "1"];
+const SCHEDULE_WALK: &[&str] = &["schedule-walk", "--no-files", "--steps", "1"];
+const TRANSITION: &[&str] = &[
+    "transition",
+    "--alpha",
+    "0.2",
+    "--step-length",
+    "0.3",
+    "--horizon",
+    "0.4",
+    "--steps",
+    "1",
+    "--iterations",
+    "2",
+];
+
 /// Every numeric flag of every subcommand.
 const FLAGS: &[Flag] = &[
     flag("--q", Kind::Vector(3), EVAL),
@@ -986,7 +1002,163 @@ const FLAGS: &[Flag] = &[
     flag("--range", Kind::Range, SWEEP),
     flag("--shard", Kind::Shard, SWEEP),
     flag("--tolerance", Kind::Number, SWEEP),
+    flag("--gains", Kind::Vector(5), WALK),
+    flag("--x-start", Kind::Vector(6), WALK),
+    flag("--hip-force-ramp", Kind::Number, WALK),
+    flag("--noise-q", Kind::Vector(3), WALK),
+    flag("--plan-force", Kind::Number, ILQR_WALK),
+    flag("--x-start", Kind::Vector(6), ILQR_WALK),
+    flag("--push", Kind::Number, ILQR_WALK),
+    flag("--steps", Kind::Number, MPC_WALK),
+    flag("--horizon", Kind::Number, MPC_WALK),
+    flag("--rate", Kind::Number, MPC_WALK),
+    flag("--iterations", Kind::Number, MPC_WALK),
+    flag("--time-budget", Kind::Number, MPC_WALK),
+    flag("--plan-force", Kind::Number, MPC_WALK),
+    flag("--substeps", Kind::Number, MPC_WALK),
+    flag("--x-start", Kind::Vector(6), MPC_WALK),
+    flag("--hip-force", Kind::Number, MPC_WALK),
+    flag("--terrain", Kind::Number, MPC_WALK),
+    flag("--steps", Kind::Number, SCHEDULE_WALK),
+    flag("--dwell", Kind::Number, SCHEDULE_WALK),
+    flag("--band-sigmas", Kind::Number, SCHEDULE_WALK),
+    flag("--x-start", Kind::Vector(6), SCHEDULE_WALK),
+    flag("--hip-force", Kind::Number, SCHEDULE_WALK),
+    flag("--noise-dq", Kind::Vector(3), SCHEDULE_WALK),
+    flag("--hip-force", Kind::Number, TRANSITION),
+    flag("--x-start", Kind::Vector(6), TRANSITION),
+    flag("--alpha", Kind::List, TRANSITION),
+    flag("--step-length", Kind::List, TRANSITION),
+    flag("--horizon", Kind::List, TRANSITION),
+    flag("--clearance", Kind::Number, TRANSITION),
+    flag("--clearance-weight", Kind::Number, TRANSITION),
+    flag("--iterations", Kind::Number, TRANSITION),
+    flag("--steps", Kind::Number, TRANSITION),
+    flag("--show", Kind::Number, TRANSITION),
 ];
+
+/// A numeric key of a file, in the text of a file the command reads as `f.toml`.
+#[derive(Debug)]
+struct FileKey {
+    key: &'static str,
+    kind: Kind,
+    /// The file's text with the key set to a value.
+    file: fn(&str, &str) -> String,
+    args: &'static [&'static str],
+}
+
+/// An iLQR parameters file (vel-0.877-cycle's values, rounded) with `key` set to `value`.
+fn ilqr_file(key: &str, value: &str) -> String {
+    let mut keys = vec![
+        ("q0", "[-0.347, 0.402, 0.376]"),
+        ("dq0", "[0.714, -1.606, 5.751]"),
+        ("alpha", "0.379"),
+        ("step", "0.365"),
+        ("horizon", "0.415"),
+    ];
+    match keys.iter_mut().find(|(k, _)| *k == key) {
+        Some(kv) => kv.1 = value,
+        None => keys.push((key, value)),
+    }
+    keys.iter().map(|(k, v)| format!("{k} = {v}\n")).collect()
+}
+
+/// A schedule file of one gait with `key` set to `value`.
+fn schedule_file(key: &str, value: &str) -> String {
+    format!("[[gait]]\nparams = \"robust-0.8\"\n{key} = {value}\n")
+}
+
+const ILQR_FILE_WALK: &[&str] = &[
+    "ilqr-walk",
+    "--params",
+    "f.toml",
+    "--steps",
+    "1",
+    "--no-files",
+];
+const SCHEDULE_FILE_WALK: &[&str] = &[
+    "schedule-walk",
+    "--schedule",
+    "f.toml",
+    "--steps",
+    "1",
+    "--no-files",
+];
+
+const fn key(
+    key: &'static str,
+    kind: Kind,
+    file: fn(&str, &str) -> String,
+    args: &'static [&'static str],
+) -> FileKey {
+    FileKey {
+        key,
+        kind,
+        file,
+        args,
+    }
+}
+
+/// Every numeric key of the iLQR and the schedule files.
+const FILE_KEYS: &[FileKey] = &[
+    key("q0", Kind::Vector(3), ilqr_file, ILQR_FILE_WALK),
+    key("dq0", Kind::Vector(3), ilqr_file, ILQR_FILE_WALK),
+    key("alpha", Kind::Number, ilqr_file, ILQR_FILE_WALK),
+    key("step", Kind::Number, ilqr_file, ILQR_FILE_WALK),
+    key("horizon", Kind::Number, ilqr_file, ILQR_FILE_WALK),
+    key("hip_force", Kind::Number, ilqr_file, ILQR_FILE_WALK),
+    key("steps", Kind::Number, ilqr_file, ILQR_FILE_WALK),
+    key("from", Kind::Number, schedule_file, SCHEDULE_FILE_WALK),
+    key("to", Kind::Number, schedule_file, SCHEDULE_FILE_WALK),
+];
+
+/// Runs `k`'s command on its file with `value` (a TOML array for a vector): no panic, exit
+/// 0 or 1 within the limit, and exit 1 names the file and the key or the line.
+fn check_key(k: &FileKey, value: &str) -> Result<(), TestCaseError> {
+    let dir = tempfile::tempdir().unwrap();
+    let value = match k.kind {
+        Kind::Vector(_) => format!("[{value}]"),
+        _ => value.to_string(),
+    };
+    let text = (k.file)(k.key, &value);
+    std::fs::write(dir.path().join("f.toml"), &text).unwrap();
+    let r = run_in(dir.path(), k.args);
+    let shown = format!("{} with {text:?}", k.args.join(" "));
+    prop_assert!(!r.timed_out, "{}: still running after {:?}", shown, LIMIT);
+    prop_assert!(
+        !r.stderr.contains("panicked"),
+        "{}: panicked:\n{}",
+        shown,
+        r.stderr
+    );
+    prop_assert!(
+        matches!(r.code, Some(0) | Some(1)),
+        "{}: exit {:?}:\n{}",
+        shown,
+        r.code,
+        r.stderr
+    );
+    if r.code == Some(1) {
+        prop_assert!(
+            r.stderr.contains("f.toml")
+                && (r.stderr.contains(&format!("`{}", k.key)) || r.stderr.contains("line")),
+            "{}: the error does not name the file and the key or the line:\n{}",
+            shown,
+            r.stderr
+        );
+    }
+    Ok(())
+}
+
+#[test]
+fn every_numeric_file_key_takes_a_hostile_value() {
+    for (i, k) in FILE_KEYS.iter().enumerate() {
+        let v = fixed(k.kind, ROUND_ROBIN[(i + 3) % ROUND_ROBIN.len()]);
+        if let Err(e) = check_key(k, &v) {
+            panic!("{e}");
+        }
+    }
+}
 
 /// The command line of `f` with `value`.
 fn command_line(f: &Flag, value: &str) -> Vec<String> {
@@ -1174,6 +1346,13 @@ proptest! {
         failure_persistence: None,
         ..ProptestConfig::default()
     })]
+
+    #[test]
+    fn numeric_file_keys_take_generated_hostile_values(
+        (i, v) in (0..FILE_KEYS.len()).prop_flat_map(|i| (Just(i), value(FILE_KEYS[i].kind)))
+    ) {
+        check_key(&FILE_KEYS[i], &v)?;
+    }
 
     #[test]
     fn numeric_flags_take_generated_hostile_values(

@@ -112,6 +112,9 @@ BAD = [
     (dict(terrain_seed=1), "terrain_seed", "needs terrain"),
     (dict(hip_force_ramp=-1.0), "hip_force_ramp", "must be a finite number of seconds >= 0"),
     (dict(sample_dt=-1.0), "sample_dt", "must be a finite number > 0, got -1"),
+    (dict(switch="touchdown", dwell=20), "dwell/switch", "applies to switch tick"),
+    (dict(band_sigmas=1e308), "band_sigmas", "1e308 is outside the band margin's range"),
+    (dict(hip_force=1e308), "hip_force", "1e308 is outside the hip force's range"),
 ]
 
 

@@ -161,6 +161,13 @@ BAD = [
     (dict(terrain=-0.01), "terrain", "must be a finite height >= 0 in m, got -0.01"),
     (dict(terrain_seed=3), "terrain_seed", "needs terrain"),
     (dict(estimator="kalman"), "estimator", "unknown estimator `kalman`; the estimators are none, ekf"),
+    # Absurd magnitudes: the ranges of the README's Limits table.
+    (dict(hip_force=1e308), "hip_force", "1e308 is outside the hip force's range -10000 … 10000 N"),
+    (dict(noise_q=[1e308, 0.0, 0.0]), "noise_q", "value 1: 1e308 is outside the angle noise σ's range"),
+    (dict(dq0=[0.0, 0.0, 1e308]), "dq0", "value 3: 1e308 is outside the joint velocity's range"),
+    (dict(gains=[1e308, 179, 80, 4.65, 0.194]), "gains", "value 1: 1e308 is outside the controller gain's range"),
+    (dict(terrain=1e308), "terrain", "1e308 is outside the terrain amplitude's range 0 … 1 m"),
+    (dict(push=-1e308), "push", "-1e308 is outside the push's range"),
 ]
 
 
@@ -339,3 +346,20 @@ def test_the_filter_with_exact_sensors_walks():
     assert w.metrics["steady"]["velocity"] == pytest.approx(clean.metrics["steady"]["velocity"], rel=0.02)
     r = biped.walk(estimator="ekf", integrator="rk4", dt=0.0005, steps=5, sample_dt=None)
     assert r.completed and r.integrator.startswith("rk4")
+
+
+@pytest.mark.parametrize("walker", ["walk", "ilqr_walk", "mpc_walk", "schedule_walk"])
+def test_a_walk_says_whether_its_push_acted(walker):
+    """push_delivered and push_missed, as the walking commands' JSON gives them."""
+    run = getattr(biped, walker)
+    kw = dict(steps=2, sample_dt=None)
+    quiet = run(**kw)
+    assert quiet.push_delivered is None and quiet.push_missed is None
+    early = run(push=-0.5, push_at=[2, 0.05], **kw)
+    assert early.push_delivered is True and early.push_missed is None
+    # Every gait's step lasts well under 1.5 s: the walk passes the push's time by.
+    late = run(push=-0.5, push_at=[2, 1.5], **kw)
+    assert late.push_delivered is False
+    assert late.push_missed.startswith("step 2 ended at impact"), late.push_missed
+    # A push that never acted changed nothing.
+    assert np.array_equal(late.steps["duration"], quiet.steps["duration"])

@@ -5,7 +5,7 @@
 
 use anyhow::{Context, Result};
 use biped_app::transition::TransitionRequest;
-use biped_control::transition::FollowUp;
+use biped_control::transition::{FollowUp, TransitionResult};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::choice::Player;
@@ -108,6 +108,41 @@ fn number(v: f64) -> String {
     }
 }
 
+/// A candidate's line of the table; a number that is not finite is a `-`, and the line ends
+/// with the reason, never `inf` or `NaN`.
+fn candidate_row(r: &TransitionResult) -> String {
+    let c = r.candidate;
+    let (t, x) = r.touchdown.map_or(("-".into(), "-".into()), |[t, x]| {
+        (format!("{t:.3}"), format!("{x:.3}"))
+    });
+    let shown = |v: f64, digits: usize| {
+        if v.is_finite() {
+            format!("{v:.digits$}")
+        } else {
+            "-".into()
+        }
+    };
+    let flagged = match r.not_finite.len() {
+        0 => String::new(),
+        1 => format!("; the solution's {} is not finite", r.not_finite[0]),
+        _ => format!(
+            "; the solution's {} are not finite",
+            r.not_finite.join(", ")
+        ),
+    };
+    format!(
+        "{:>6.2} {:>6.2} {:>6.2} {:>5} {:>9} {:>9} {t:>8} {x:>8}  {:>5}  {}{flagged}",
+        c.alpha,
+        c.step,
+        c.horizon,
+        r.iterations,
+        shown(r.cost, 2),
+        shown(r.z_lowest, 4),
+        r.steps_walked,
+        r.outcome
+    )
+}
+
 pub fn run(a: Args) -> Result<()> {
     let x_start = a
         .x_start
@@ -193,49 +228,73 @@ pub fn run(a: Args) -> Result<()> {
         )?;
     }
     for r in &order[..show] {
-        let c = r.candidate;
-        let (t, x) = r.touchdown.map_or(("-".into(), "-".into()), |[t, x]| {
-            (format!("{t:.3}"), format!("{x:.3}"))
-        });
-        // A number that is not finite is said so, never printed as `inf` or `NaN`.
-        let shown = |v: f64, digits: usize| {
-            if v.is_finite() {
-                format!("{v:.digits$}")
-            } else {
-                "-".into()
-            }
-        };
-        let flagged = if r.not_finite.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; the solution's {} not finite",
-                r.not_finite.join(", ")
-                    + if r.not_finite.len() == 1 {
-                        " is"
-                    } else {
-                        " are"
-                    }
-            )
-        };
-        outln!(
-            "{:>6.2} {:>6.2} {:>6.2} {:>5} {:>9} {:>9} {t:>8} {x:>8}  {:>5}  {}{flagged}",
-            c.alpha,
-            c.step,
-            c.horizon,
-            r.iterations,
-            shown(r.cost, 2),
-            shown(r.z_lowest, 4),
-            r.steps_walked,
-            r.outcome
-        )?;
+        outln!("{}", candidate_row(r))?;
     }
     Ok(())
 }
 
 #[cfg(test)]
 mod tests {
-    use super::number;
+    use super::{candidate_row, number};
+    use biped_control::transition::{Candidate, TransitionResult};
+    use biped_sim::Outcome;
+
+    #[test]
+    fn a_number_that_is_not_finite_is_said_so() {
+        let finite = TransitionResult {
+            candidate: Candidate {
+                alpha: 0.2,
+                step: 0.3,
+                horizon: 0.4,
+            },
+            iterations: 3,
+            cost: 12.5,
+            feasible: true,
+            z_lowest: 0.01,
+            landing: [0.3, 0.0],
+            touchdown: None,
+            plan_walks: false,
+            steps_walked: 1,
+            outcome: Outcome::Completed { steps: 1 },
+            x_plus: None,
+            not_finite: vec![],
+        };
+        let row = candidate_row(&finite);
+        assert!(row.contains("12.50") && row.contains("0.0100"), "{row}");
+        assert!(!row.contains("not finite"), "{row}");
+        let cases: [(f64, f64, &[&str], &str); 3] = [
+            (
+                f64::NEG_INFINITY,
+                0.01,
+                &["cost"],
+                "the solution's cost is not finite",
+            ),
+            (
+                f64::NAN,
+                0.01,
+                &["cost"],
+                "the solution's cost is not finite",
+            ),
+            (
+                f64::INFINITY,
+                f64::NAN,
+                &["cost", "z_lowest"],
+                "the solution's cost, z_lowest are not finite",
+            ),
+        ];
+        for (cost, z, names, said) in cases {
+            let r = TransitionResult {
+                cost,
+                z_lowest: z,
+                not_finite: names.to_vec(),
+                ..finite.clone()
+            };
+            let row = candidate_row(&r);
+            assert!(row.ends_with(said), "{row}");
+            let lower = row.to_lowercase();
+            assert!(!lower.contains("inf") && !lower.contains("nan"), "{row}");
+        }
+    }
 
     #[test]
     fn numbers_read_as_written() {
