@@ -128,7 +128,7 @@ pub fn start_state(x_start: Option<[f64; 6]>) -> Result<Option<State>, RequestEr
 }
 
 /// The angles (the first three values) and the velocities (the last three) of the state `x`
-/// of `field` within their [`limits`](biped_sim::limits).
+/// of `field` within their [`limits`].
 pub fn state_within(field: Field, x: &[f64; 6]) -> Result<(), RequestError> {
     within_each(field, &limits::ANGLE, &[x[0], x[1], x[2]])?;
     for (i, v) in x[3..].iter().enumerate() {
