@@ -359,8 +359,9 @@ impl IlqrParams {
                 "alpha" | "q0[0]" | "q0[1]" | "q0[2]" => limits::ANGLE,
                 "step" => limits::STEP_LENGTH,
                 "hip_force" => limits::HIP_FORCE,
-                "horizon" => continue,
-                _ => limits::ANGULAR_VELOCITY,
+                "dq0[0]" | "dq0[1]" | "dq0[2]" => limits::ANGULAR_VELOCITY,
+                // The horizon's own bounds follow.
+                _ => continue,
             };
             limit.check(v).map_err(|m| (k.to_string(), m))?;
         }
