@@ -184,7 +184,7 @@ pub enum Field {
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 84] = [
+    pub const ALL: [Field; 86] = [
         Field::Row,
         Field::Params,
         Field::Steps,
