@@ -131,6 +131,13 @@ pub enum AppError {
         /// What was wrong.
         message: String,
     },
+    /// A state at which the impact map is singular (A₊ cannot be solved).
+    SingularImpact {
+        /// The angles q⁻ (rad).
+        q: [f64; 3],
+    },
+    /// The integrator study that could not write its phase portraits.
+    Study(biped_sim::study::StudyError),
 }
 
 impl From<RequestError> for AppError {
@@ -219,6 +226,11 @@ impl AppError {
                 Some(c) => format!("{c}: {message}"),
                 None => message.clone(),
             },
+            AppError::SingularImpact { q } => format!(
+                "the impact map is singular at q = {:?}",
+                nalgebra::Vector3::from(*q)
+            ),
+            AppError::Study(e) => chain(e),
         }
     }
 }

@@ -118,7 +118,8 @@ pub enum Field {
     Criterion,
     /// The target of one tune.
     Target,
-    /// The criterion of a sweep over a range of targets.
+    /// A sweep: the criterion of one over a range of targets (`tune`), or the impact's
+    /// kinetic-energy loss over the step (`impact`).
     Sweep,
     /// A tune's start point (a row or a parameters file); the CLI's `--from`, since `from` is a keyword in Python.
     Start,
@@ -180,11 +181,17 @@ pub enum Field {
     Frequency,
     /// What a gait minimises.
     Minimize,
+    /// Joint angles of one state (`eval`), or just before an impact (`impact`).
+    Q,
+    /// Joint velocities of one state (`eval`), or just before an impact (`impact`).
+    Dq,
+    /// Hip torques.
+    U,
 }
 
 impl Field {
     /// Every field.
-    pub const ALL: [Field; 86] = [
+    pub const ALL: [Field; 89] = [
         Field::Row,
         Field::Params,
         Field::Steps,
@@ -271,6 +278,9 @@ impl Field {
         Field::Then,
         Field::Frequency,
         Field::Minimize,
+        Field::Q,
+        Field::Dq,
+        Field::U,
     ];
 
     /// The Python keyword (`noise_q`), also the placeholder `{noise_q}` in messages.
@@ -362,6 +372,9 @@ impl Field {
             Field::Clearance => "clearance",
             Field::ClearanceWeight => "clearance_weight",
             Field::Then => "then",
+            Field::Q => "q",
+            Field::Dq => "dq",
+            Field::U => "u",
         }
     }
 
@@ -455,6 +468,9 @@ impl Field {
             Field::Clearance => "--clearance",
             Field::ClearanceWeight => "--clearance-weight",
             Field::Then => "--then",
+            Field::Q => "--q",
+            Field::Dq => "--dq",
+            Field::U => "--u",
         }
     }
 }

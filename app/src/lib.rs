@@ -16,6 +16,10 @@
 //!   bifurcations;
 //! * [`gait_design`]: the standard controller tuned at a fixed point of its step map, stable
 //!   by constraint, from the seeds nearest the target (the direct method);
+//! * [`eval`]: `biped eval`, the dynamics terms of eq 18 at one state;
+//! * [`impact`]: `biped impact`, the impact map of eqs 19–28 and its kinetic-energy loss
+//!   swept over the step (§2.3);
+//! * [`integrators`]: `biped integrators`, the integrator study of §2.5;
 //! * [`tracking`]: how a walk follows its plan (impact timing, limit-cycle residuals);
 //! * [`walk`]: `biped walk`, hybrid walking with the standard controller (report §2.4–2.6);
 //! * [`ilqr_walk`]: `biped ilqr-walk`, the iLQR controller (eq 40) on the hybrid simulator;
@@ -41,11 +45,14 @@ pub mod catalogue;
 pub mod continuation;
 pub mod cycle;
 pub mod error;
+pub mod eval;
 pub mod field;
 pub mod gait;
 pub mod gait_design;
 pub mod ilqr_tune;
 pub mod ilqr_walk;
+pub mod impact;
+pub mod integrators;
 mod json;
 pub mod model;
 pub mod mpc_walk;

@@ -25,18 +25,6 @@ pub fn vector<const N: usize>(flag: &str, text: &str) -> Result<SVector<f64, N>>
     Ok(v)
 }
 
-/// Resolves `--model`: a generated model's name, or a model file whose parameters equal
-/// those of a generated model. Returns the model's name.
-pub fn model(arg: Option<&str>) -> Result<&'static str> {
-    model_from("--model", arg)
-}
-
-/// [`model`] for a value that came from `origin` (a flag, or a key of a file), which the
-/// errors name.
-pub fn model_from(origin: &str, arg: Option<&str>) -> Result<&'static str> {
-    biped_app::model::resolve(arg).map_err(|e| anyhow::anyhow!(e.message(origin)))
-}
-
 /// A clap value parser of whole numbers in `min..=max`, whose errors state the rule (clap's
 /// own says only "invalid digit found in string" for `-1`).
 pub fn whole_in(

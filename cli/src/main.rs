@@ -197,6 +197,24 @@ mod parity {
     }
 
     #[test]
+    fn eval_options_are_the_eval_requests_fields() {
+        same_options("eval", biped_app::eval::EvalRequest::FIELDS);
+    }
+
+    #[test]
+    fn impact_options_are_the_impact_requests_fields() {
+        same_options("impact", biped_app::impact::ImpactRequest::FIELDS);
+    }
+
+    #[test]
+    fn integrators_options_are_the_integrators_requests_fields() {
+        same_options(
+            "integrators",
+            biped_app::integrators::IntegratorsRequest::FIELDS,
+        );
+    }
+
+    #[test]
     fn walk_options_are_the_walk_requests_fields() {
         same_options("walk", biped_app::walk::WalkRequest::FIELDS);
     }

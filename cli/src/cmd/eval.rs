@@ -1,12 +1,10 @@
-//! `biped eval`: the dynamics terms at one state (report eq 18).
+//! `biped eval`: the dynamics terms at one state (report eq 18), computed by biped_app's
+//! `EvalRequest`.
 
 use crate::{args, output};
 use anyhow::Result;
-use biped_dynamics::dynamics::{actuation, forward_dynamics};
-use biped_dynamics::model::point;
-use biped_dynamics::{with_model, Model, Trig};
-use nalgebra::{Vector2, Vector3};
-use serde_json::json;
+use biped_app::eval::EvalRequest;
+use nalgebra::SVector;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -33,56 +31,39 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let q: Vector3<f64> = args::vector("--q", &a.q)?;
-    let dq: Vector3<f64> = args::vector("--dq", &a.dq)?;
-    let u: Vector2<f64> = args::vector("--u", &a.u)?;
-    let name = args::model(a.model.as_deref())?;
-    with_model!(name, M => report::<M>(&q, &dq, &u, a.json)).expect("resolved model")
+    let request = EvalRequest {
+        q: array(args::vector("--q", &a.q)?),
+        dq: array(args::vector("--dq", &a.dq)?),
+        u: Some(array(args::vector("--u", &a.u)?)),
+        model: a.model,
+    };
+    let r = request.run()?;
+    if a.json {
+        outln!("{}", serde_json::to_string_pretty(&r)?)?;
+        return Ok(());
+    }
+    outln!("model {} ({})", r.model, r.source)?;
+    outln!("M(q) =\n{}", output::table(&r.m))?;
+    outln!("C(q, q̇) =\n{}", output::table(&r.c))?;
+    outln!("G(q) =\n{}", output::table(&[r.g]))?;
+    outln!("B =\n{}", output::table(&r.b))?;
+    outln!("q̈ = M⁻¹(B u − C q̇ − G) =\n{}", output::table(&[r.ddq]))?;
+    outln!(
+        "kinetic energy T = {:.6} J, potential energy V = {:.6} J",
+        r.kinetic,
+        r.potential
+    )?;
+    outln!(
+        "swing foot (x, z) = ({:.6}, {:.6}) m, hip (x, z) = ({:.6}, {:.6}) m",
+        r.r_swf[0],
+        r.r_swf[1],
+        r.r_hip[0],
+        r.r_hip[1]
+    )?;
+    Ok(())
 }
 
-fn report<M: Model>(
-    q: &Vector3<f64>,
-    dq: &Vector3<f64>,
-    u: &Vector2<f64>,
-    as_json: bool,
-) -> Result<()> {
-    let tr = Trig::new(q);
-    let m = M::mass_matrix(&tr);
-    let c = M::coriolis(&tr, dq);
-    let g = M::gravity(&tr);
-    let b = actuation();
-    let ddq = forward_dynamics::<M>(q, dq, u);
-    let t = M::kinetic_energy(&tr, dq);
-    let v = M::potential_energy(&tr);
-    let pts = M::points(&tr);
-    let (swf, hip) = (pts[point::SWING_FOOT], pts[point::HIP]);
-    if as_json {
-        let j = json!({
-            "model": M::NAME,
-            "M": output::rows(&m), "C": output::rows(&c), "G": output::vec(&g),
-            "B": output::rows(&b), "ddq": output::vec(&ddq),
-            "kinetic": t, "potential": v,
-            "r_swf": output::vec(&swf), "r_hip": output::vec(&hip),
-        });
-        outln!("{}", serde_json::to_string_pretty(&j)?)?;
-    } else {
-        outln!("model {} ({})", M::NAME, M::SOURCE)?;
-        outln!("M(q) =\n{}", output::text(&m))?;
-        outln!("C(q, q̇) =\n{}", output::text(&c))?;
-        outln!("G(q) =\n{}", output::text(&g.transpose()))?;
-        outln!("B =\n{}", output::text(&b))?;
-        outln!(
-            "q̈ = M⁻¹(B u − C q̇ − G) =\n{}",
-            output::text(&ddq.transpose())
-        )?;
-        outln!("kinetic energy T = {t:.6} J, potential energy V = {v:.6} J")?;
-        outln!(
-            "swing foot (x, z) = ({:.6}, {:.6}) m, hip (x, z) = ({:.6}, {:.6}) m",
-            swf[0],
-            swf[1],
-            hip[0],
-            hip[1]
-        )?;
-    }
-    Ok(())
+/// The entries of a parsed vector.
+pub(crate) fn array<const N: usize>(v: SVector<f64, N>) -> [f64; N] {
+    std::array::from_fn(|i| v[i])
 }

@@ -1,12 +1,11 @@
-//! `biped impact`: the impact map of eqs 19–28, and the KE-loss sweep of §2.3 question 3.
+//! `biped impact`: the impact map of eqs 19–28, and the KE-loss sweep of §2.3 question 3,
+//! computed by biped_app's `ImpactRequest`; the sweep's CSV and plot written here.
 
+use crate::cmd::eval::array;
 use crate::{args, output};
-use anyhow::{bail, Context, Result};
-use biped_dynamics::dynamics::{impact, kinetic_energy, potential_energy};
-use biped_dynamics::{with_model, Model};
-use nalgebra::Vector3;
+use anyhow::{Context, Result};
+use biped_app::impact::{ImpactReport, ImpactRequest, ImpactRun, ImpactSweep};
 use plotters::prelude::*;
-use serde_json::json;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -38,69 +37,50 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let name = args::model(a.model.as_deref())?;
+    let request = ImpactRequest {
+        q: a.q
+            .as_deref()
+            .map(|s| args::vector("--q", s))
+            .transpose()?
+            .map(array),
+        dq: a
+            .dq
+            .as_deref()
+            .map(|s| args::vector("--dq", s))
+            .transpose()?
+            .map(array),
+        sweep: a.sweep,
+        model: a.model,
+    };
+    let prepared = request.prepare()?;
     if a.sweep {
-        return with_model!(name, M => sweep::<M>(&a.out, a.json)).expect("resolved model");
+        crate::files::probe_dir("--out", &a.out)?;
     }
-    use std::f64::consts::PI;
-    let q = match &a.q {
-        Some(s) => args::vector("--q", s)?,
-        None => Vector3::new(PI / 6.0, -PI / 6.0, PI / 10.0),
-    };
-    let dq = match &a.dq {
-        Some(s) => args::vector("--dq", s)?,
-        None => Vector3::new(1.0, 0.2, 0.0),
-    };
-    with_model!(name, M => single::<M>(&q, &dq, a.json)).expect("resolved model")
+    match prepared.run()? {
+        ImpactRun::Single(r) => single(&r, a.json),
+        ImpactRun::Sweep(s) => sweep(&s, &a.out, a.json),
+    }
 }
 
-/// Kinetic energy lost at impact, in percent.
-pub(crate) fn loss<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>) -> Option<(f64, f64, f64)> {
-    let i = impact::<M>(q, dq)?;
-    let before = kinetic_energy::<M>(q, dq);
-    let after = kinetic_energy::<M>(&i.q_plus, &i.dq_plus);
-    Some((before, after, 100.0 * (before - after) / before))
-}
-
-fn single<M: Model>(q: &Vector3<f64>, dq: &Vector3<f64>, as_json: bool) -> Result<()> {
-    let Some(i) = impact::<M>(q, dq) else {
-        bail!("the impact map is singular at q = {q:?}");
-    };
-    let (before, after, pct) = loss::<M>(q, dq).expect("impact exists");
-    let (v_before, v_after) = (potential_energy::<M>(q), potential_energy::<M>(&i.q_plus));
+fn single(r: &ImpactReport, as_json: bool) -> Result<()> {
     if as_json {
-        let j = json!({
-            "model": M::NAME,
-            "q_plus": output::vec(&i.q_plus), "dq_plus": output::vec(&i.dq_plus),
-            "A_minus": output::rows(&i.a_minus), "A_plus": output::rows(&i.a_plus),
-            "ke_before": before, "ke_after": after, "ke_loss_percent": pct,
-            "pe_before": v_before, "pe_after": v_after,
-        });
-        outln!("{}", serde_json::to_string_pretty(&j)?)?;
-    } else {
-        outln!("model {}", M::NAME)?;
-        outln!("q⁺ = {:?}", i.q_plus.as_slice())?;
-        outln!("q̇⁺ = A₊⁻¹ A₋ q̇⁻ = {:?}", i.dq_plus.as_slice())?;
-        outln!("A₋(q⁻) =\n{}", output::text(&i.a_minus))?;
-        outln!("A₊(q⁺) =\n{}", output::text(&i.a_plus))?;
-        outln!("kinetic energy {before:.6} J → {after:.6} J: {pct:.2} % lost at impact")?;
-        outln!("potential energy {v_before:.6} J → {v_after:.6} J (unchanged when both feet are on the ground)")?;
+        outln!("{}", serde_json::to_string_pretty(r)?)?;
+        return Ok(());
     }
+    let (before, after, pct) = (r.ke_before, r.ke_after, r.ke_loss_percent);
+    let (v_before, v_after) = (r.pe_before, r.pe_after);
+    outln!("model {}", r.model)?;
+    outln!("q⁺ = {:?}", r.q_plus)?;
+    outln!("q̇⁺ = A₊⁻¹ A₋ q̇⁻ = {:?}", r.dq_plus)?;
+    outln!("A₋(q⁻) =\n{}", output::table(&r.a_minus))?;
+    outln!("A₊(q⁺) =\n{}", output::table(&r.a_plus))?;
+    outln!("kinetic energy {before:.6} J → {after:.6} J: {pct:.2} % lost at impact")?;
+    outln!("potential energy {v_before:.6} J → {v_after:.6} J (unchanged when both feet are on the ground)")?;
     Ok(())
 }
 
-fn sweep<M: Model>(out: &Path, as_json: bool) -> Result<()> {
-    crate::files::probe_dir("--out", out)?;
-    let dq = Vector3::new(1.0, 0.2, 0.0);
-    let n = 181;
-    let mut rows = Vec::with_capacity(n);
-    for k in 0..n {
-        let alpha = std::f64::consts::FRAC_PI_4 * k as f64 / (n - 1) as f64;
-        let q = Vector3::new(alpha, -alpha, 0.0);
-        let step = 2.0 * M::PARAMS.lengths[0] * alpha.sin();
-        let pct = loss::<M>(&q, &dq).map(|l| l.2).unwrap_or(f64::NAN);
-        rows.push((alpha, step, pct));
-    }
+fn sweep(s: &ImpactSweep, out: &Path, as_json: bool) -> Result<()> {
+    let rows: Vec<(f64, f64, f64)> = s.points().collect();
     let csv = out.join("impact_sweep.csv");
     let mut text = String::from("alpha_rad,step_length_m,ke_loss_percent\n");
     for (a, s, p) in &rows {
@@ -111,12 +91,7 @@ fn sweep<M: Model>(out: &Path, as_json: bool) -> Result<()> {
     let svg = out.join("impact_sweep.svg");
     plot(&svg, &rows).with_context(|| format!("cannot draw {}", svg.display()))?;
     if as_json {
-        let j = json!({
-            "model": M::NAME, "csv": csv, "svg": svg,
-            "alpha": rows.iter().map(|r| r.0).collect::<Vec<_>>(),
-            "ke_loss_percent": rows.iter().map(|r| r.2).collect::<Vec<_>>(),
-        });
-        outln!("{}", serde_json::to_string_pretty(&j)?)?;
+        outln!("{}", serde_json::to_string_pretty(&s.json(&csv, &svg))?)?;
     } else {
         for (a, s, p) in rows.iter().step_by(20) {
             outln!("α = {a:.4} rad  step {s:.3} m  KE loss {p:6.2} %")?;

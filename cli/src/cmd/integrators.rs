@@ -1,7 +1,8 @@
-//! `biped integrators`: the integrator study of report §2.5 on the undamped oscillator.
+//! `biped integrators`: the integrator study of report §2.5 on the undamped oscillator
+//! (biped_app's `IntegratorsRequest`).
 
 use anyhow::Result;
-use biped_sim::study::integrator_study;
+use biped_app::integrators::IntegratorsRequest;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -16,7 +17,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     crate::files::probe_dir("--out", &a.out)?;
-    let report = integrator_study(Some(&a.out))?;
+    let report = IntegratorsRequest.run(Some(&a.out))?;
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {

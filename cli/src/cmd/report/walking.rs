@@ -29,7 +29,7 @@ pub fn impact_section(b: &Budget) -> Result<Section> {
     let q = Vector3::new(PI / 6.0, -PI / 6.0, PI / 10.0);
     let dq = Vector3::new(1.0, 0.2, 0.0);
     let (before, after, pct) =
-        crate::cmd::impact::loss::<M>(&q, &dq).context("the impact map is singular")?;
+        biped_app::impact::loss::<M>(&q, &dq).context("the impact map is singular")?;
     let q_plus = impact::<M>(&q, &dq)
         .context("the impact map is singular")?
         .q_plus;
@@ -40,7 +40,7 @@ pub fn impact_section(b: &Budget) -> Result<Section> {
             let alpha = FRAC_PI_4 * k as f64 / (n - 1) as f64;
             let q = Vector3::new(alpha, -alpha, 0.0);
             let step = 2.0 * M::PARAMS.lengths[0] * alpha.sin();
-            let pct = crate::cmd::impact::loss::<M>(&q, &dq).map_or(f64::NAN, |l| l.2);
+            let pct = biped_app::impact::loss::<M>(&q, &dq).map_or(f64::NAN, |l| l.2);
             (alpha, step, pct)
         })
         .collect();
