@@ -188,7 +188,7 @@ def walk(
 
 def request_fields(function: str) -> List[str]:
     """The keywords of ``function`` (``"walk"``, ``"ilqr_walk"``, ``"mpc_walk"``,
-    ``"schedule_walk"``): the fields of its request in the application layer, every one of
+    ``"schedule_walk"``, ``"continue_branch"``, ``"eval"``, …): the fields of its request in the application layer, every one of
     which it takes."""
 
 class FixedPointTune:
@@ -968,3 +968,60 @@ def robustness(
     instead: noise, hip force, pushes and terrain for each controller at ``gaits`` (0.88,
     0.8), with ``estimator`` none, ekf or both, and the unperturbed walk on the plant
     ``mismatch`` (default heavy_torso). Returns ``biped robustness --json`` as a dict."""
+
+def eval(
+    q: ArrayLike,
+    dq: ArrayLike,
+    *,
+    u: Optional[ArrayLike] = None,
+    model: Optional[str] = None,
+) -> Dict[str, Any]:
+    """The dynamics terms of report eq 18 at one state, as ``biped eval`` computes them (the
+    keywords are the fields of its request, :func:`request_fields`): angles ``q`` (rad),
+    velocities ``dq`` (rad/s), hip torques ``u`` (N·m, default zero) on ``model`` (default
+    ``three_link``). Returns a dict: ``M``, ``C`` ``(3, 3)``, ``G``, ``ddq`` ``(3,)``, ``B``
+    ``(3, 2)``, ``kinetic`` and ``potential`` (J), ``r_hip`` and ``r_swf`` (the hip's and the
+    swing foot's (x, z), m) and ``model``. For batches of states, :class:`Model`."""
+
+def impact(
+    q: Optional[ArrayLike] = None,
+    dq: Optional[ArrayLike] = None,
+    *,
+    sweep: bool = False,
+    model: Optional[str] = None,
+) -> Dict[str, Any]:
+    """The impact map of report eqs 19–28 at the pre-impact state ``q``, ``dq`` (default the
+    report's, (π/6, −π/6, π/10) and (1, 0.2, 0)), as ``biped impact`` computes it: a dict of
+    ``q_plus``, ``dq_plus`` ``(3,)``, ``A_minus``, ``A_plus`` ``(3, 3)``, ``ke_before``,
+    ``ke_after`` (J), ``ke_loss_percent``, ``pe_before``, ``pe_after`` (J) and ``model``. With
+    ``sweep`` (no ``q`` nor ``dq`` then), the loss over q⁻ = (α, −α, 0), α ∈ [0, π/4],
+    q̇⁻ = (1, 0.2, 0) (§2.3 question 3): ``alpha``, ``step_length`` (m) and
+    ``ke_loss_percent`` ``(181,)`` (NaN where the map is singular). A singular map raises
+    ValueError."""
+
+def integrators() -> Dict[str, Any]:
+    """The integrator study of report §2.5 (q'' = −ω² q; explicit and semi-implicit Euler,
+    RK4, Dormand–Prince at two steps), as ``biped integrators --json`` reports it but without
+    the phase portraits: ``omega``, ``q0``, ``v0``, ``duration``, ``adaptive_rtol``,
+    ``adaptive_atol`` and ``rows`` (per method and ``dt``: ``mse``, ``mse_q``, ``mse_v``,
+    ``max_error``, ``energy_drift``, ``n_rhs``, ``n_steps``, ``n_rejected``, …)."""
+
+def continue_branch(
+    row: Optional[str] = None,
+    *,
+    params: Union[PathLike, "Tuned", None] = None,
+    parameter: Optional[str] = None,
+    range: Union[str, Tuple[float, float], None] = None,
+    step: Optional[float] = None,
+) -> Dict[str, Any]:
+    """A standard-controller gait's family in one parameter, as ``biped continue`` computes it
+    (``continue`` is a keyword in Python): the gait of ``row`` (a Table 1 row, default
+    ``velocity-0.9``) or ``params`` (a parameters file or a :class:`Tuned` result), its fixed
+    point continued by pseudo-arclength in ``parameter`` (``kp1``, ``kp2``, ``kd1``, ``kd2``,
+    ``alpha`` or ``hip_force``, N; required) over ``range`` (``"A:B"`` or ``(A, B)``, holding
+    the gait's own value; required), the first arclength step ``step`` in units of the range
+    (default 0.02). Returns ``biped continue --json`` as a dict: ``gait``, ``parameter``,
+    ``start``, ``range``, and the branches ``down`` and ``up`` (None where the start is that
+    end), each with its ``points`` (``lambda``, ``x``, ``multipliers``, ``spectral_radius``,
+    ``velocity``, ``frequency``, ``step_length``), its ``events`` (``kind``: fold,
+    period-doubling, neimark-sacker; ``point``, ``bracket``) and its ``end`` (why it stopped)."""

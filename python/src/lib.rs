@@ -1,5 +1,6 @@
 //! Python bindings of the three-link biped (`import biped`): the generated dynamics
-//! ([`model`]), hybrid walking with the standard controller ([`walk`]), its tuning
+//! ([`model`]; and as `biped eval`, `impact` and `integrators` give them, [`dynamics`]), a
+//! gait's family in one parameter ([`continuation`]), hybrid walking with the standard controller ([`walk`]), its tuning
 //! ([`tune`]), the report's optimal-control problem ([`ocp`]), walking with the iLQR
 //! controller ([`ilqr`]), the MPC ([`mpc`]), the force schedule ([`schedule`]), the entry into
 //! its gaits ([`transition`]), the limit-cycle analysis of a gait ([`cycle`]) and the
@@ -7,7 +8,9 @@
 //! its messages as `ValueError`s.
 
 mod arrays;
+mod continuation;
 mod cycle;
+mod dynamics;
 mod error;
 mod ilqr;
 mod model;
@@ -43,6 +46,16 @@ const REQUESTS: &[(&str, &[biped_app::Field])] = &[
     (
         "transition",
         biped_app::transition::TransitionRequest::FIELDS,
+    ),
+    ("eval", biped_app::eval::EvalRequest::FIELDS),
+    ("impact", biped_app::impact::ImpactRequest::FIELDS),
+    (
+        "integrators",
+        biped_app::integrators::IntegratorsRequest::FIELDS,
+    ),
+    (
+        "continue_branch",
+        biped_app::continuation::ContinueRequest::FIELDS,
     ),
 ];
 
@@ -100,5 +113,9 @@ fn biped(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(schedule::schedule_walk, m)?)?;
     m.add_function(wrap_pyfunction!(transition::transition, m)?)?;
     m.add_function(wrap_pyfunction!(robustness::robustness, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics::eval, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics::impact, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics::integrators, m)?)?;
+    m.add_function(wrap_pyfunction!(continuation::continue_branch, m)?)?;
     Ok(())
 }
