@@ -140,10 +140,10 @@ impl ContinueRequest {
             .into());
         }
         let seed = settle::<M>(&params, 0.0)
-            .map_err(|outcome| AppError::Unfit {
+            .map_err(|failure| AppError::Unfit {
                 field: Field::Row,
                 message: format!(
-                "{label} does not walk {SEED_STEPS} steps ({outcome}): a family starts at a gait"
+                "{label} does not walk {SEED_STEPS} steps ({failure}): a family starts at a gait"
             ),
             })?
             .0;
@@ -151,17 +151,16 @@ impl ContinueRequest {
             step,
             ..ContinuationSettings::default()
         };
-        let unfit = |m: String| AppError::Unfit {
-            field: Field::Row,
-            message: format!("{label}: {m}"),
-        };
         let branch = |to: f64| -> Result<Option<Branch>, AppError> {
             if to == start {
                 return Ok(None);
             }
             continue_branch::<M>(&seed, analysis_config(0.0), parameter, to, &settings)
                 .map(Some)
-                .map_err(unfit)
+                .map_err(|error| AppError::Branch {
+                    gait: label.clone(),
+                    error,
+                })
         };
         Ok(ContinueReport {
             gait: label.clone(),

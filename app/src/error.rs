@@ -138,6 +138,13 @@ pub enum AppError {
     },
     /// The integrator study that could not write its phase portraits.
     Study(biped_sim::study::StudyError),
+    /// A gait's family whose continuation failed at a point.
+    Branch {
+        /// The gait's label.
+        gait: String,
+        /// What failed.
+        error: biped_control::continuation::ContinuationError,
+    },
 }
 
 impl From<RequestError> for AppError {
@@ -231,6 +238,7 @@ impl AppError {
                 nalgebra::Vector3::from(*q)
             ),
             AppError::Study(e) => chain(e),
+            AppError::Branch { gait, error } => format!("{gait}: {error}"),
         }
     }
 }

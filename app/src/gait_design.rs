@@ -59,16 +59,30 @@ pub fn catalogue_seeds() -> Vec<(String, WalkParams)> {
     v
 }
 
+/// Why a gait does not settle.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettleError {
+    /// The walk's configuration (the hip force).
+    #[error("{0}")]
+    Config(biped_sim::WalkError),
+    /// The walk that does not complete [`SEED_STEPS`] steps: its outcome.
+    #[error("{0}")]
+    Walk(biped_sim::Outcome),
+}
+
 /// The gait `p` walked [`SEED_STEPS`] steps under `hip_force`: its parameters from the last
-/// post-impact state (near its cycle), with the walk's metrics; the walk's outcome in words
-/// when it does not complete them.
-pub fn settle<M: Model>(p: &WalkParams, hip_force: f64) -> Result<(WalkParams, Metrics), String> {
+/// post-impact state (near its cycle), with the walk's metrics; the walk's outcome when it
+/// does not complete them.
+pub fn settle<M: Model>(
+    p: &WalkParams,
+    hip_force: f64,
+) -> Result<(WalkParams, Metrics), SettleError> {
     let walker = Walker::<M>::new(WalkConfig {
         steps: SEED_STEPS,
         hip_force,
         ..WalkConfig::default()
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(SettleError::Config)?;
     let walk = walker.run(&p.x0(), &mut p.controller.build());
     match walk.steps.last() {
         Some(last) if walk.outcome.is_completed() => {
@@ -76,7 +90,7 @@ pub fn settle<M: Model>(p: &WalkParams, hip_force: f64) -> Result<(WalkParams, M
             let settled = WalkParams::new([x[0], x[1], x[2]], [x[3], x[4], x[5]], p.controller);
             Ok((settled, Metrics::of(&walk)))
         }
-        _ => Err(walk.outcome.to_string()),
+        _ => Err(SettleError::Walk(walk.outcome)),
     }
 }
 

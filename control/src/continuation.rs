@@ -23,7 +23,34 @@ use biped_sim::{ControllerParams, StandardController, Walk, WalkConfig, WalkPara
 use nalgebra::{SMatrix, SVector, Vector6};
 use serde::Serialize;
 
-use crate::poincare::{analytic_linearisation, multipliers, Multiplier};
+use crate::poincare::{analytic_linearisation, multipliers, Multiplier, StepFailure};
+
+/// Why a point of a branch could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ContinuationError {
+    /// The walk's configuration at a value of the parameter.
+    #[error("{0}")]
+    Config(biped_sim::WalkError),
+    /// A step of the map, or its linearisation, that failed.
+    #[error("{0}")]
+    Step(StepFailure),
+    /// The corrector's Newton system is singular.
+    #[error("singular corrector")]
+    SingularCorrector,
+    /// A corrector step longer than 0.5 (in units of the scaled branch).
+    #[error("the corrector diverges")]
+    Diverges,
+    /// No point on the branch within the corrector's iterations.
+    #[error("the corrector does not converge")]
+    NoConvergence,
+    /// The tangent's system is singular.
+    #[error("singular tangent")]
+    SingularTangent,
+    /// A corrected point far from its predictor, or a tangent that turned sharply: the step
+    /// may have jumped to another branch.
+    #[error("the step leaves the branch")]
+    LeavesBranch,
+}
 
 /// The continued parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -242,23 +269,25 @@ impl<M: Model> Problem<M> {
         }
     }
 
-    /// One step from `y`: `(P(x), length, duration)`, or the failure in words.
-    fn step(&mut self, y: &Y) -> Result<(Vector6<f64>, f64, f64), String> {
+    /// One step from `y`: `(P(x), length, duration)`, or why it failed.
+    fn step(&mut self, y: &Y) -> Result<(Vector6<f64>, f64, f64), ContinuationError> {
         let lambda = self.lambda(y);
         let cfg = self.config(lambda);
-        let walker = Walker::<M>::new(cfg).map_err(|e| e.to_string())?;
+        let walker = Walker::<M>::new(cfg).map_err(ContinuationError::Config)?;
         let x = Vector6::from_fn(|i, _| y[i]);
         walker.run_into(&x, &mut self.controller(lambda), &mut self.walk);
         match self.walk.steps.first() {
             Some(s) if self.walk.outcome.is_completed() => {
                 Ok((Vector6::from(s.x_plus), s.length, s.duration))
             }
-            _ => Err(self.walk.outcome.to_string().replacen("in step 1 ", "", 1)),
+            _ => Err(ContinuationError::Step(StepFailure::Walk(
+                self.walk.outcome,
+            ))),
         }
     }
 
     /// `G(y)`, `G_y` (6×7) and the step, evaluated once per `y`.
-    fn system(&mut self, y: &Y) -> Result<Evaluated, String> {
+    fn system(&mut self, y: &Y) -> Result<Evaluated, ContinuationError> {
         if let Some((at, e)) = &self.last {
             if at == y {
                 return Ok(*e);
@@ -270,7 +299,7 @@ impl<M: Model> Problem<M> {
         let cfg = self.config(lambda);
         let (a, _) =
             analytic_linearisation::<M, StandardController>(&cfg, &mut self.controller(lambda), &x)
-                .map_err(|e| e.to_string())?;
+                .map_err(ContinuationError::Step)?;
         let mut j = SMatrix::<f64, 6, N>::zeros();
         j.fixed_view_mut::<6, 6>(0, 0)
             .copy_from(&(a - nalgebra::Matrix6::identity()));
@@ -293,7 +322,7 @@ impl<M: Model> Problem<M> {
     }
 
     /// The branch point at `y` (on the branch).
-    fn point(&mut self, y: &Y) -> Result<BranchPoint, String> {
+    fn point(&mut self, y: &Y) -> Result<BranchPoint, ContinuationError> {
         let e = self.system(y)?;
         let m = multipliers(&e.a);
         let rho = m.first().map_or(f64::NAN, Multiplier::norm);
@@ -309,7 +338,7 @@ impl<M: Model> Problem<M> {
     }
 
     /// Newton's method from `y0` on `G = 0` and `tᵀ(y − y_pred) = 0`.
-    fn correct(&mut self, y0: &Y, t: &Y, tol: f64) -> Result<Y, String> {
+    fn correct(&mut self, y0: &Y, t: &Y, tol: f64) -> Result<Y, ContinuationError> {
         let pred = *y0;
         let mut y = *y0;
         for _ in 0..12 {
@@ -323,21 +352,24 @@ impl<M: Model> Problem<M> {
             let mut jac = SMatrix::<f64, N, N>::zeros();
             jac.fixed_view_mut::<6, N>(0, 0).copy_from(&j);
             jac.set_row(6, &t.transpose());
-            let d = jac.lu().solve(&f).ok_or("singular corrector")?;
+            let d = jac
+                .lu()
+                .solve(&f)
+                .ok_or(ContinuationError::SingularCorrector)?;
             y -= d;
             if d.norm() > 0.5 {
-                return Err("the corrector diverges".into());
+                return Err(ContinuationError::Diverges);
             }
         }
         if self.system(&y)?.g.norm() <= tol * 100.0 {
             Ok(y)
         } else {
-            Err("the corrector does not converge".into())
+            Err(ContinuationError::NoConvergence)
         }
     }
 
     /// The unit tangent at `y`, oriented along `prev`.
-    fn tangent(&mut self, y: &Y, prev: &Y) -> Result<Y, String> {
+    fn tangent(&mut self, y: &Y, prev: &Y) -> Result<Y, ContinuationError> {
         let j = self.system(y)?.j;
         // The null vector of the 6×7 G_y: solve [G_y; prevᵀ] t = e₇.
         let mut m = SMatrix::<f64, N, N>::zeros();
@@ -345,7 +377,7 @@ impl<M: Model> Problem<M> {
         m.set_row(6, &prev.transpose());
         let mut e = Y::zeros();
         e[6] = 1.0;
-        let t = m.lu().solve(&e).ok_or("singular tangent")?;
+        let t = m.lu().solve(&e).ok_or(ContinuationError::SingularTangent)?;
         Ok(t.normalize())
     }
 }
@@ -360,7 +392,7 @@ pub fn continue_branch<M: Model>(
     parameter: Parameter,
     to: f64,
     settings: &ContinuationSettings,
-) -> Result<Branch, String> {
+) -> Result<Branch, ContinuationError> {
     let cfg = WalkConfig {
         steps: 1,
         output_period: None,
@@ -405,7 +437,7 @@ pub fn continue_branch<M: Model>(
         let next = next.and_then(|(yn, pt)| {
             let tn = p.tangent(&yn, &t)?;
             if (yn - pred).norm() > 0.5 * ds.max(1e-9) || tn.dot(&t) < 0.9 {
-                return Err("the step leaves the branch".to_string());
+                return Err(ContinuationError::LeavesBranch);
             }
             Ok((yn, pt, tn))
         });

@@ -120,10 +120,30 @@ impl Step {
     }
 }
 
-/// A step that did not end in an impact ahead: the walk's outcome, in words.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{0}")]
-pub struct StepFailure(pub String);
+/// A step of a step map that failed: it did not end in an impact ahead, or its
+/// linearisation could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepFailure {
+    /// The one-step walk's outcome (a fall, a backward step, a timeout, …), in words without
+    /// its step number (always 1).
+    #[error("{}", .0.to_string().replacen("in step 1 ", "", 1))]
+    Walk(biped_sim::Outcome),
+    /// The variational flow that did not reach the guard.
+    #[error("{0}")]
+    Flow(biped_sim::variational::FlowError),
+    /// The impact map at the pre-impact state is singular.
+    #[error("singular impact map")]
+    SingularImpact,
+    /// The linearisation has entries that are not finite.
+    #[error("the linearisation is not finite")]
+    NotFinite,
+    /// A perturbed step of the finite differences failed without a failure of its own.
+    #[error("a perturbed step failed")]
+    Perturbed,
+    /// The failure of a step map of the caller's own, in its words.
+    #[error("{0}")]
+    Other(String),
+}
 
 /// A step-to-step map `P`. Any closure `FnMut(&x) -> Result<Step, StepFailure>` is one.
 pub trait StepMap {
@@ -210,11 +230,7 @@ impl<M: Model, C: Controller> StepMap for WalkerMap<M, C> {
                 duration: s.duration,
             }),
             // The outcome of the one-step walk, without its step number (always 1).
-            _ => Err(StepFailure(self.walk.outcome.to_string().replacen(
-                "in step 1 ",
-                "",
-                1,
-            ))),
+            _ => Err(StepFailure::Walk(self.walk.outcome)),
         }
     }
 
@@ -261,16 +277,15 @@ pub fn analytic_linearisation<M: Model, C: Controller>(
         _ => (ANALYSIS_RTOL, ANALYSIS_ATOL),
     };
     controller.reset(0, x);
-    let flow = swing_flow::<M, C>(cfg, x, controller, 0, rtol, atol, true)
-        .map_err(|e| StepFailure(e.to_string()))?;
+    let flow =
+        swing_flow::<M, C>(cfg, x, controller, 0, rtol, atol, true).map_err(StepFailure::Flow)?;
     let x_minus = flow.x;
     let u_minus = saturate(controller.control(flow.t, &x_minus, 0), cfg.u_max);
     let f_minus = swing_field::<M>(&x_minus, &u_minus, cfg.hip_force);
     let grad = guard_gradient::<M>(&x_minus);
     let q_minus = Vector3::new(x_minus[0], x_minus[1], x_minus[2]);
     let dq_minus = Vector3::new(x_minus[3], x_minus[4], x_minus[5]);
-    let imp = impact_jacobian::<M>(&q_minus, &dq_minus)
-        .ok_or_else(|| StepFailure("singular impact map".into()))?;
+    let imp = impact_jacobian::<M>(&q_minus, &dq_minus).ok_or(StepFailure::SingularImpact)?;
     let rate = (grad * f_minus)[0];
     let dtau: RowVector6<f64> = -(grad * flow.phi) / rate;
     let dx_minus = flow.phi + f_minus * dtau;
@@ -282,7 +297,7 @@ pub fn analytic_linearisation<M: Model, C: Controller>(
     c.set_row(1, &dtau);
     let finite = a.iter().chain(c.iter()).all(|v| v.is_finite());
     if !finite {
-        return Err(StepFailure("the linearisation is not finite".into()));
+        return Err(StepFailure::NotFinite);
     }
     Ok((a, c))
 }
@@ -400,7 +415,7 @@ pub fn linearise<S: StepMap + ?Sized>(
             a: j.fixed_view::<6, 6>(0, 0).into_owned(),
             c: j.fixed_view::<2, 6>(6, 0).into_owned(),
         }),
-        None => Err(failure.unwrap_or_else(|| StepFailure("a perturbed step failed".into()))),
+        None => Err(failure.unwrap_or(StepFailure::Perturbed)),
     }
 }
 
@@ -575,7 +590,11 @@ pub fn fixed_point<S: StepMap + ?Sized>(
         }
         let lin = match map.jacobian(&x, s.rel_step) {
             Ok(l) => l,
-            Err(e) => break NewtonStop::StepFailed { reason: e.0 },
+            Err(e) => {
+                break NewtonStop::StepFailed {
+                    reason: e.to_string(),
+                }
+            }
         };
         let jg = lin.a - Matrix6::identity();
         let Some(delta) = jg.lu().solve(&(-g)) else {

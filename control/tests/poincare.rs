@@ -123,7 +123,7 @@ fn the_basin_of_a_map_that_fails_far_from_its_fixed_point_is_that_distance() {
     };
     let mut map = |x: &Vector6<f64>| {
         if (x - x_star).norm() > 0.1 {
-            return Err(StepFailure("too far".into()));
+            return Err(StepFailure::Other("too far".into()));
         }
         Ok(step(x))
     };
@@ -170,13 +170,13 @@ fn the_basin_of_a_map_that_fails_far_from_its_fixed_point_is_that_distance() {
 
 #[test]
 fn a_map_that_fails_is_an_outcome() {
-    let mut map = |_: &Vector6<f64>| Err::<Step, _>(StepFailure("fell".into()));
+    let mut map = |_: &Vector6<f64>| Err::<Step, _>(StepFailure::Other("fell".into()));
     let e = fixed_point(&mut map, &Vector6::zeros(), &NewtonSettings::default()).unwrap_err();
-    assert_eq!(e.0, "fell");
+    assert_eq!(e, StepFailure::Other("fell".into()));
     // The step from the start works, every perturbed one fails.
     let mut map = |x: &Vector6<f64>| {
         if x.norm() > 0.0 {
-            return Err(StepFailure("fell".into()));
+            return Err(StepFailure::Other("fell".into()));
         }
         toy(x)
     };
@@ -188,6 +188,25 @@ fn a_map_that_fails_is_an_outcome() {
             reason: "fell".into()
         }
     );
+}
+
+/// A one-step walk that does not end in an impact ahead fails with the walk's outcome, named
+/// without its step number (every step of the map is the walk's first).
+#[test]
+fn a_walker_step_that_falls_is_the_walks_outcome() {
+    let row = biped_sim::row("velocity-0.9").unwrap().params();
+    let mut map = WalkerMap::<M, _>::new(WalkConfig::default(), row.controller.build()).unwrap();
+    // Thrown backwards: no step forwards.
+    let x = Vector6::new(0.2, -0.2, 0.1, -4.0, 0.0, -4.0);
+    match map.step(&x) {
+        Err(e @ StepFailure::Walk(outcome)) => {
+            assert!(!outcome.is_completed(), "{outcome:?}");
+            let (walk, step) = (outcome.to_string(), e.to_string());
+            assert!(walk.contains("in step 1 "), "{walk}");
+            assert!(!step.contains("step 1") && !step.is_empty(), "{step}");
+        }
+        other => panic!("expected the walk's outcome, got {other:?}"),
+    }
 }
 
 /// Table 1's velocity-0.9 row: the fixed point of its step map, stable, with ρ near the

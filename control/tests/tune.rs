@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use biped_control::tune::output::{merge, read_jsonl, write_jsonl};
+use biped_control::tune::output::{
+    merge, read_jsonl, write_jsonl, MergeError, OutputError, ShardMismatch,
+};
 use biped_control::tune::{
     chain_order, continuation_targets, multistart, nelder_mead, phi_of, sweep, tune_target, Bounds,
     Monitor, MultistartSettings, NmSettings, Objective, ObjectiveSpec, Shard, StopReason,
@@ -259,7 +261,13 @@ fn sharded_sweep_merges() {
     let targets: Vec<f64> = merged.records.iter().map(|r| r.target).collect();
     assert_eq!(targets, vec![0.8, 0.85, 0.9]);
     // A missing shard is an error naming it, unless partial.
-    let err = merge(&files[..1], false).unwrap_err().to_string();
+    let err = merge(&files[..1], false).unwrap_err();
+    assert!(
+        matches!(&err, OutputError::Merge(MergeError::Incomplete { missing_shards, .. })
+            if missing_shards == &["2/2"]),
+        "{err:?}"
+    );
+    let err = err.to_string();
     assert!(err.contains("2/2"), "{err}");
     assert_eq!(
         merge(&files[..1], true).unwrap().missing_shards,
@@ -268,9 +276,18 @@ fn sharded_sweep_merges() {
     // Records of another criterion do not merge.
     let mut other = files[1].1.clone();
     other[0].criterion = Criterion::Frequency;
-    let err = merge(&[files[0].clone(), (dir.join("x.jsonl"), other)], false)
-        .unwrap_err()
-        .to_string();
+    let err = merge(&[files[0].clone(), (dir.join("x.jsonl"), other)], false).unwrap_err();
+    assert!(
+        matches!(
+            &err,
+            OutputError::Merge(MergeError::NotOneSweep {
+                differ: ShardMismatch::Criterion(Criterion::Frequency, _),
+                ..
+            })
+        ),
+        "{err:?}"
+    );
+    let err = err.to_string();
     assert!(
         err.contains("x.jsonl") && err.contains("criterion"),
         "{err}"

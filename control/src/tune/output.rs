@@ -7,6 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use biped_sim::output::write_atomic;
+use biped_sim::params::Criterion;
 use plotters::prelude::*;
 
 use super::sweep::{report_span, Shard, SweepRecord};
@@ -42,10 +43,74 @@ pub enum OutputError {
     },
     /// Records that do not belong to one sweep, or a sweep with shards or targets missing.
     #[error("{0}")]
-    Merge(String),
+    Merge(MergeError),
     /// The records' range is no target range.
     #[error("{0}")]
     Range(super::sweep::RangeError),
+}
+
+/// Why the shards' records do not merge into one sweep.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MergeError {
+    /// Two files whose records differ in what makes a sweep.
+    #[error("{} and {} are not shards of one sweep: {differ}", path.display(), first.display())]
+    NotOneSweep {
+        /// The file whose record differs.
+        path: PathBuf,
+        /// The file of the first record.
+        first: PathBuf,
+        /// What differs.
+        differ: ShardMismatch,
+    },
+    /// No files were given.
+    #[error("no files to merge")]
+    NoFiles,
+    /// The one file given holds no record.
+    #[error("{}: holds no sweep record", path.display())]
+    NoRecord {
+        /// The file.
+        path: PathBuf,
+    },
+    /// None of the files given holds a record.
+    #[error("none of the {files} files holds a sweep record")]
+    NoRecords {
+        /// How many files were given.
+        files: usize,
+    },
+    /// Shards or targets missing from a merge that is not partial.
+    #[error(
+        "incomplete sweep {range} ({targets} targets in {shards} shards): missing shards [{}], {} \
+         targets missing [{}] (re-run those shards, or merge with --partial)",
+        missing_shards.join(", "),
+        missing_targets.len(),
+        missing_targets.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(", ")
+    )]
+    Incomplete {
+        /// The sweep's range.
+        range: String,
+        /// Its targets.
+        targets: usize,
+        /// Its shards.
+        shards: usize,
+        /// The shards without a record (`k/n`).
+        missing_shards: Vec<String>,
+        /// The targets without a record.
+        missing_targets: Vec<f64>,
+    },
+}
+
+/// What differs between two records that are not of one sweep (the record's, then the first's).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShardMismatch {
+    /// The criterion.
+    #[error("criterion {0} vs {1}")]
+    Criterion(Criterion, Criterion),
+    /// The range of targets.
+    #[error("range {0} vs {1}")]
+    Range(String, String),
+    /// The number of shards.
+    #[error("{0} shards vs {1}")]
+    Shards(usize, usize),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -171,21 +236,24 @@ pub fn merge(files: &[(PathBuf, Vec<SweepRecord>)], partial: bool) -> Result<Mer
             match first {
                 None => first = Some((path, r)),
                 Some((p0, r0)) => {
-                    let what = if r.criterion != r0.criterion {
-                        Some(format!("criterion {} vs {}", r.criterion, r0.criterion))
+                    let differ = if r.criterion != r0.criterion {
+                        Some(ShardMismatch::Criterion(r.criterion, r0.criterion))
                     } else if r.sweep.range != r0.sweep.range {
-                        Some(format!("range {} vs {}", r.sweep.range, r0.sweep.range))
+                        Some(ShardMismatch::Range(
+                            r.sweep.range.clone(),
+                            r0.sweep.range.clone(),
+                        ))
                     } else if r.sweep.shards != r0.sweep.shards {
-                        Some(format!("{} shards vs {}", r.sweep.shards, r0.sweep.shards))
+                        Some(ShardMismatch::Shards(r.sweep.shards, r0.sweep.shards))
                     } else {
                         None
                     };
-                    if let Some(what) = what {
-                        return Err(OutputError::Merge(format!(
-                            "{} and {} are not shards of one sweep: {what}",
-                            path.display(),
-                            p0.display()
-                        )));
+                    if let Some(differ) = differ {
+                        return Err(OutputError::Merge(MergeError::NotOneSweep {
+                            path: path.clone(),
+                            first: p0.to_path_buf(),
+                            differ,
+                        }));
                     }
                 }
             }
@@ -204,9 +272,9 @@ pub fn merge(files: &[(PathBuf, Vec<SweepRecord>)], partial: bool) -> Result<Mer
     }
     let Some((_, r0)) = first else {
         return Err(OutputError::Merge(match files {
-            [] => "no files to merge".into(),
-            [(path, _)] => format!("{}: holds no sweep record", path.display()),
-            _ => format!("none of the {} files holds a sweep record", files.len()),
+            [] => MergeError::NoFiles,
+            [(path, _)] => MergeError::NoRecord { path: path.clone() },
+            _ => MergeError::NoRecords { files: files.len() },
         }));
     };
     let (n, shards) = (r0.sweep.targets, r0.sweep.shards);
@@ -227,19 +295,13 @@ pub fn merge(files: &[(PathBuf, Vec<SweepRecord>)], partial: bool) -> Result<Mer
         .map(|i| targets.get(i).copied().unwrap_or(f64::NAN))
         .collect();
     if !partial && (!missing_shards.is_empty() || !missing_targets.is_empty()) {
-        return Err(OutputError::Merge(format!(
-            "incomplete sweep {} ({} targets in {shards} shards): missing shards [{}], {} \
-             targets missing [{}] (re-run those shards, or merge with --partial)",
-            r0.sweep.range,
-            n,
-            missing_shards.join(", "),
-            missing_targets.len(),
-            missing_targets
-                .iter()
-                .map(|t| t.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        )));
+        return Err(OutputError::Merge(MergeError::Incomplete {
+            range: r0.sweep.range.clone(),
+            targets: n,
+            shards,
+            missing_shards,
+            missing_targets,
+        }));
     }
     Ok(Merged {
         records: by_index.into_values().collect(),
