@@ -4,46 +4,33 @@
 use super::html::{Cell, Table};
 use super::sections::{num, Block, Budget, Content, Section};
 use super::svg::inline_file;
-use anyhow::{Context, Result};
+use anyhow::Result;
+use biped_app::impact::{REPORT_DQ, REPORT_Q};
+use biped_app::integrators::IntegratorsRequest;
 use biped_control::tune::sweep::{achieved_span, reached_span, DEFAULT_TOLERANCE};
 use biped_control::tune::{
     best_row, criterion_from_name, report_span, sweep, Bounds, Monitor, MultistartSettings,
     NmSettings, ObjectiveSpec, Shard, SweepPlan, TargetRange,
 };
-use biped_dynamics::dynamics::{impact, potential_energy};
 use biped_dynamics::{DefaultModel as M, Model};
 use biped_sim::output::{write_all, AnimationOptions};
 use biped_sim::params::TABLE_1;
-use biped_sim::study::integrator_study;
 use biped_sim::walk::DEFAULT_OUTPUT_PERIOD;
 use biped_sim::{Metrics, WalkConfig, Walker};
 use nalgebra::Vector3;
 use serde_json::json;
-use std::f64::consts::{FRAC_PI_4, PI};
 
 /// The report's answer to §2.3 question 2.
 pub const REPORT_KE_LOSS: f64 = 27.92;
 
 /// §2.3: the impact question and the KE-loss sweep.
 pub fn impact_section(b: &Budget) -> Result<Section> {
-    let q = Vector3::new(PI / 6.0, -PI / 6.0, PI / 10.0);
-    let dq = Vector3::new(1.0, 0.2, 0.0);
-    let (before, after, pct) =
-        biped_app::impact::loss::<M>(&q, &dq).context("the impact map is singular")?;
-    let q_plus = impact::<M>(&q, &dq)
-        .context("the impact map is singular")?
-        .q_plus;
-    let (pe_before, pe_after) = (potential_energy::<M>(&q), potential_energy::<M>(&q_plus));
-    let n = 181;
-    let rows: Vec<(f64, f64, f64)> = (0..n)
-        .map(|k| {
-            let alpha = FRAC_PI_4 * k as f64 / (n - 1) as f64;
-            let q = Vector3::new(alpha, -alpha, 0.0);
-            let step = 2.0 * M::PARAMS.lengths[0] * alpha.sin();
-            let pct = biped_app::impact::loss::<M>(&q, &dq).map_or(f64::NAN, |l| l.2);
-            (alpha, step, pct)
-        })
-        .collect();
+    // The report's case and the sweep, as `biped impact` and `biped impact --sweep`.
+    let i = biped_app::impact::single::<M>(&Vector3::from(REPORT_Q), &Vector3::from(REPORT_DQ))?;
+    let (before, after, pct) = (i.ke_before, i.ke_after, i.ke_loss_percent);
+    let (pe_before, pe_after) = (i.pe_before, i.pe_after);
+    let rows: Vec<(f64, f64, f64)> = biped_app::impact::sweep::<M>().points().collect();
+    let n = rows.len();
     let svg = b.figures.join("impact_sweep.svg");
     crate::cmd::impact::plot(&svg, &rows)?;
     // The loss rises with the step up to its peak, then may dip near α = π/4.
@@ -131,7 +118,7 @@ fn agree(text: String, ok: bool) -> Cell {
 /// §2.5: the integrator study on the undamped oscillator.
 pub fn integrators_section(b: &Budget) -> Result<Section> {
     let dir = b.figures.join("integrators");
-    let study = integrator_study(Some(&dir))?;
+    let study = IntegratorsRequest.run(Some(&dir))?;
     let mut t = Table::new(&[
         "method",
         "dt (s)",
