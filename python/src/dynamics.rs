@@ -25,11 +25,11 @@ fn array<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyAny>> {
     to_array(py, v.to_vec(), None, &[v.len()])
 }
 
+/// Angles and velocities, each given or not.
+type State = (Option<[f64; 3]>, Option<[f64; 3]>);
+
 /// `q` and `dq` as the three numbers of their keywords.
-fn state(
-    q: Option<&Bound<'_, PyAny>>,
-    dq: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(Option<[f64; 3]>, Option<[f64; 3]>)> {
+fn state(q: Option<&Bound<'_, PyAny>>, dq: Option<&Bound<'_, PyAny>>) -> PyResult<State> {
     Ok((vector::<3>(q, Field::Q)?, vector::<3>(dq, Field::Dq)?))
 }
 
