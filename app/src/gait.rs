@@ -281,7 +281,7 @@ impl PreparedGait {
                 .into(),
             );
             gait::close_loop::<M>(&p, &analysis_config(), &Default::default())
-                .map_err(|e| e.0)
+                .map_err(|e| e.to_string())
                 .and_then(|c| {
                     if c.residual <= 1e-8 {
                         Ok(c)

@@ -140,6 +140,12 @@ pub enum StepFailure {
     /// A perturbed step of the finite differences failed without a failure of its own.
     #[error("a perturbed step failed")]
     Perturbed,
+    /// The walk's configuration of a step map built per step.
+    #[error("{0}")]
+    Config(WalkError),
+    /// A controller of a step map built per step that cannot be built.
+    #[error("{0}")]
+    Controller(crate::ocp::OcpError),
     /// The failure of a step map of the caller's own, in its words.
     #[error("{0}")]
     Other(String),
@@ -316,8 +322,7 @@ pub fn standard_linearisation<M: Model>(
         Integrator::Dopri { rtol, atol } => (rtol, atol),
         _ => (ANALYSIS_RTOL, ANALYSIS_ATOL),
     };
-    let flow = standard_swing_flow::<M>(cfg, x, ctrl, rtol, atol)
-        .map_err(|e| StepFailure(e.to_string()))?;
+    let flow = standard_swing_flow::<M>(cfg, x, ctrl, rtol, atol).map_err(StepFailure::Flow)?;
     let x_minus = Vector6::from_fn(|i, _| flow.x[i]);
     let mut c = *ctrl;
     let u_minus = saturate(c.control(flow.t, &x_minus, 0), cfg.u_max);
@@ -325,8 +330,7 @@ pub fn standard_linearisation<M: Model>(
     let grad = guard_gradient::<M>(&x_minus);
     let q_minus = Vector3::new(x_minus[0], x_minus[1], x_minus[2]);
     let dq_minus = Vector3::new(x_minus[3], x_minus[4], x_minus[5]);
-    let imp = impact_jacobian::<M>(&q_minus, &dq_minus)
-        .ok_or_else(|| StepFailure("singular impact map".into()))?;
+    let imp = impact_jacobian::<M>(&q_minus, &dq_minus).ok_or(StepFailure::SingularImpact)?;
     let phi: SMatrix<f64, 6, 11> = flow.phi.fixed_rows::<6>(0).into_owned();
     let rate = (grad * f_minus)[0];
     let dtau: SMatrix<f64, 1, 11> = -(grad * phi) / rate;
@@ -338,7 +342,7 @@ pub fn standard_linearisation<M: Model>(
     cm.set_row(0, &(d_length * dx_minus));
     cm.set_row(1, &dtau);
     if !a.iter().chain(cm.iter()).all(|v| v.is_finite()) {
-        return Err(StepFailure("the linearisation is not finite".into()));
+        return Err(StepFailure::NotFinite);
     }
     Ok((a, cm))
 }

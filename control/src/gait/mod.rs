@@ -574,7 +574,7 @@ fn planned_step<M: Model>(
 ) -> Result<Step, StepFailure> {
     let params = with_x0(p, x);
     let c = IlqrController::<M>::new(&params, ImpactPolicy::Periodic)
-        .map_err(|e| StepFailure(e.to_string()))?;
+        .map_err(StepFailure::Controller)?;
     let mut map = poincare::WalkerMap::<M, _>::new(
         *cfg,
         KeptPlan {
@@ -582,7 +582,7 @@ fn planned_step<M: Model>(
             x0: params.x0(),
         },
     )
-    .map_err(|e| StepFailure(e.to_string()))?;
+    .map_err(StepFailure::Config)?;
     map.step(x)
 }
 
@@ -598,8 +598,8 @@ pub fn close_loop<M: Model>(
     let mut map = |x: &Vector6<f64>| planned_step::<M>(params, cfg, x);
     let fp = fixed_point(&mut map, &x0, newton)?;
     let out = with_x0(params, &fp.x);
-    let c = IlqrController::<M>::new(&out, ImpactPolicy::Periodic)
-        .map_err(|e| StepFailure(e.to_string()))?;
+    let c =
+        IlqrController::<M>::new(&out, ImpactPolicy::Periodic).map_err(StepFailure::Controller)?;
     let mut held = poincare::WalkerMap::<M, _>::new(
         *cfg,
         KeptPlan {
@@ -607,12 +607,12 @@ pub fn close_loop<M: Model>(
             x0: out.x0(),
         },
     )
-    .map_err(|e| StepFailure(e.to_string()))?;
+    .map_err(StepFailure::Config)?;
     let lin = held.jacobian(&fp.x, poincare::REL_STEP)?;
-    let mut c = IlqrController::<M>::new(&out, ImpactPolicy::Periodic)
-        .map_err(|e| StepFailure(e.to_string()))?;
+    let mut c =
+        IlqrController::<M>::new(&out, ImpactPolicy::Periodic).map_err(StepFailure::Controller)?;
     let walk = Walker::<M>::new(WalkConfig { steps: 1, ..*cfg })
-        .map_err(|e| StepFailure(e.to_string()))?
+        .map_err(StepFailure::Config)?
         .run(&out.x0(), &mut c);
     let cot = walk.steps.first().map_or(f64::NAN, |s| s.work / s.length);
     Ok(ClosedLoop {
