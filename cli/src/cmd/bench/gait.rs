@@ -116,10 +116,12 @@ fn gait(v: f64) -> Result<Result<Reached, String>> {
             spectral_radius: r.spectral_radius,
             cot: r.cot,
         }),
-        _ => Err(r
-            .closed_loop_failure
-            .clone()
-            .unwrap_or_else(|| format!("the problem did not converge (violation {:.1e})", r.violation))),
+        _ => Err(r.closed_loop_failure.clone().unwrap_or_else(|| {
+            format!(
+                "the problem did not converge (violation {:.1e})",
+                r.violation
+            )
+        })),
     })
 }
 
@@ -198,7 +200,10 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(i) = &il {
         line("ilqr-tune", i);
     }
-    println!("  tune: Nelder–Mead takes {:.1}× the direct method's time", report.tune_speedup);
+    println!(
+        "  tune: Nelder–Mead takes {:.1}× the direct method's time",
+        report.tune_speedup
+    );
     if let Some(s) = report.gait_speedup {
         println!("  gait: ilqr-tune takes {s:.1}× gait's time");
     }

@@ -1,7 +1,7 @@
 //! `biped bench …`: timings as JSON, medians over repeated measured loops.
 
-pub mod gait;
 pub mod dynamics;
+pub mod gait;
 pub mod mpc;
 pub mod ocp;
 pub mod walk;
