@@ -176,36 +176,37 @@ pub fn run(a: Args) -> Result<()> {
         },
     };
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
         return Ok(());
     }
-    println!("gait design for velocity {v} m/s, side by side in one process:");
-    let line = |name: &str, r: &Reached| {
-        println!(
+    outln!("gait design for velocity {v} m/s, side by side in one process:")?;
+    let line = |name: &str, r: &Reached| -> Result<()> {
+        outln!(
             "  {name:<26} {:>10.1} ms  velocity {:.6} ({:+.1e} relative)  ρ {}  CoT {}",
             r.ms,
             r.achieved,
             r.relative_error,
             r.spectral_radius.map_or("-".into(), |x| format!("{x:.4}")),
             r.cot.map_or("-".into(), |x| format!("{x:.2} J/m")),
-        )
+        )?;
+        Ok(())
     };
-    line("tune (direct method)", &direct);
-    line("tune --method nelder-mead", &nm);
+    line("tune (direct method)", &direct)?;
+    line("tune --method nelder-mead", &nm)?;
     match (&gait_ok, &report.gait_failure) {
-        (Some(g), _) => line("gait", g),
-        (None, Some(e)) => println!("  gait: no gait: {e}"),
+        (Some(g), _) => line("gait", g)?,
+        (None, Some(e)) => outln!("  gait: no gait: {e}")?,
         _ => {}
     }
     if let Some(i) = &il {
-        line("ilqr-tune", i);
+        line("ilqr-tune", i)?;
     }
-    println!(
+    outln!(
         "  tune: Nelder–Mead takes {:.1}× the direct method's time",
         report.tune_speedup
-    );
+    )?;
     if let Some(s) = report.gait_speedup {
-        println!("  gait: ilqr-tune takes {s:.1}× gait's time");
+        outln!("  gait: ilqr-tune takes {s:.1}× gait's time")?;
     }
     Ok(())
 }
