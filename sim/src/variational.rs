@@ -234,25 +234,26 @@ pub fn standard_swing_flow<M: Model>(
         .map_err(|_| FlowError::Integration)?
         .with_max_evaluations(cfg.phase_evaluations);
     let (u_max, hip_force, ground) = (cfg.u_max, cfg.hip_force, cfg.ground);
-    let mut c = *ctrl;
-    let field = move |t: f64, z: &SVector<f64, 11>| {
+    let c = *ctrl;
+    // The field of [`closed_loop_jacobian`] (the controller's saturation, then the walker's),
+    // with its partials in x and θ from one evaluation of the dynamics.
+    let field = move |_t: f64, z: &SVector<f64, 11>| {
         let x = State::from_fn(|i, _| z[i]);
-        let (f, a) =
-            closed_loop_jacobian::<M, StandardController>(&mut c, t, &x, 0, u_max, hip_force);
         let raw = c.pd(&x);
-        let u = saturate(raw, u_max);
-        let (_, _, b) = swing_field_jacobian::<M>(&x, &u, hip_force);
-        let mut du = c.gain_jacobian(&x);
+        let u = saturate(saturate(raw, c.u_max), u_max);
+        let (f, a, b) = swing_field_jacobian::<M>(&x, &u, hip_force);
+        let (mut du_x, mut du_theta) = (c.pd_jacobian(&x), c.gain_jacobian(&x));
         for i in 0..2 {
             if raw[i].abs() > u_max {
-                du.row_mut(i).fill(0.0);
+                du_x.row_mut(i).fill(0.0);
+                du_theta.row_mut(i).fill(0.0);
             }
         }
         let mut fz = SVector::<f64, 11>::zeros();
         fz.fixed_rows_mut::<6>(0).copy_from(&f);
         let mut j = SMatrix::<f64, 11, 11>::zeros();
-        j.fixed_view_mut::<6, 6>(0, 0).copy_from(&a);
-        j.fixed_view_mut::<6, 5>(0, 6).copy_from(&(b * du));
+        j.fixed_view_mut::<6, 6>(0, 0).copy_from(&(a + b * du_x));
+        j.fixed_view_mut::<6, 5>(0, 6).copy_from(&(b * du_theta));
         (fz, j)
     };
     let guard = move |z: &SVector<f64, 11>| {

@@ -236,7 +236,7 @@ pub struct DirectReport {
     /// Where it started.
     pub from: String,
     /// The hip force tuned under (only when not 0).
-    #[serde(skip_serializing_if = "is_zero")]
+    #[serde(skip_serializing_if = "super::is_zero")]
     pub hip_force: f64,
     /// The stability constraint, `ρ ≤ max_rho`.
     pub max_rho: f64,
@@ -271,10 +271,6 @@ pub struct DirectReport {
     pub target: f64,
     /// The criterion's unit.
     pub unit: &'static str,
-}
-
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
 }
 
 #[cfg(test)]

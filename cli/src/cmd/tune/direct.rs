@@ -4,18 +4,12 @@
 
 use super::*;
 
-use super::single::fmt_phi;
+use super::single::{fmt_phi, out_file};
 use anyhow::Context;
 use biped_app::tune::{DirectOutcome, DirectRun, PreparedDirect};
 
 pub(super) fn run_direct(a: &Args, p: PreparedDirect) -> Result<()> {
-    let (crit, target) = (p.criterion, p.target);
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("out/tune-{}-{target}.toml", crit.name())));
-    // Before the search: an unwritable --out would lose it.
-    crate::files::probe_file("--out", &out)?;
+    let out = out_file(a, p.criterion, p.target)?;
     let run = p.run()?;
     let written = run.writes().then_some(out.as_path());
     if let Some(out) = written {

@@ -15,15 +15,21 @@ pub(super) fn fmt_phi(p: &WalkParams) -> String {
     )
 }
 
-pub(super) fn run_single(a: &Args, p: PreparedOne) -> Result<()> {
-    let spec = p.settings.spec;
-    let (crit, target) = (spec.criterion, spec.target);
+/// The parameters file of one tune (`--out`, else `out/tune-<criterion>-<target>.toml`),
+/// probed before the search: an unwritable `--out` would lose it.
+pub(super) fn out_file(a: &Args, crit: Criterion, target: f64) -> Result<PathBuf> {
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/tune-{}-{target}.toml", crit.name())));
-    // Before the search: an unwritable --out would lose it.
     crate::files::probe_file("--out", &out)?;
+    Ok(out)
+}
+
+pub(super) fn run_single(a: &Args, p: PreparedOne) -> Result<()> {
+    let spec = p.settings.spec;
+    let (crit, target) = (spec.criterion, spec.target);
+    let out = out_file(a, crit, target)?;
     let monitor = Arc::new(Monitor::new());
     // From here on Ctrl-C and SIGTERM stop the search, which still writes its best so far.
     let progress = Progress::start(&monitor, a.json, &format!("{crit} {target}"));
